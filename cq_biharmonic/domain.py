@@ -1,0 +1,237 @@
+"""Planar domain: the hole's boundary loops mapped to the plane, point by point.
+
+Two methods, chosen automatically (``method="auto"``):
+
+``project``
+    Orthogonal projection onto the plane whose normal is the length-weighted
+    mean of the adjacent faces' normals along the boundary (the principal
+    plane of the points when those normals cancel out).  It is exact and
+    keeps the domain close to isometric for holes that are graphs over that
+    plane.  It is accepted only if every projected loop is simple, the inner
+    loops lie inside the outer one and apart, and no adjacent tangent plane
+    is steeper than 85 degrees to the projection plane.
+
+``develop``
+    The curved-domain construction: each loop is developed into the plane
+    keeping its chord lengths and its turning angles measured in the adjacent
+    faces' tangent planes (its geodesic curvature).  By Gauss-Bonnet those
+    angles do not add up to +-2 pi on a curved surface; the defect is spread
+    along the loop in proportion to arc length, and the remaining closing gap
+    is distributed linearly along the loop.  Inner loops are placed at the
+    inverse-distance-weighted image of their 3D centroid, rotated to face the
+    outer loop as they do in 3D, and scaled down if needed to fit inside with
+    a margin.  This works for holes that no projection flattens: a cap
+    wrapping past a sphere's equator, a band around a tube.
+
+Loops come in fill-traversal order (the hole on the left seen from outside);
+the result has the outer loop counter-clockwise and inner loops clockwise,
+mirroring the plane when needed (reported as ``mirrored``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .errors import FillError
+
+
+@dataclass
+class Domain:
+    """Attributes:
+        loops: per loop, (#m,2) domain points of the loop's samples.
+        method: "project" or "develop".
+        mirrored: True when the plane was mirrored to make the outer loop CCW.
+    """
+    loops: list[np.ndarray]
+    method: str
+    mirrored: bool
+
+
+def signed_area(P: np.ndarray) -> float:
+    """Shoelace area of a closed polygon P (#m,2), positive when CCW."""
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool) -> bool:
+    """Do segments of closed polyline P cross segments of Q (excluding shared ends if same)?"""
+    a, b = P, np.roll(P, -1, axis=0)
+    c, d = Q, np.roll(Q, -1, axis=0)
+
+    def orient(p, q, r):
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    A, B = a[:, None, :], b[:, None, :]
+    C, D = c[None, :, :], d[None, :, :]
+    o1, o2 = orient(A, B, C), orient(A, B, D)
+    o3, o4 = orient(C, D, A), orient(C, D, B)
+    hit = (o1 * o2 < 0) & (o3 * o4 < 0)
+    if same:
+        n = len(P)
+        i = np.arange(n)
+        hit[i, i] = False
+        hit[i, (i + 1) % n] = False
+        hit[(i + 1) % n, i] = False
+    return bool(hit.any())
+
+
+def inside(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygon test: (#k,) bool for points (#k,2) in polygon P (#m,2)."""
+    x, y = pts[:, 0][:, None], pts[:, 1][:, None]
+    x0, y0 = P[:, 0][None, :], P[:, 1][None, :]
+    x1, y1 = np.roll(P[:, 0], -1)[None, :], np.roll(P[:, 1], -1)[None, :]
+    cond = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xint = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    return (cond & (x < xint)).sum(axis=1) % 2 == 1
+
+
+def check(loops: Sequence[np.ndarray]) -> str | None:
+    """Why these 2D loops are not a valid domain (outer CCW, inner CW inside), or None."""
+    if signed_area(loops[0]) <= 0:
+        return "the outer loop is not counter-clockwise"
+    for k, P in enumerate(loops):
+        if _segments_cross(P, P, True):
+            return f"loop {k} crosses itself in the plane"
+    for k in range(1, len(loops)):
+        if signed_area(loops[k]) >= 0:
+            return f"inner loop {k} does not run opposite to the outer loop"
+        if not inside(loops[0], loops[k]).all():
+            return f"inner loop {k} is not inside the outer loop"
+        for j in range(k):
+            if _segments_cross(loops[j], loops[k], False):
+                return f"loops {j} and {k} cross in the plane"
+        for j in range(1, k):
+            if inside(loops[j], loops[k][:1]).any() or inside(loops[k], loops[j][:1]).any():
+                return f"inner loops {j} and {k} are nested"
+    return None
+
+
+def _plane_normal(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> np.ndarray:
+    acc = np.zeros(3)
+    total = 0.0
+    for Xk, Nk in zip(X, N):
+        seg = np.linalg.norm(np.roll(Xk, -1, axis=0) - Xk, axis=1)
+        good = np.isfinite(Nk).all(axis=1)
+        acc += (Nk[good] * seg[good, None]).sum(axis=0)
+        total += seg.sum()
+    if np.linalg.norm(acc) > 0.3 * total:
+        return acc / np.linalg.norm(acc)
+    pts = np.vstack(X)
+    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    return vt[2]
+
+
+def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.ndarray], str | None]:
+    """Projection onto the mean tangent plane.  Returns (loops, reason it fails or None)."""
+    n = _plane_normal(X, N)
+    a = np.eye(3)[np.argmin(np.abs(n))]
+    e1 = np.cross(n, a)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    c = np.vstack(X).mean(axis=0)
+    loops = [np.column_stack(((Xk - c) @ e1, (Xk - c) @ e2)) for Xk in X]
+    for k, Nk in enumerate(N):
+        good = np.isfinite(Nk).all(axis=1)
+        if good.any() and (Nk[good] @ n).min() < np.cos(np.radians(85.0)):
+            return loops, f"the faces along loop {k} turn away from every projection plane"
+    return loops, None
+
+
+def _develop_loop(X: np.ndarray, N: np.ndarray, target: float) -> np.ndarray:
+    m = len(X)
+    e = np.roll(X, -1, axis=0) - X               # segment k: X_k -> X_k+1
+    lk = np.linalg.norm(e, axis=1)
+    if (lk <= 0).any():
+        raise FillError("the hole's boundary has coincident consecutive samples (a zero-length edge?)")
+    Nk = N.copy()
+    bad = ~np.isfinite(Nk).all(axis=1)
+    if bad.any():  # no face: use the loop's own mean normal
+        Nk[bad] = _plane_normal([X], [np.full_like(X, np.nan)])
+    a = np.roll(e, 1, axis=0)                    # incoming segment at vertex k
+    b = e
+    a = a - (a * Nk).sum(1, keepdims=True) * Nk
+    b = b - (b * Nk).sum(1, keepdims=True) * Nk
+    theta = np.arctan2((Nk * np.cross(a, b)).sum(1), (a * b).sum(1))
+    w = 0.5 * (np.roll(lk, 1) + lk)
+    theta = theta + (target - theta.sum()) * w / w.sum()
+    phi = np.cumsum(theta) - theta[0]
+    steps = lk[:, None] * np.column_stack((np.cos(phi), np.sin(phi)))
+    P = np.vstack((np.zeros((1, 2)), np.cumsum(steps, axis=0)))
+    gap = P[-1] - P[0]
+    s = np.concatenate(([0.0], np.cumsum(lk))) / lk.sum()
+    P = P - s[:, None] * gap
+    return P[:m]
+
+
+def develop(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """The curved-domain development of every loop (see the module docstring)."""
+    outer = _develop_loop(X[0], N[0], 2 * np.pi)
+    outer -= outer.mean(axis=0)
+    loops = [outer]
+    size = np.ptp(outer, axis=0).max()
+    for k in range(1, len(X)):
+        Pk = _develop_loop(X[k], N[k], -2 * np.pi)
+        Pk -= Pk.mean(axis=0)
+        c3 = X[k].mean(axis=0)
+        d2 = ((X[0] - c3) ** 2).sum(1)
+        w = 1.0 / np.maximum(d2, 1e-30) ** 1.5
+        centre = (w[:, None] * outer).sum(0) / w.sum()
+        # rotate so that each inner sample faces the outer sample nearest to it in 3D
+        near = np.argmin(((X[k][:, None, :] - X[0][None, :, :]) ** 2).sum(-1), axis=1)
+        want = np.arctan2(*(outer[near] - centre).T[::-1])
+        have = np.arctan2(*Pk.T[::-1])
+        rot = np.angle(np.exp(1j * (want - have)).mean())
+        R = np.array([[np.cos(rot), -np.sin(rot)], [np.sin(rot), np.cos(rot)]])
+        Pk = Pk @ R.T
+        scale = 1.0
+        for _ in range(60):
+            cand = centre + scale * Pk
+            dmin = np.sqrt(((cand[:, None, :] - outer[None, :, :]) ** 2).sum(-1)).min()
+            if inside(outer, cand).all() and dmin > 0.05 * size:
+                break
+            scale *= 0.9
+        else:
+            raise FillError(f"inner loop {k} cannot be placed inside the outer loop of the hole")
+        loops.append(centre + scale * Pk)
+    return loops
+
+
+def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "auto") -> Domain:
+    """Map the hole's loops to a planar domain.
+
+    Args:
+        X: per loop, (#m,3) boundary samples in fill-traversal order (outer loop first).
+        N: per loop, (#m,3) unit normals of the adjacent faces (NaN rows where none).
+        method: "auto", "project" or "develop".
+
+    Returns:
+        A :class:`Domain` with loops (#m,2), outer CCW, inner CW.
+
+    Raises:
+        FillError: when no method gives a valid domain.
+    """
+    if method not in ("auto", "project", "develop"):
+        raise FillError(f"domain method must be 'auto', 'project' or 'develop', not {method!r}")
+    reasons = []
+    if method in ("auto", "project"):
+        loops, why = project(X, N)
+        mirrored = False
+        if why is None:
+            if signed_area(loops[0]) < 0:
+                loops = [P * np.array([1.0, -1.0]) for P in loops]
+                mirrored = True
+            why = check(loops)
+        if why is None:
+            return Domain(loops, "project", mirrored)
+        reasons.append(f"projection: {why}")
+    if method in ("auto", "develop"):
+        loops = develop(X, N)
+        why = check(loops)
+        if why is None:
+            return Domain(loops, "develop", False)
+        reasons.append(f"development: {why}")
+    raise FillError("the hole cannot be mapped to a planar domain (" + "; ".join(reasons) +
+                    "); split it into smaller holes or check that its loops are given outer loop first")

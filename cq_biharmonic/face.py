@@ -1,0 +1,194 @@
+"""Face and solid: the fitted surface as a trimmed OCCT face, sewn into the shape, checked.
+
+* :func:`bspline_surface` / :func:`bspline_curve2d` turn the numeric core's
+  B-splines into ``Geom_BSplineSurface`` / ``Geom2d_BSplineCurve``.
+* :func:`make_face` trims the surface by the hole's *own* edges: every edge gets
+  a pcurve on the new surface (the domain boundary, in the edge's own
+  parameter), so the fill shares its edges with the faces around the hole and
+  the solid closes without a sewing tolerance.
+* :func:`measure_edges` measures, on the final face, the gap between each edge
+  and the fill and the angle between the fill's and the adjacent face's
+  normals.
+* :func:`assemble` puts the shape's faces and the fills into one shell and, if
+  it is closed, one solid, oriented outward, and checks it with BRepCheck.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.Geom import Geom_BSplineSurface
+from OCP.Geom2d import Geom2d_BSplineCurve
+from OCP.TColgp import TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
+from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+
+from ._ocp import shapes, static
+from .fit import Surface
+from .loops import Loop, LoopEdge
+
+
+def _knots(t: np.ndarray):
+    """Full knot vector -> (distinct knots, multiplicities) as OCCT arrays."""
+    vals, mults = [], []
+    for x in t:
+        if vals and abs(x - vals[-1]) <= 1e-14 * max(1.0, abs(x)):
+            mults[-1] += 1
+        else:
+            vals.append(float(x))
+            mults.append(1)
+    K = TColStd_Array1OfReal(1, len(vals))
+    M = TColStd_Array1OfInteger(1, len(vals))
+    for i, (v, m) in enumerate(zip(vals, mults), 1):
+        K.SetValue(i, v)
+        M.SetValue(i, m)
+    return K, M
+
+
+def bspline_surface(S: Surface) -> Geom_BSplineSurface:
+    """The OCCT surface of a fitted :class:`~cq_biharmonic.fit.Surface` (same knots and poles)."""
+    nu, nv, _ = S.P.shape
+    poles = TColgp_Array2OfPnt(1, nu, 1, nv)
+    for i in range(nu):
+        for j in range(nv):
+            x, y, z = S.P[i, j]
+            poles.SetValue(i + 1, j + 1, gp_Pnt(float(x), float(y), float(z)))
+    uk, um = _knots(S.tu)
+    vk, vm = _knots(S.tv)
+    return Geom_BSplineSurface(poles, uk, vk, um, vm, S.k, S.k)
+
+
+def bspline_curve2d(t: np.ndarray, c: np.ndarray, k: int) -> Geom2d_BSplineCurve:
+    """A ``Geom2d_BSplineCurve`` from a full knot vector t, coefficients c (#n,2), degree k."""
+    poles = TColgp_Array1OfPnt2d(1, len(c))
+    for i, (x, y) in enumerate(c, 1):
+        poles.SetValue(i, gp_Pnt2d(float(x), float(y)))
+    K, M = _knots(t)
+    return Geom2d_BSplineCurve(poles, K, M, k)
+
+
+@dataclass
+class EdgeFigures:
+    """Measured on the final face along one hole edge.
+
+    Attributes:
+        loop, edge: position of the edge in the hole (loop index, edge index in the loop).
+        gap: largest distance between the edge's 3D curve and the fill (model units).
+        angle_deg: largest angle between the fill's normal and the adjacent face's.
+        continuity: "G1" or "G0" (what was asked and imposed on this edge).
+    """
+    loop: int
+    edge: int
+    gap: float
+    angle_deg: float
+    continuity: str
+
+
+def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int, Geom2d_BSplineCurve],
+              tol: float = 1e-7) -> TopoDS_Face:
+    """The surface trimmed by the loops' own edges (outer wire first).
+
+    ``pcurves`` maps each edge's shape index to its domain curve, in the edge's
+    own parameter.  The edges are changed in place (a pcurve is added), so they
+    must belong to the caller's private copy of the shape.
+    """
+    b = BRep_Builder()
+    face = TopoDS_Face()
+    b.MakeFace(face, surface, tol)
+    loc = TopLoc_Location()
+    for loop in loops:
+        wire = TopoDS_Wire()
+        b.MakeWire(wire)
+        for le in loop.edges:
+            b.UpdateEdge(le.edge, pcurves[le.index], surface, loc, static(BRep_Tool, "Tolerance")(le.edge))
+            b.Add(wire, le.edge.Reversed() if le.reversed else le.edge)
+        wire.Closed(True)
+        b.Add(face, wire)
+    return face
+
+
+def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
+                  n: int = 24) -> list[EdgeFigures]:
+    """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from .ribbons import sample_edge
+    fs = BRepAdaptor_Surface(face)
+    out = []
+    p, q, du, dv = gp_Pnt(), gp_Pnt(), gp_Vec(), gp_Vec()
+    uv = gp_Pnt2d()
+    for li, loop in enumerate(loops):
+        for ei, le in enumerate(loop.edges):
+            c3 = BRepAdaptor_Curve(le.edge)
+            c2 = BRepAdaptor_Curve2d(le.edge, face)
+            t0, t1 = c3.FirstParameter(), c3.LastParameter()
+            ts = t0 + (t1 - t0) * (np.arange(n) + 0.5) / n
+            ts = np.concatenate(([t0], ts, [t1]))
+            rib = sample_edge(le, ts) if le.face is not None else None
+            gap, ang = 0.0, 0.0
+            for k, t in enumerate(ts):
+                c3.D0(float(t), p)
+                c2.D0(float(t), uv)
+                fs.D1(uv.X(), uv.Y(), q, du, dv)
+                gap = max(gap, p.Distance(q))
+                if rib is not None and np.isfinite(rib.N[k]).all():
+                    nf = du.Crossed(dv)
+                    m = nf.Magnitude()
+                    if m > 0:
+                        c = abs(nf.X() * rib.N[k, 0] + nf.Y() * rib.N[k, 1] + nf.Z() * rib.N[k, 2]) / m
+                        ang = max(ang, math.degrees(math.acos(min(1.0, c))))
+            out.append(EdgeFigures(li, ei, gap, ang if rib is not None else float("nan"),
+                                   continuity.get(le.index, "G1")))
+    return out
+
+
+def settle_tolerances(loops: list[Loop], figures: list[EdgeFigures]) -> None:
+    """Raise each edge's (and its vertices') tolerance to cover the measured gap."""
+    b = BRep_Builder()
+    tol_of = static(BRep_Tool, "Tolerance")
+    k = 0
+    for loop in loops:
+        for le in loop.edges:
+            g = figures[k].gap
+            k += 1
+            need = 2.0 * g
+            if need > tol_of(le.edge):
+                b.UpdateEdge(le.edge, need)
+            for v in shapes(le.edge, TopAbs_VERTEX):
+                if need > tol_of(v):
+                    b.UpdateVertex(v, need)
+
+
+def assemble(context, fills: list[TopoDS_Face]):
+    """One shell of the context's faces and the fills; a solid if it closes.
+
+    Returns:
+        (shape, closed, valid): the solid (or shell), whether it is closed, and
+        BRepCheck's verdict.
+    """
+    from OCP.BRepLib import BRepLib
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    b = BRep_Builder()
+    shell = TopoDS_Shell()
+    b.MakeShell(shell)
+    for f in shapes(context, TopAbs_FACE):
+        b.Add(shell, f)
+    for f in fills:
+        b.Add(shell, f)
+    fb = ShapeAnalysis_FreeBounds(shell)
+    closed = not any(not w.IsNull() and shapes(w, TopAbs_EDGE)
+                     for w in (fb.GetClosedWires(), fb.GetOpenWires()))
+    shell.Closed(closed)
+    if not closed:
+        return shell, False, bool(BRepCheck_Analyzer(shell).IsValid())
+    solid = TopoDS_Solid()
+    b.MakeSolid(solid)
+    b.Add(solid, shell)
+    static(BRepLib, "OrientClosedSolid")(solid)
+    return solid, True, bool(BRepCheck_Analyzer(solid).IsValid())

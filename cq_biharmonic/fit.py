@@ -1,0 +1,214 @@
+"""Fit: a tensor-product B-spline surface over the domain, fitted to the biharmonic solution.
+
+The surface S(u, v) (u, v the domain coordinates, degree 3 x 3 by default,
+uniform clamped knots over the domain's bounding box) is the weighted least
+squares solution of
+
+* positions on the boundary:  S(p_j) = X_j                 (residuals / gap tolerance)
+* tangent planes (G1 sides):  N_j . S_u(p_j) = 0,  N_j . S_v(p_j) = 0
+                                                         (residuals / angle tolerance)
+* the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices
+* fairness:                   second differences of the control net (thin-plate-like),
+                              which keep control points outside the domain tame.
+
+The tangent-plane rows couple x, y and z, so the three coordinates are solved
+together (one sparse factorisation, refined once against the residual).  The
+knots are refined (halving the cell size, degree unchanged) until the measured
+gap and normal angle at check points between the fitted samples meet the
+tolerances, or the refinement budget is spent.
+
+Pure numpy/scipy; :mod:`cq_biharmonic.face` turns the result into OCCT geometry.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.interpolate import BSpline
+from scipy.sparse.linalg import splu
+
+
+def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
+    """Clamped uniform knot vector with ``cells`` spans on [lo, hi], degree k."""
+    inner = np.linspace(lo, hi, cells + 1)
+    return np.concatenate((np.full(k, lo), inner, np.full(k, hi)))
+
+
+def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix:
+    """B-spline basis (or its derivative) at x: (#x, #t-k-1) sparse matrix."""
+    x = np.clip(np.asarray(x, float), t[k], t[-k - 1])
+    if deriv == 0:
+        return BSpline.design_matrix(x, t, k)
+    n = len(t) - k - 1
+    lower = basis(x, t[1:-1], k - 1, deriv - 1)          # (#x, n-1)
+    den = t[1 + k:n + k] - t[1:n]
+    c = np.where(den > 0, k / np.where(den > 0, den, 1.0), 0.0)
+    Dm = sp.diags([-c, c], [0, 1], shape=(n - 1, n))
+    return (lower @ Dm).tocsr()
+
+
+def tensor(Bu: sp.spmatrix, Bv: sp.spmatrix) -> sp.csr_matrix:
+    """Row-wise tensor product: row j = kron(Bu[j], Bv[j]); column = iu * nv + iv."""
+    Bu, Bv = Bu.tocoo(), Bv.tocsr()
+    nv = Bv.shape[1]
+    cnt = np.diff(Bv.indptr)[Bu.row]
+    offs = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    idx = np.repeat(Bv.indptr[Bu.row], cnt) + offs
+    col = np.repeat(Bu.col, cnt) * nv + Bv.indices[idx]
+    val = np.repeat(Bu.data, cnt) * Bv.data[idx]
+    return sp.csr_matrix((val, (np.repeat(Bu.row, cnt), col)), shape=(Bu.shape[0], Bu.shape[1] * nv))
+
+
+@dataclass
+class Surface:
+    """A B-spline surface over the domain.
+
+    Attributes:
+        tu, tv: full (clamped) knot vectors.
+        k: degree in u and v.
+        P: (nu, nv, 3) control points.
+    """
+    tu: np.ndarray
+    tv: np.ndarray
+    k: int
+    P: np.ndarray
+
+    def design(self, uv: np.ndarray, du: int = 0, dv: int = 0) -> sp.csr_matrix:
+        return tensor(basis(uv[:, 0], self.tu, self.k, du), basis(uv[:, 1], self.tv, self.k, dv))
+
+    def __call__(self, uv: np.ndarray, du: int = 0, dv: int = 0) -> np.ndarray:
+        """S or its partial derivatives at (#p,2) domain points: (#p,3)."""
+        return self.design(uv, du, dv) @ self.P.reshape(-1, 3)
+
+    def normals(self, uv: np.ndarray) -> np.ndarray:
+        n = np.cross(self(uv, 1, 0), self(uv, 0, 1))
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@dataclass
+class FitReport:
+    """Figures of the last fit, at the check points: max gap (length) and angle (degrees)."""
+    gap: float
+    angle_deg: float
+    cells: tuple[int, int]
+    refinements: int
+
+
+def _second_differences(nu: int, nv: int) -> sp.csr_matrix:
+    def d2(n):
+        return sp.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(n - 2, n))
+
+    def d1(n):
+        return sp.diags([-1.0, 1.0], [0, 1], shape=(n - 1, n))
+    Iu, Iv = sp.identity(nu), sp.identity(nv)
+    return sp.vstack([sp.kron(d2(nu), Iv), sp.kron(Iu, d2(nv)),
+                      np.sqrt(2.0) * sp.kron(d1(nu), d1(nv))]).tocsr()
+
+
+def _solve(A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+    """Weighted least squares by the banded Cholesky factor of the normal equations,
+    plus one step of iterative refinement against the original residual.
+
+    The unknowns are ordered so that A^T A is banded (tensor-product B-spline
+    columns, coordinates interleaved), which keeps the factorisation linear in
+    the number of unknowns."""
+    from scipy.linalg import cho_solve_banded, cholesky_banded
+    AT = A.T.tocsr()
+    K = (AT @ A).tocoo()
+    n = K.shape[0]
+    bw = int(np.abs(K.row - K.col).max())
+    ab = np.zeros((bw + 1, n))
+    up = K.row <= K.col
+    np.add.at(ab, (bw + K.row[up] - K.col[up], K.col[up]), K.data[up])
+    cb = cholesky_banded(ab, lower=False)
+    x = cho_solve_banded((cb, False), AT @ b)
+    x += cho_solve_banded((cb, False), AT @ (b - A @ x))
+    return x
+
+
+def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
+                int_uv: np.ndarray, int_X: np.ndarray,
+                chk_uv: np.ndarray, chk_X: np.ndarray, chk_N: np.ndarray,
+                gap_tol: float, angle_tol_deg: float, *, degree: int = 3,
+                cells: int = 12, max_refinements: int = 4,
+                int_sigma: float | None = None) -> tuple[Surface, FitReport]:
+    """Fit the patch surface (see the module docstring).
+
+    Args:
+        bnd_uv: (#b,2) domain points of the boundary samples; bnd_X (#b,3) their
+            3D points; bnd_N (#b,3) adjacent unit normals, NaN rows for G0 samples.
+        int_uv: (#i,2) interior domain points; int_X (#i,3) the solution there.
+        chk_uv, chk_X, chk_N: check points between the boundary samples, same layout.
+        gap_tol: target gap (length); angle_tol_deg: target normal angle (degrees).
+        cells: spans along the longer side of the domain's bounding box at the start.
+        max_refinements: how many times the cell size may be divided by 1.5.
+        int_sigma: how closely (length) the interior is held to the solution;
+            default 1e-3 of the domain size.
+
+    Returns:
+        (surface, report) of the best fit found.
+    """
+    lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
+    hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
+    size = float(np.max(hi - lo))
+    pad = 0.02 * size
+    lo, hi = lo - pad, hi + pad
+    ext = hi - lo
+    sigma_i = int_sigma if int_sigma is not None else 1e-3 * size
+    ang = np.radians(angle_tol_deg)
+    g1 = np.isfinite(bnd_N).all(1)
+    chk_g1 = np.isfinite(chk_N).all(1)
+    # distance of each interior point to the boundary: the solution is held loosely
+    # near the boundary, where the boundary rows decide and the discrete solution
+    # is least accurate (corners)
+    from scipy.spatial import cKDTree
+    dist = cKDTree(bnd_uv).query(int_uv)[0] if len(int_uv) else np.zeros(0)
+    best = None
+    for r in range(max_refinements + 1):
+        h = ext.max() / (cells * 1.5 ** r)
+        nc = np.maximum(3, np.ceil(ext / h).astype(int))
+        tu = clamped_knots(lo[0], hi[0], int(nc[0]), degree)
+        tv = clamped_knots(lo[1], hi[1], int(nc[1]), degree)
+        nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
+        n = nu * nv
+        S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
+        B = S.design(bnd_uv)
+        Bu = S.design(bnd_uv[g1], 1, 0)
+        Bv = S.design(bnd_uv[g1], 0, 1)
+        wi = np.minimum(1.0, dist / (2.0 * h)) ** 2 / sigma_i
+        Bi = sp.diags(wi) @ S.design(int_uv)
+        D = _second_differences(nu, nv)
+        # fairness weight: a curvature of 1/size over the box costs like sigma_i
+        ws = (h ** 2 / size) / sigma_i * np.sqrt(len(int_uv) / max(D.shape[0], 1)) * 0.3
+        Ng = bnd_N[g1]
+
+        def coupled(Bd):  # row j: sum_c N_jc (Bd P)_c
+            return sp.hstack([sp.diags(Ng[:, c]) @ Bd for c in range(3)])
+
+        def per_coord(Bd):  # the same rows for x, y and z
+            return sp.block_diag([Bd] * 3)
+
+        rows = [per_coord(B / gap_tol), coupled(Bu) / ang, coupled(Bv) / ang,
+                per_coord(Bi), per_coord(D * ws)]
+        # columns were [x block, y block, z block]; interleave them (3 * cp + c) for a narrow band
+        perm = np.arange(3 * n).reshape(3, n).T.ravel()
+        A = sp.vstack(rows).tocsc()[:, perm].tocsr()
+        rhs = np.concatenate([bnd_X.T.ravel() / gap_tol, np.zeros(2 * int(g1.sum())),
+                              (int_X * wi[:, None]).T.ravel(), np.zeros(3 * D.shape[0])])
+        x = _solve(A, rhs)
+        S.P = x.reshape(nu, nv, 3)
+        gap = float(np.linalg.norm(S(chk_uv) - chk_X, axis=1).max())
+        gap = max(gap, float(np.linalg.norm(S(bnd_uv) - bnd_X, axis=1).max()))
+        if chk_g1.any():
+            c = np.abs((S.normals(chk_uv[chk_g1]) * chk_N[chk_g1]).sum(1))
+            angle = float(np.degrees(np.arccos(np.clip(c, -1, 1))).max())
+        else:
+            angle = 0.0
+        rep = FitReport(gap, angle, (int(nc[0]), int(nc[1])), r)
+        score = max(gap / gap_tol, angle / angle_tol_deg)
+        if best is None or score < best[0]:
+            best = (score, S, rep)
+        if score <= 0.5:
+            break
+    return best[1], best[2]

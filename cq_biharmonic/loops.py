@@ -1,0 +1,263 @@
+"""Loops: the hole's boundary as closed, ordered chains of free edges.
+
+A *free edge* of a shell is an edge with exactly one adjacent face.  The free
+edges of a shape form closed chains; each chain is a :class:`Loop`.  Its edges
+are ordered head to tail and every edge carries the direction in which the
+*fill* traverses it: opposite to the edge's orientation in its adjacent face, so
+that the filled shell is consistently oriented and the hole lies to the left of
+the traversal when seen from outside.
+
+Consecutive edges that meet tangentially (a sphere's seam splitting a circle,
+a spline split in two) do not make a corner; :attr:`Loop.corners` lists the
+edges that start a new side of the patch.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_WIRE
+from OCP.TopExp import TopExp
+from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.gp import gp_Pnt, gp_Vec
+
+from ._ocp import ancestors, downcast, shapes, static, unique
+from .errors import FillError
+
+#: Junctions whose tangents turn by less than this (degrees) are not corners.
+CORNER_ANGLE_DEG = 5.0
+
+
+@dataclass
+class LoopEdge:
+    """One edge of a loop.
+
+    Attributes:
+        edge: the shape's own ``TopoDS_Edge``, oriented FORWARD.
+        face: its one adjacent face in the shape (oriented as in the shell), or
+            None when the edge has no face (then only G0 is possible).
+        reversed: True when the fill traverses the edge from its last parameter
+            to its first.
+        index: the edge's index in the shape's edge map (1-based, TopExp order).
+    """
+    edge: object
+    face: Optional[object]
+    reversed: bool
+    index: int
+
+    @property
+    def range(self) -> tuple[float, float]:
+        """The edge's parameter range (first, last) of its 3D curve."""
+        c = BRepAdaptor_Curve(self.edge)
+        return c.FirstParameter(), c.LastParameter()
+
+    def length(self) -> float:
+        from OCP.GCPnts import GCPnts_AbscissaPoint
+        return static(GCPnts_AbscissaPoint, "Length")(BRepAdaptor_Curve(self.edge))
+
+
+@dataclass
+class Loop:
+    """A closed chain of edges in fill-traversal order.
+
+    Attributes:
+        edges: the edges, head to tail.
+        corners: indices into ``edges`` of the edges that begin a side (the
+            junction before them is a corner).  Empty for a smooth loop.
+    """
+    edges: list[LoopEdge]
+    corners: list[int] = field(default_factory=list)
+
+    def length(self) -> float:
+        return sum(e.length() for e in self.edges)
+
+
+def _ends(le: LoopEdge):
+    """(start point, start tangent, end point, end tangent) in traversal order."""
+    c = BRepAdaptor_Curve(le.edge)
+    t0, t1 = c.FirstParameter(), c.LastParameter()
+    if le.reversed:
+        t0, t1 = t1, t0
+    sign = -1.0 if le.reversed else 1.0
+    out = []
+    for t in (t0, t1):
+        p, v = gp_Pnt(), gp_Vec()
+        c.D1(t, p, v)
+        out += [p, v.Multiplied(sign)]
+    return out
+
+
+def _vertices(le: LoopEdge):
+    """(start vertex, end vertex) in traversal order."""
+    first = static(TopExp, "FirstVertex")(le.edge, True)
+    last = static(TopExp, "LastVertex")(le.edge, True)
+    return (last, first) if le.reversed else (first, last)
+
+
+def _turning_deg(a: gp_Vec, b: gp_Vec) -> float:
+    if a.Magnitude() < 1e-14 or b.Magnitude() < 1e-14:
+        return 180.0
+    c = a.Normalized().Dot(b.Normalized())
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _corners(edges: list[LoopEdge]) -> list[int]:
+    ends = [_ends(e) for e in edges]
+    out = []
+    for k in range(len(edges)):
+        prev = ends[k - 1]
+        if _turning_deg(prev[3], ends[k][1]) > CORNER_ANGLE_DEG:
+            out.append(k)
+    return out
+
+
+class Topology:
+    """Free edges of a shape, their adjacent faces and traversal directions."""
+
+    def __init__(self, shape):
+        self.shape = shape
+        self.emap = TopTools_IndexedMapOfShape()
+        static(TopExp, "MapShapes")(shape, TopAbs_EDGE, self.emap)
+        self.e2f = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
+        # the orientation of each edge inside its (oriented) faces
+        self.orient: dict[int, list] = {}
+        for face in shapes(shape, TopAbs_FACE):
+            for e in shapes(face, TopAbs_EDGE):
+                self.orient.setdefault(self.emap.FindIndex(e), []).append((face, e.Orientation()))
+
+    def index(self, edge) -> int:
+        return self.emap.FindIndex(edge)
+
+    def faces_of(self, i: int) -> list:
+        if i == 0 or not self.e2f.Contains(self.emap.FindKey(i)):
+            return []
+        lst = self.e2f.FindFromKey(self.emap.FindKey(i))
+        out, seen = [], TopTools_IndexedMapOfShape()
+        for f in lst:
+            if seen.FindIndex(f) == 0:
+                seen.Add(f)
+                out.append(f)
+        return out
+
+    def is_seam(self, i: int) -> bool:
+        uses = self.orient.get(i, [])
+        return len(uses) == 2 and uses[0][0].IsSame(uses[1][0])
+
+    def free_edges(self) -> list[int]:
+        """Indices of the edges with exactly one adjacent face (seams excluded)."""
+        out = []
+        for i in range(1, self.emap.Size() + 1):
+            if static(BRep_Tool, "Degenerated")(downcast(self.emap.FindKey(i))):
+                continue
+            if len(self.orient.get(i, [])) == 1:
+                out.append(i)
+        return out
+
+    def loop_edge(self, i: int) -> LoopEdge:
+        uses = self.orient.get(i, [])
+        edge = downcast(self.emap.FindKey(i).Oriented(TopAbs_FORWARD))
+        if len(uses) == 1:
+            face, o = uses[0]
+            return LoopEdge(edge, face, o == TopAbs_FORWARD, i)
+        return LoopEdge(edge, None, False, i)
+
+
+def chain(topo: Topology, idx: Sequence[int], what: str = "edges") -> list[Loop]:
+    """Chain edges (indices into ``topo``) head to tail into closed loops.
+
+    Raises:
+        FillError: when the edges do not close up (the gap is named).
+    """
+    pending = [topo.loop_edge(i) for i in idx]
+    loops: list[Loop] = []
+    while pending:
+        cur = [pending.pop(0)]
+        start_v, end_v = _vertices(cur[0])
+        while not end_v.IsSame(start_v):
+            nxt = None
+            for k, le in enumerate(pending):
+                a, b = _vertices(le)
+                if a.IsSame(end_v):
+                    nxt = k
+                    break
+                if le.face is None and b.IsSame(end_v):
+                    le.reversed = not le.reversed
+                    nxt = k
+                    break
+            if nxt is None:
+                p = static(BRep_Tool, "Pnt")(end_v)
+                q = static(BRep_Tool, "Pnt")(start_v)
+                # the nearest unused start, to say how far the chain is from closing
+                gap = p.Distance(q)
+                for le in pending:
+                    gap = min(gap, p.Distance(static(BRep_Tool, "Pnt")(_vertices(le)[0])))
+                raise FillError(
+                    f"the {what} do not form a closed loop: the chain through edge {cur[-1].index} "
+                    f"ends at ({p.X():.6g}, {p.Y():.6g}, {p.Z():.6g}) with no edge starting there "
+                    f"(nearest free start {gap:.3g} away); pass every edge of the hole's boundary, "
+                    f"or sew the shape first so that its edges are shared")
+            cur.append(pending.pop(nxt))
+            end_v = _vertices(cur[-1])[1]
+        loops.append(Loop(cur, _corners(cur)))
+    return loops
+
+
+def _as_topods(obj):
+    return obj.wrapped if hasattr(obj, "wrapped") else obj
+
+
+def loops_of(topo: Topology, wire_or_edges) -> list[Loop]:
+    """The loops of one user-given wire (or list of edges) in the shape."""
+    w = _as_topods(wire_or_edges)
+    if isinstance(wire_or_edges, (list, tuple)):
+        edges = [_as_topods(e) for e in wire_or_edges]
+    elif hasattr(w, "ShapeType") and w.ShapeType() in (TopAbs_WIRE, TopAbs_EDGE):
+        edges = unique(w, TopAbs_EDGE)
+    else:
+        raise FillError(f"a hole loop must be a wire or a list of edges, not {type(wire_or_edges).__name__}")
+    idx = []
+    for e in edges:
+        if not hasattr(e, "ShapeType") or e.ShapeType() != TopAbs_EDGE:
+            raise FillError(f"a hole loop holds {type(e).__name__}, not an edge")
+        i = topo.index(e)
+        if i == 0:
+            from OCP.BRepAdaptor import BRepAdaptor_Curve as _C
+            c = _C(e)
+            p = c.Value(0.5 * (c.FirstParameter() + c.LastParameter()))
+            raise FillError(f"an edge of the hole (through ({p.X():.6g}, {p.Y():.6g}, {p.Z():.6g})) "
+                            "is not an edge of the shape; take the wires from find_holes(shape) "
+                            "or from the shape itself")
+        n = len(topo.orient.get(i, []))
+        if n != 1:
+            raise FillError(f"edge {i} of the hole is not a free edge of the shape: it borders "
+                            f"{n} faces; a hole's boundary edges border exactly one face")
+        idx.append(i)
+    return chain(topo, idx, "given edges")
+
+
+def find_loops(shape) -> list[Loop]:
+    """Every closed loop of free edges of a ``TopoDS_Shape``, longest first."""
+    topo = Topology(shape)
+    loops = chain(topo, topo.free_edges())
+    return sorted(loops, key=lambda lp: -lp.length())
+
+
+def loop_wire(loop: Loop):
+    """A ``TopoDS_Wire`` of the loop's edges, in traversal order."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeWire
+    mk = BRepBuilderAPI_MakeWire()
+    for le in loop.edges:
+        mk.Add(le.edge.Reversed() if le.reversed else le.edge)
+    if not mk.IsDone():
+        from OCP.BRep import BRep_Builder
+        from OCP.TopoDS import TopoDS_Wire
+        b, w = BRep_Builder(), TopoDS_Wire()
+        b.MakeWire(w)
+        for le in loop.edges:
+            b.Add(w, le.edge.Reversed() if le.reversed else le.edge)
+        return w
+    return mk.Wire()

@@ -1,0 +1,120 @@
+"""Ribbons: boundary positions and cross-boundary derivatives from the faces around a hole.
+
+For every edge of a loop, at sampled parameters t of the edge's 3D curve:
+
+* ``X``: the boundary point C(t);
+* ``D``: dC/dt in the fill's traversal direction;
+* ``N``: the unit normal of the adjacent face at the edge's pcurve point
+  (outward, i.e. with the face's orientation applied), NaN where the edge has
+  no face or the face has no normal there;
+* ``T``: the unit cross-boundary direction, in the adjacent face's tangent plane,
+  perpendicular to C'(t), pointing into the hole: ``T = N x C'/|C'|``.
+
+The ribbon of a side is R(s, h) = C(s) + h w(s) T(s): its position row is the
+boundary and its first cross derivative is w T.  The scale w only shapes the
+patch (continuity is fixed by the direction of T); :mod:`cq_biharmonic.fill`
+chooses it so that the patch is isometric to the domain at the boundary, times
+the user's ``tension``.  Every OCCT surface type is handled the same way,
+through the edge's own pcurve on the adjacent face and the face's surface
+derivatives (``BRepAdaptor_Surface``): plane, cylinder, cone, sphere, torus,
+B-spline, Bézier, offset, revolution, extrusion.  Where the pcurve is missing
+(an edge not on its face), the surface point is found by projection instead.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.TopAbs import TopAbs_REVERSED
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+
+from .loops import LoopEdge
+
+
+@dataclass
+class EdgeRibbon:
+    """Samples of one loop edge, in traversal order, both end points included.
+
+    Attributes:
+        t: (m,) parameters of the edge's 3D curve.
+        X: (m,3) points C(t).
+        D: (m,3) derivatives dC/dt, signed along the traversal.
+        N: (m,3) unit outward normals of the adjacent face (NaN without a face).
+        T: (m,3) unit inward cross-boundary directions (NaN without a face).
+    """
+    t: np.ndarray
+    X: np.ndarray
+    D: np.ndarray
+    N: np.ndarray
+    T: np.ndarray
+
+    @property
+    def has_face(self) -> bool:
+        return bool(np.isfinite(self.N).all())
+
+
+def _pcurve(le: LoopEdge):
+    try:
+        return BRepAdaptor_Curve2d(le.edge, le.face)
+    except Exception:  # no pcurve of this edge on that face
+        return None
+
+
+def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
+    """Sample the ribbon of one edge at the parameters ``t`` (any order)."""
+    t = np.asarray(t, dtype=float)
+    m = len(t)
+    X = np.empty((m, 3))
+    D = np.empty((m, 3))
+    N = np.full((m, 3), np.nan)
+    crv = BRepAdaptor_Curve(le.edge)
+    p, v = gp_Pnt(), gp_Vec()
+    for k, tk in enumerate(t):
+        crv.D1(float(tk), p, v)
+        X[k] = p.X(), p.Y(), p.Z()
+        D[k] = v.X(), v.Y(), v.Z()
+    if le.reversed:
+        D = -D
+    if le.face is not None:
+        surf = BRepAdaptor_Surface(le.face)
+        c2d = _pcurve(le)
+        flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
+        q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+        uv = gp_Pnt2d()
+        proj = None
+        for k, tk in enumerate(t):
+            if c2d is not None:
+                c2d.D0(float(tk), uv)
+                u, w = uv.X(), uv.Y()
+            else:
+                if proj is None:
+                    from OCP.BRep import BRep_Tool
+                    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+                    from ._ocp import static
+                    proj = ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(le.face))
+                uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
+                u, w = uvp.X(), uvp.Y()
+            surf.D1(u, w, q, du, dv)
+            n = du.Crossed(dv)
+            mag = n.Magnitude()
+            if mag > 1e-300:
+                N[k] = flip * n.X() / mag, flip * n.Y() / mag, flip * n.Z() / mag
+    tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
+    T = np.cross(N, tang)
+    T /= np.linalg.norm(T, axis=1, keepdims=True)
+    return EdgeRibbon(t, X, D, N, T)
+
+
+def edge_parameters(le: LoopEdge, m: int) -> np.ndarray:
+    """m+1 parameters from the traversal start to its end, uniform in arc length."""
+    from OCP.GCPnts import GCPnts_UniformAbscissa
+    crv = BRepAdaptor_Curve(le.edge)
+    t0, t1 = crv.FirstParameter(), crv.LastParameter()
+    ua = GCPnts_UniformAbscissa(crv, m + 1, t0, t1, 1e-9)
+    if ua.IsDone() and ua.NbPoints() == m + 1:
+        t = np.array([ua.Parameter(i) for i in range(1, m + 2)])
+        t[0], t[-1] = t0, t1
+    else:
+        t = np.linspace(t0, t1, m + 1)
+    return t[::-1].copy() if le.reversed else t
