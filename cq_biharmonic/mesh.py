@@ -1,0 +1,220 @@
+"""Quality triangulation of a planar domain bounded by closed polylines.
+
+The domain is given by its boundary loops: loop 0 is the outer boundary,
+counter-clockwise; every other loop bounds a hole and runs clockwise.  The
+boundary samples become the boundary vertices of the mesh, unchanged and in
+the given order, so values sampled on the loops (positions, cross-boundary
+derivatives) attach to vertices one to one.  Meshing is done by Shewchuk's
+Triangle through the ``triangle`` package.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import triangle as tr
+
+from .errors import FillError
+
+# Triangle is known to terminate for angle bounds up to about 34 degrees.
+_MAX_MIN_ANGLE = 34.0
+# Fraction of ``max_area`` that Triangle's quality triangles average; found by
+# meshing disks and squares (see ``default_max_area``).
+_AREA_FILL = 0.62
+
+
+@dataclass
+class Mesh:
+    """A triangle mesh of a planar domain.
+
+    Attributes:
+        V: #V by 2 vertex positions.
+        F: #F by 3 vertex indices of the triangles, counter-clockwise.
+        loops: one index array per boundary loop, the vertex indices of loop k
+            in loop order (outer loop first, counter-clockwise; inner loops
+            clockwise).
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    loops: list[np.ndarray]
+
+
+def signed_area(P: np.ndarray) -> float:
+    """Signed area of a closed polygon (positive when counter-clockwise).
+
+    Args:
+        P: #P by 2 polygon corners, the first one not repeated at the end.
+    """
+    x, y = P[:, 0], P[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def interior_point(P: np.ndarray) -> np.ndarray:
+    """A point strictly inside a simple closed polygon, concave or not.
+
+    A horizontal line that passes through no corner crosses the polygon an
+    even number of times; the midpoint of the widest inside interval is well
+    inside.  The line is put halfway between the two distinct corner
+    heights that bracket the median height.
+
+    Args:
+        P: #P by 2 polygon corners, the first one not repeated.
+
+    Returns:
+        (2,) point inside the polygon.
+    """
+    ys = np.unique(P[:, 1])
+    if ys.size < 2:
+        raise FillError("a boundary loop has zero height: its points are collinear")
+    k = max(1, ys.size // 2)
+    y = 0.5 * (ys[k - 1] + ys[k])
+    a, b = P, np.roll(P, -1, axis=0)
+    crosses = (a[:, 1] > y) != (b[:, 1] > y)
+    a, b = a[crosses], b[crosses]
+    x = np.sort(a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1]))
+    left, right = x[0::2], x[1::2]
+    w = int(np.argmax(right - left))
+    return np.array([0.5 * (left[w] + right[w]), y])
+
+
+def _check_loops(loops: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Validate the boundary loops and return them as float arrays."""
+    if len(loops) == 0:
+        raise FillError("no boundary loop given: the domain needs an outer loop")
+    P = []
+    for k, loop in enumerate(loops):
+        Q = np.asarray(loop, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != 2:
+            raise FillError(f"boundary loop {k} must be a #B by 2 array, got shape {Q.shape}")
+        if Q.shape[0] < 3:
+            raise FillError(f"boundary loop {k} has {Q.shape[0]} points; a loop needs at least 3")
+        if not np.all(np.isfinite(Q)):
+            raise FillError(f"boundary loop {k} has non-finite coordinates")
+        P.append(Q)
+    allP = np.vstack(P)
+    scale = float(np.linalg.norm(allP.max(axis=0) - allP.min(axis=0)))
+    for k, Q in enumerate(P):
+        gaps = np.linalg.norm(np.roll(Q, -1, axis=0) - Q, axis=1)
+        bad = np.flatnonzero(gaps <= 1e-12 * max(scale, 1e-300))
+        if bad.size:
+            i = int(bad[0])
+            raise FillError(
+                f"boundary loop {k} repeats a point: points {i} and {(i + 1) % len(Q)} "
+                "coincide (do not repeat the first point at the end)"
+            )
+        A = signed_area(Q)
+        if abs(A) <= 1e-12 * scale**2:
+            raise FillError(f"boundary loop {k} has zero area: its points are collinear")
+        if k == 0 and A < 0:
+            raise FillError("boundary loop 0 (outer) must run counter-clockwise; reverse it")
+        if k > 0 and A > 0:
+            raise FillError(f"boundary loop {k} (inner) must run clockwise; reverse it")
+    return P
+
+
+def _boundary_edges(F: np.ndarray) -> np.ndarray:
+    """#E by 2 sorted vertex pairs of the edges used by exactly one triangle."""
+    E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    E, count = np.unique(E, axis=0, return_counts=True)
+    return E[count == 1]
+
+
+def triangulate(
+    loops: Sequence[np.ndarray],
+    max_area: float | None = None,
+    min_angle: float = 28.0,
+) -> Mesh:
+    """Quality triangulation of the domain bounded by ``loops``.
+
+    The boundary is not refined: vertices 0..B-1 are the input points in the
+    given order (loop 0 first, then loop 1, ...), and they are the only
+    boundary vertices.  Near sharp boundary corners Triangle may then miss
+    the angle bound, and triangles touching a boundary sampled more coarsely
+    than ``max_area`` asks may exceed it: sample the loops at about the
+    spacing wanted inside.
+
+    Args:
+        loops: closed polylines, loop k a #Bk by 2 array, first point not
+            repeated.  Loop 0 is the outer boundary (counter-clockwise), the
+            others bound holes (clockwise).
+        max_area: largest triangle area, or None for no area bound (the mesh
+            is then as coarse as the boundary sampling and angle bound allow).
+        min_angle: smallest triangle angle in degrees asked of Triangle
+            (0 for none, at most 34).
+
+    Returns:
+        The mesh; ``mesh.loops[k]`` is the index range of loop k.
+
+    Raises:
+        FillError: a loop is degenerate or wrongly oriented, loops cross or
+            touch, an option is out of range, or Triangle fails.
+    """
+    P = _check_loops(loops)
+    if not 0.0 <= min_angle <= _MAX_MIN_ANGLE:
+        raise FillError(f"min_angle must be in [0, {_MAX_MIN_ANGLE}] degrees, got {min_angle}")
+    if max_area is not None and not (np.isfinite(max_area) and max_area > 0):
+        raise FillError(f"max_area must be a positive number, got {max_area}")
+
+    sizes = [len(Q) for Q in P]
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    B = int(starts[-1])
+    index_loops = [np.arange(starts[k], starts[k + 1]) for k in range(len(P))]
+    segments = np.vstack([np.column_stack([ix, np.roll(ix, -1)]) for ix in index_loops])
+    pslg = {"vertices": np.vstack(P), "segments": segments}
+    if len(P) > 1:
+        pslg["holes"] = np.array([interior_point(Q) for Q in P[1:]])
+
+    opts = "pY"
+    if min_angle > 0:
+        opts += "q" + np.format_float_positional(min_angle, trim="-")
+    if max_area is not None:
+        opts += "a" + np.format_float_positional(max_area, trim="-")
+    try:
+        out = tr.triangulate(pslg, opts)
+    except Exception as exc:  # Triangle reports failures as assorted errors
+        raise FillError(f"Triangle failed to mesh the domain ({exc})") from exc
+
+    V = np.asarray(out.get("vertices", np.zeros((0, 2))), dtype=float)
+    F = np.asarray(out.get("triangles", np.zeros((0, 3))), dtype=np.intp).reshape(-1, 3)
+    if F.shape[0] == 0:
+        raise FillError("Triangle produced no triangles: check that the loops enclose a region")
+    if V.shape[0] < B or not np.array_equal(V[:B], pslg["vertices"]):
+        raise FillError("Triangle did not keep the boundary points: loops may overlap")
+    expected = np.unique(np.sort(segments, axis=1), axis=0)
+    if not np.array_equal(_boundary_edges(F), expected):
+        raise FillError(
+            "the mesh boundary differs from the given loops: loops cross or touch each "
+            "other, or an inner loop lies outside the outer loop"
+        )
+    # Orient every triangle counter-clockwise.
+    e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
+    cw = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    F[cw] = F[cw][:, [0, 2, 1]]
+    return Mesh(V=V, F=F, loops=index_loops)
+
+
+def default_max_area(loops: Sequence[np.ndarray], target_vertices: int) -> float:
+    """A ``max_area`` for which ``triangulate`` gives about ``target_vertices``.
+
+    A mesh of nearly equilateral triangles has about two triangles per
+    vertex, and Triangle's quality triangles average a fixed fraction of the
+    area bound, so the bound is that fraction's inverse times half the mean
+    area per vertex.  The boundary sampling should be about as fine as the
+    interior for the count to be met.
+
+    Args:
+        loops: boundary loops as for ``triangulate``.
+        target_vertices: wanted number of mesh vertices (> 0).
+
+    Returns:
+        The area bound.
+    """
+    if target_vertices <= 0:
+        raise FillError(f"target_vertices must be positive, got {target_vertices}")
+    area = sum(signed_area(np.asarray(Q, dtype=float)) for Q in loops)
+    if area <= 0:
+        raise FillError("the loops enclose no area: check their orientation")
+    return area / (2.0 * _AREA_FILL * target_vertices)
