@@ -1,0 +1,274 @@
+"""Public interface: :func:`find_holes`, :func:`fill_holes`, :func:`fill_hole`.
+
+The caller's shape is copied before anything else (its edges gain pcurves on
+the new faces, and that must not touch the caller's topology), so the input
+shape is never modified, whether the fill succeeds or not.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence
+
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+from OCP.TopAbs import TopAbs_FACE
+
+from ._ocp import shapes
+from .adapters import unwrap
+from .errors import FillError
+from .face import assemble
+from .fill import HoleFill, Options, fill_hole_loops
+from .loops import Loop, Topology, find_loops, loop_wire, loops_of
+
+
+@dataclass
+class EdgeReport:
+    """Continuity of the fill along one hole edge, measured on the final face.
+
+    Attributes:
+        hole, loop, edge: where the edge is (indices).
+        gap: largest distance between the edge and the fill (model units).
+        angle_deg: largest angle between the normals of the fill and the
+            adjacent face (degrees); NaN for G0 edges without a face.
+        continuity: "G1" or "G0".
+        ok: gap and (for G1) angle within the tolerances.
+    """
+    hole: int
+    loop: int
+    edge: int
+    gap: float
+    angle_deg: float
+    continuity: str
+    ok: bool
+
+
+@dataclass
+class Report:
+    """The continuity report of a fill: one :class:`EdgeReport` per hole edge."""
+    edges: list[EdgeReport]
+    tolerance: float
+    angle_tolerance: float
+    closed: bool
+    valid: bool
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def max_gap(self) -> float:
+        return max((e.gap for e in self.edges), default=0.0)
+
+    @property
+    def max_angle_deg(self) -> float:
+        a = [e.angle_deg for e in self.edges if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        return max(a, default=0.0)
+
+    @property
+    def ok(self) -> bool:
+        return self.valid and all(e.ok for e in self.edges)
+
+    def to_dict(self) -> dict:
+        return dict(ok=self.ok, closed=self.closed, valid=self.valid, tolerance=self.tolerance,
+                    angle_tolerance=self.angle_tolerance, max_gap=self.max_gap,
+                    max_angle_deg=self.max_angle_deg, notes=list(self.notes),
+                    edges=[e.__dict__.copy() for e in self.edges])
+
+    def __str__(self) -> str:
+        lines = [f"{'hole':>4} {'loop':>4} {'edge':>4} {'cont':>4} {'gap':>10} {'angle(deg)':>11}  ok"]
+        for e in self.edges:
+            lines.append(f"{e.hole:4d} {e.loop:4d} {e.edge:4d} {e.continuity:>4} {e.gap:10.2e} "
+                         f"{e.angle_deg:11.5f}  {'yes' if e.ok else 'NO'}")
+        lines.append(f"max gap {self.max_gap:.2e} (tolerance {self.tolerance:.1e}), max angle "
+                     f"{self.max_angle_deg:.5f} deg (tolerance {self.angle_tolerance:g}); "
+                     f"{'closed' if self.closed else 'open'}, {'valid' if self.valid else 'INVALID'}")
+        lines += [f"note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+@dataclass
+class FillResult:
+    """What :func:`fill_holes` returns.
+
+    Attributes:
+        shape: the filled solid (a shell if holes remain open), in the caller's library.
+        faces: the new faces, one per hole, in the caller's library.
+        report: the :class:`Report`.
+        holes: the per-hole pipeline figures (mesh size, fit, domain method).
+    """
+    shape: Any
+    faces: list
+    report: Report
+    holes: list[HoleFill]
+
+    @property
+    def face(self):
+        """The new face, when one hole was filled."""
+        if len(self.faces) != 1:
+            raise FillError(f"this result has {len(self.faces)} faces; use .faces")
+        return self.faces[0]
+
+
+def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain) -> Options:
+    def number(name, v, lo, hi):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi:
+            raise FillError(f"option {name}={v!r} must be a finite number in ({lo:g}, {hi:g}]")
+        return float(v)
+    per_edge = {}
+    if isinstance(continuity, str):
+        cont = continuity.upper()
+    else:
+        raise FillError(f"option continuity={continuity!r} must be 'G0' or 'G1'")
+    if cont not in ("G0", "G1"):
+        raise FillError(f"option continuity={continuity!r} must be 'G0' or 'G1' "
+                        "(G2 is not offered: the patch is a biharmonic G1 interpolant)")
+    return Options(continuity=cont, per_edge=per_edge,
+                   tension=number("tension", tension, 0.0, 100.0),
+                   tolerance=number("tolerance", tolerance, 0.0, 1.0),
+                   angle_tolerance=number("angle_tolerance", angle_tolerance, 0.0, 90.0),
+                   resolution=int(number("resolution", resolution, 99.0, 200000.0)),
+                   domain=domain)
+
+
+def _copy(shape):
+    cp = BRepBuilderAPI_Copy(shape, False, False)
+    return cp.Shape(), cp
+
+
+def _topods(x):
+    return x.wrapped if hasattr(x, "wrapped") else x
+
+
+def _kind(x):
+    t = _topods(x)
+    return t.ShapeType() if hasattr(t, "ShapeType") else None
+
+
+def _loop_edges(item) -> list:
+    """The TopoDS edges of one loop given as a wire, an edge or a list of edges."""
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_WIRE
+    from ._ocp import unique
+    if isinstance(item, (list, tuple)):
+        edges = [_topods(e) for e in item]
+    elif _kind(item) == TopAbs_WIRE:
+        edges = unique(_topods(item), TopAbs_EDGE)
+    elif _kind(item) == TopAbs_EDGE:
+        edges = [_topods(item)]
+    else:
+        raise FillError(f"a hole loop must be a wire or a list of edges, not {type(item).__name__}")
+    for e in edges:
+        if _kind(e) != TopAbs_EDGE:
+            raise FillError(f"a hole loop holds a {type(e).__name__}, not an edge")
+    if not edges:
+        raise FillError("a hole loop has no edges")
+    return edges
+
+
+def _hole_loops(topo: Topology, original: Topology, holes, copier) -> list[list[Loop]]:
+    """Resolve the caller's ``holes`` argument into loops of the private copy."""
+    from OCP.TopAbs import TopAbs_EDGE
+    if holes is None:
+        return [[lp] for lp in sorted(_all_loops(topo), key=lambda lp: -lp.length())]
+    if not isinstance(holes, (list, tuple)):
+        holes = [holes]
+    out = []
+    for h in holes:
+        many = isinstance(h, (list, tuple)) and len(h) > 0 and _kind(h[0]) != TopAbs_EDGE
+        group = []
+        for item in (h if many else [h]):
+            mapped = []
+            for e in _loop_edges(item):
+                if original.index(e) == 0:
+                    from OCP.BRepAdaptor import BRepAdaptor_Curve
+                    c = BRepAdaptor_Curve(e)
+                    p = c.Value(0.5 * (c.FirstParameter() + c.LastParameter()))
+                    raise FillError(f"an edge of hole {len(out)} (through ({p.X():.6g}, {p.Y():.6g}, "
+                                    f"{p.Z():.6g})) is not an edge of the shape; take the wires from "
+                                    "find_holes(shape) or from the shape itself")
+                mapped.append(copier.ModifiedShape(e))
+            group += loops_of(topo, mapped)
+        out.append(group)
+    return out
+
+
+def _all_loops(topo: Topology) -> list[Loop]:
+    from .loops import chain
+    return chain(topo, topo.free_edges())
+
+
+def find_holes(shape) -> list[list]:
+    """The open boundary loops of a shape, one hole per loop, longest first.
+
+    Args:
+        shape: a CadQuery or build123d shape (or Workplane), or a TopoDS_Shape.
+
+    Returns:
+        A list of holes, each a list of wires (here one wire per hole: which
+        loops bound one multiply connected hole is the caller's choice, see
+        :func:`fill_holes`), in the caller's library, edges in fill order.
+
+    Raises:
+        FillError: if the shape is not a shape, or its free edges do not close up.
+    """
+    ts, wrap = unwrap(shape)
+    return [[wrap(loop_wire(lp))] for lp in find_loops(ts)]
+
+
+def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
+               tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
+               domain: str = "auto", strict: bool = False) -> FillResult:
+    """Fill holes of a shell or solid with ribbon-based biharmonic patches.
+
+    Args:
+        shape: a CadQuery or build123d shape (or Workplane), or a TopoDS_Shape,
+            whose faces leave one or more holes.
+        holes: None (every open loop is its own hole), or a list with one item
+            per hole: a wire, or a list of wires (outer loop first) for a
+            multiply connected hole.  Wires may come from :func:`find_holes` or
+            from the shape itself.
+        continuity: "G1" (tangent to the faces around the hole) or "G0".
+        tension: scale of the cross-boundary derivatives; 1 makes the patch
+            isometric to its domain at the boundary, larger values make it bulge.
+        tolerance: largest gap allowed between a hole edge and the fill (model units).
+        angle_tolerance: largest normal angle allowed along G1 edges (degrees).
+        resolution: about how many vertices the domain mesh of each hole has.
+        domain: "auto", "project" or "develop" (how loops are mapped to the plane).
+        strict: raise :class:`FillError` when a tolerance is missed.
+
+    Returns:
+        A :class:`FillResult`; ``.shape`` is in the caller's library.
+
+    Raises:
+        FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
+    """
+    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain)
+    ts, wrap = unwrap(shape)
+    if not shapes(ts, TopAbs_FACE):
+        raise FillError("the shape has no faces: pass the shell or solid whose faces leave the hole")
+    work, copier = _copy(ts)
+    topo = Topology(work)
+    groups = _hole_loops(topo, Topology(ts) if holes is not None else topo, holes, copier)
+    if not groups:
+        raise FillError("the shape has no holes: it has no free edges (every edge borders two faces)")
+    fills = [fill_hole_loops(g, opts) for g in groups]
+    solid, closed, valid = assemble(work, [h.face for h in fills])
+    edges = []
+    for hi, h in enumerate(fills):
+        for f in h.figures:
+            ok = f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
+            edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, ok))
+    notes = [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
+    report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes)
+    if strict and not report.ok:
+        bad = [e for e in edges if not e.ok]
+        worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}, angle {e.angle_deg:.4f} deg)"
+                          for e in bad[:5])
+        raise FillError(("the filled shape is not valid; " if not valid else "") +
+                        f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
+                        "tolerance/angle_tolerance")
+    return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
+
+
+def fill_hole(shape, loops=None, **options) -> FillResult:
+    """Fill one hole: ``loops`` is a wire, or a list of wires (outer first); None if the
+    shape has exactly one open loop.  Same options as :func:`fill_holes`; ``.face`` is the fill."""
+    if loops is None:
+        return fill_holes(shape, None, **options)
+    return fill_holes(shape, [loops], **options)
