@@ -44,8 +44,8 @@ class Options:
     angle_tolerance: float = 0.01
     resolution: int = 1500
     domain: str = "auto"
-    max_refinements: int = 4
-    fit_density: int = 3
+    max_refinements: int = 2
+    fit_density: int = 5
 
 
 @dataclass
@@ -195,7 +195,8 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
             g1b[k:k + m] = _continuity(le, opts) == "G1" and r.has_face
             k += m
     # fallback cross derivative (G0 sides): the harmonic extension's normal derivative
-    d_harm = normal_derivative(mesh.V, mesh.F, mesh.loops, harmonic(L, B, u0))
+    d_harm = (normal_derivative(mesh.V, mesh.F, mesh.loops, harmonic(L, B, u0))
+              if not g1b.all() else None)
     d0 = np.zeros((len(B), 3))
     hits = np.zeros(len(B))
     for sd, lpar in zip(sides, params):
@@ -206,7 +207,8 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
         w = opts.tension * np.linalg.norm(dCds[gi], axis=1) / dh
         Rh = w[:, None] * Tb[gi]
         d = lpar.ds_dn[:, None] * Rs + lpar.dh_dn[:, None] * Rh
-        d = np.where(g1b[gi][:, None], d, d_harm[gi])
+        if d_harm is not None:
+            d = np.where(g1b[gi][:, None], d, d_harm[gi])
         d0[gi] += d
         hits[gi] += 1
     d0 /= hits[:, None]

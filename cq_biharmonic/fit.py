@@ -13,9 +13,10 @@ squares solution of
 
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
 together (one sparse factorisation, refined once against the residual).  The
-knots are refined (halving the cell size, degree unchanged) until the measured
-gap and normal angle at check points between the fitted samples meet the
-tolerances, or the refinement budget is spent.
+knots are refined locally (the spans around the points that miss the
+tolerances are halved, degree unchanged) until the measured gap and normal
+angle at the samples and at check points between them meet the tolerances,
+or the refinement budget is spent.
 
 Pure numpy/scipy; :mod:`cq_biharmonic.face` turns the result into OCCT geometry.
 """
@@ -26,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.interpolate import BSpline
-from scipy.sparse.linalg import splu
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -95,6 +95,16 @@ class FitReport:
     refinements: int
 
 
+def _split_spans(t: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
+    """Insert the midpoints of the knot spans containing x."""
+    u = np.unique(t)
+    span = np.clip(np.searchsorted(u, x, side="right") - 1, 0, len(u) - 2)
+    hit = np.unique(span)
+    mids = 0.5 * (u[hit] + u[hit + 1])
+    inner = np.sort(np.concatenate((u, mids)))
+    return np.concatenate((np.full(k, u[0]), inner, np.full(k, u[-1])))
+
+
 def _second_differences(nu: int, nv: int) -> sp.csr_matrix:
     def d2(n):
         return sp.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(n - 2, n))
@@ -121,6 +131,7 @@ def _solve(A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
     ab = np.zeros((bw + 1, n))
     up = K.row <= K.col
     np.add.at(ab, (bw + K.row[up] - K.col[up], K.col[up]), K.data[up])
+    ab[bw] += 1e-14 * ab[bw].max()   # a whisper of ridge keeps round-off from breaking definiteness
     cb = cholesky_banded(ab, lower=False)
     x = cho_solve_banded((cb, False), AT @ b)
     x += cho_solve_banded((cb, False), AT @ (b - A @ x))
@@ -131,7 +142,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 int_uv: np.ndarray, int_X: np.ndarray,
                 chk_uv: np.ndarray, chk_X: np.ndarray, chk_N: np.ndarray,
                 gap_tol: float, angle_tol_deg: float, *, degree: int = 3,
-                cells: int = 12, max_refinements: int = 4,
+                cells: int = 18, max_refinements: int = 4,
                 int_sigma: float | None = None) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring).
 
@@ -142,9 +153,10 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         chk_uv, chk_X, chk_N: check points between the boundary samples, same layout.
         gap_tol: target gap (length); angle_tol_deg: target normal angle (degrees).
         cells: spans along the longer side of the domain's bounding box at the start.
-        max_refinements: how many times the cell size may be divided by 1.5.
+        max_refinements: how many rounds of local knot refinement (the spans around
+            the points that miss the tolerances are halved) the fit may take.
         int_sigma: how closely (length) the interior is held to the solution;
-            default 1e-3 of the domain size.
+            default 1e-2 of the domain size.
 
     Returns:
         (surface, report) of the best fit found.
@@ -155,7 +167,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     pad = 0.02 * size
     lo, hi = lo - pad, hi + pad
     ext = hi - lo
-    sigma_i = int_sigma if int_sigma is not None else 1e-3 * size
+    sigma_i = int_sigma if int_sigma is not None else 1e-2 * size
     ang = np.radians(angle_tol_deg)
     g1 = np.isfinite(bnd_N).all(1)
     chk_g1 = np.isfinite(chk_N).all(1)
@@ -165,13 +177,13 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     from scipy.spatial import cKDTree
     dist = cKDTree(bnd_uv).query(int_uv)[0] if len(int_uv) else np.zeros(0)
     best = None
+    cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
+    tu = clamped_knots(lo[0], hi[0], int(cells0[0]), degree)
+    tv = clamped_knots(lo[1], hi[1], int(cells0[1]), degree)
     for r in range(max_refinements + 1):
-        h = ext.max() / (cells * 1.5 ** r)
-        nc = np.maximum(3, np.ceil(ext / h).astype(int))
-        tu = clamped_knots(lo[0], hi[0], int(nc[0]), degree)
-        tv = clamped_knots(lo[1], hi[1], int(nc[1]), degree)
         nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
         n = nu * nv
+        h = min(np.diff(np.unique(tu)).min(), np.diff(np.unique(tv)).min())
         S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
         B = S.design(bnd_uv)
         Bu = S.design(bnd_uv[g1], 1, 0)
@@ -198,17 +210,24 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                               (int_X * wi[:, None]).T.ravel(), np.zeros(3 * D.shape[0])])
         x = _solve(A, rhs)
         S.P = x.reshape(nu, nv, 3)
-        gap = float(np.linalg.norm(S(chk_uv) - chk_X, axis=1).max())
-        gap = max(gap, float(np.linalg.norm(S(bnd_uv) - bnd_X, axis=1).max()))
-        if chk_g1.any():
-            c = np.abs((S.normals(chk_uv[chk_g1]) * chk_N[chk_g1]).sum(1))
-            angle = float(np.degrees(np.arccos(np.clip(c, -1, 1))).max())
-        else:
-            angle = 0.0
-        rep = FitReport(gap, angle, (int(nc[0]), int(nc[1])), r)
-        score = max(gap / gap_tol, angle / angle_tol_deg)
+        # errors at the check points and at the fitted samples themselves
+        pts = np.vstack((chk_uv, bnd_uv))
+        gaps = np.concatenate((np.linalg.norm(S(chk_uv) - chk_X, axis=1),
+                               np.linalg.norm(S(bnd_uv) - bnd_X, axis=1)))
+        angs = np.zeros(len(pts))
+        allN = np.vstack((chk_N, bnd_N))
+        good = np.isfinite(allN).all(1)
+        if good.any():
+            c = np.abs((S.normals(pts[good]) * allN[good]).sum(1))
+            angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
+        rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
+        score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
         if best is None or score < best[0]:
             best = (score, S, rep)
-        if score <= 0.5:
+        bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
+        if not bad.any():
             break
+        # local refinement: halve the knot spans that hold bad points
+        tu = _split_spans(tu, pts[bad, 0], degree)
+        tv = _split_spans(tv, pts[bad, 1], degree)
     return best[1], best[2]
