@@ -10,13 +10,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from . import domain as _domain
 from .biharmonic import BiharmonicSolver
 from .errors import FillError
 from .face import EdgeFigures, bspline_curve2d, bspline_surface, make_face, measure_edges, settle_tolerances
-from .fit import FitReport, fit_surface
+from .fit import FitReport, fit_surface, interpolate_curve
 from .loops import Loop
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix
@@ -133,7 +132,7 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
             pts = P[idx]
             tt = r.t[0::2]
             order = np.argsort(tt)
-            spl = make_interp_spline(tt[order], pts[order], k=3 if m >= 3 else 1)
+            spl = interpolate_curve(tt[order], pts[order], k=3 if m >= 3 else 1)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
             row.append(spl)
             g1 = _continuity(le, opts) == "G1"

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.interpolate import BSpline
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -35,17 +34,66 @@ def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
     return np.concatenate((np.full(k, lo), inner, np.full(k, hi)))
 
 
+def _design(x: np.ndarray, t: np.ndarray, k: int) -> sp.csr_matrix:
+    """Values of the B-spline basis of degree k on knots t at x (Cox-de Boor), (#x, #t-k-1)."""
+    n = len(t) - k - 1
+    # span index: t[i] <= x < t[i+1], with k <= i <= n-1 (the last span is closed)
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
+    N = np.zeros((len(x), k + 1))
+    N[:, 0] = 1.0
+    left = np.zeros((len(x), k + 1))
+    right = np.zeros((len(x), k + 1))
+    for j in range(1, k + 1):
+        left[:, j] = x - t[i + 1 - j]
+        right[:, j] = t[i + j] - x
+        saved = np.zeros(len(x))
+        for r in range(j):
+            den = right[:, r + 1] + left[:, j - r]
+            temp = np.where(den != 0, N[:, r] / np.where(den != 0, den, 1.0), 0.0)
+            N[:, r] = saved + right[:, r + 1] * temp
+            saved = left[:, j - r] * temp
+        N[:, j] = saved
+    cols = (i - k)[:, None] + np.arange(k + 1)[None, :]
+    rows = np.repeat(np.arange(len(x)), k + 1)
+    return sp.csr_matrix((N.ravel(), (rows, cols.ravel())), shape=(len(x), n))
+
+
 def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix:
     """B-spline basis (or its derivative) at x: (#x, #t-k-1) sparse matrix."""
     x = np.clip(np.asarray(x, float), t[k], t[-k - 1])
     if deriv == 0:
-        return BSpline.design_matrix(x, t, k)
+        return _design(x, t, k)
     n = len(t) - k - 1
     lower = basis(x, t[1:-1], k - 1, deriv - 1)          # (#x, n-1)
     den = t[1 + k:n + k] - t[1:n]
     c = np.where(den > 0, k / np.where(den > 0, den, 1.0), 0.0)
     Dm = sp.diags([-c, c], [0, 1], shape=(n - 1, n))
     return (lower @ Dm).tocsr()
+
+
+@dataclass
+class Curve:
+    """A B-spline curve: full knot vector t, coefficients c (#n, d), degree k."""
+    t: np.ndarray
+    c: np.ndarray
+    k: int
+
+    def __call__(self, x: np.ndarray, nu: int = 0) -> np.ndarray:
+        return basis(np.asarray(x, float), self.t, self.k, nu) @ self.c
+
+
+def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3) -> Curve:
+    """The not-a-knot spline of degree k (k = 3, or 1) through points P (#m, d) at increasing x (#m,)."""
+    x = np.asarray(x, float)
+    if k == 3 and len(x) >= 4:
+        t = np.concatenate((np.full(4, x[0]), x[2:-2], np.full(4, x[-1])))
+    else:
+        k = 1
+        t = np.concatenate(([x[0]], x, [x[-1]]))
+    from scipy.sparse.linalg import spsolve
+    B = basis(x, t, k).tocsc()
+    c = spsolve(B, P)
+    return Curve(t, np.asarray(c).reshape(len(x), -1), k)
 
 
 def tensor(Bu: sp.spmatrix, Bv: sp.spmatrix) -> sp.csr_matrix:
