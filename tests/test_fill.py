@@ -1,0 +1,583 @@
+"""Tests of the whole fill pipeline through the public API (``cq_biharmonic.fill_holes``).
+
+Every figure is recomputed here with OCCT calls of its own, never read from the
+package's report: the gap is the distance from points of the hole's edges to
+the fill's surface (GeomAPI_ProjectPointOnSurf), the angle is between the
+normals (BRepLProp_SLProps) of the fill and of the face across the edge, as
+oriented in the result solid, and the deviation from the removed face is an
+exact distance to the analytic surface that was cut (sphere, torus).
+
+The cases are built here: a sphere with a pentagonal region cut out, a torus
+with a hexagonal hole on its negatively curved inner side, a filleted box with
+its corner blend removed, a sphere with an annular hole.  Tests that need
+CadQuery skip where it is not installed (the build123d 0.13 / OCP 8
+environment); ``test_build123d_only_*`` run with build123d alone there.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import struct
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+
+from OCP.BOPAlgo import BOPAlgo_Splitter
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+from OCP.BRepGProp import BRepGProp
+from OCP.BRepLProp import BRepLProp_SLProps
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.GProp import GProp_GProps
+from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+from OCP.TopAbs import (TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_REVERSED, TopAbs_SHELL,
+                        TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE)
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+try:
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape as ShapeListMap
+    from OCP.TopTools import TopTools_ListOfShape as ShapeList
+except ImportError:  # OCP 8 moved the NCollection instances to OCP.collections
+    from OCP.collections import IndexedDataMap_TopoDS_Shape_List_TopoDS_Shape_TopTools_ShapeMapHasher as ShapeListMap
+    from OCP.collections import List_TopoDS_Shape as ShapeList
+from OCP.gp import gp_Pnt
+
+import cq_biharmonic as cqb
+
+GAP_TOL = 1e-6          # model units: the package's default tolerance
+ANGLE_TOL_DEG = 0.01    # degrees: the package's default angle tolerance
+VOLUME_RTOL = 0.01      # the filled solid's volume against the intact solid's
+N_SAMPLES = 40          # points per hole edge for the gap and angle
+
+
+# --------------------------------------------------------------------------- OCP helpers
+
+def static(cls, name):
+    """``cls.name`` as OCP 7.9 (``name_s``) or OCP 8 (``name``, for some classes) spells it."""
+    fn = getattr(cls, name + "_s", None) or getattr(cls, name, None)
+    if fn is None:
+        raise AttributeError(f"{cls.__name__} has neither {name}_s nor {name}")
+    return fn
+
+
+_CAST = {TopAbs_VERTEX: "Vertex", TopAbs_EDGE: "Edge", TopAbs_WIRE: "Wire", TopAbs_FACE: "Face",
+         TopAbs_SHELL: "Shell", TopAbs_SOLID: "Solid"}
+
+
+def topods(x):
+    return x.wrapped if hasattr(x, "wrapped") else x
+
+
+def sub(shape, kind):
+    """Sub-shapes of ``kind`` in explorer order (with their orientation in ``shape``), downcast."""
+    out = []
+    ex = TopExp_Explorer(topods(shape), kind)
+    while ex.More():
+        out.append(static(TopoDS, _CAST[kind])(ex.Current()))
+        ex.Next()
+    return out
+
+
+def ancestors(shape, kind, parent):
+    m = ShapeListMap()
+    static(TopExp, "MapShapesAndUniqueAncestors")(topods(shape), kind, parent, m)
+    return m
+
+
+def ancestor_list(m, s) -> list:
+    """The faces that ``m`` (an edge -> faces map) lists for ``s``."""
+    return [static(TopoDS, "Face")(a) for a in m.FindFromKey(s)]
+
+
+def pnt(p):
+    return np.array([p.X(), p.Y(), p.Z()])
+
+
+def volume(shape) -> float:
+    g = GProp_GProps()
+    static(BRepGProp, "VolumeProperties")(topods(shape), g)
+    return g.Mass()
+
+
+def is_valid(shape) -> bool:
+    return bool(BRepCheck_Analyzer(topods(shape)).IsValid())
+
+
+def free_wires(shell) -> list:
+    """The shell's open boundary loops (OCCT's own analysis), longest first."""
+    fb = ShapeAnalysis_FreeBounds(topods(shell))
+    ws = sub(fb.GetClosedWires(), TopAbs_WIRE)
+    assert sub(fb.GetOpenWires(), TopAbs_EDGE) == [], "the test case has a boundary that does not close"
+    return sorted(ws, key=lambda w: -sum(edge_length(e) for e in sub(w, TopAbs_EDGE)))
+
+
+def edge_length(e) -> float:
+    g = GProp_GProps()
+    static(BRepGProp, "LinearProperties")(e, g)
+    return g.Mass()
+
+
+def free_edges(shape) -> list:
+    """Edges of ``shape`` with exactly one adjacent face and not a seam of it."""
+    m = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
+    out = []
+    for i in range(1, m.Size() + 1):
+        e = static(TopoDS, "Edge")(m.FindKey(i))
+        fs = ancestor_list(m, e)
+        if len(fs) == 1 and not static(BRep_Tool, "IsClosed")(e, fs[0]) and not static(BRep_Tool, "Degenerated")(e):
+            out.append(e)
+    return out
+
+
+def edge_points(e, n=N_SAMPLES) -> list:
+    c = BRepAdaptor_Curve(e)
+    t0, t1 = c.FirstParameter(), c.LastParameter()
+    return [c.Value(t0 + (t1 - t0) * (k + 0.5) / n) for k in range(n)] + [c.Value(t0), c.Value(t1)]
+
+
+def oriented_normal(face, u, v):
+    """The unit normal of ``face`` at (u, v), pointing as the face's orientation says."""
+    props = BRepLProp_SLProps(BRepAdaptor_Surface(face), u, v, 1, 1e-9)
+    assert props.IsNormalDefined(), "normal not defined"
+    n = props.Normal()
+    if face.Orientation() == TopAbs_REVERSED:
+        n.Reverse()
+    return np.array([n.X(), n.Y(), n.Z()])
+
+
+def project(p, face):
+    """(distance, u, v) of the closest point of ``face``'s surface to ``p``."""
+    surf = static(BRep_Tool, "Surface")(face)
+    pr = GeomAPI_ProjectPointOnSurf(p, surf)
+    assert pr.NbPoints() > 0, "projection onto the fill's surface found no point"
+    u, v = pr.LowerDistanceParameters()
+    return pr.LowerDistance(), u, v
+
+
+def faces_in(shape, wanted) -> list:
+    """The faces of ``shape`` that are ``wanted`` faces, with the orientation they have in ``shape``."""
+    ws = [topods(w) for w in wanted]
+    return [f for f in sub(shape, TopAbs_FACE) if any(f.IsSame(w) for w in ws)]
+
+
+class Figures(NamedTuple):
+    gap: float          # largest distance from the input's hole edges to the fill's surface
+    pcurve_gap: float   # largest distance between a fill edge and the fill's surface through its pcurve
+    angle_deg: float    # largest angle between the fill's and the neighbour's oriented normals
+    hole_edges: int     # free edges of the input
+    fill_edges: int     # edges of the fill faces in the result
+
+
+def unique_edges(face) -> list:
+    out = []
+    for e in sub(face, TopAbs_EDGE):
+        if not any(e.IsSame(x) for x in out):
+            out.append(e)
+    return out
+
+
+def boundary_figures(shell, res) -> Figures:
+    """Gap and normal angle along every hole edge, measured independently.
+
+    gap: the input shell's free edges, sampled, projected onto the fill's surface.
+    pcurve_gap: each fill edge's 3D curve against the fill's surface at the edge's pcurve
+    on the fill (what the B-rep itself says the edge is on the face).
+    angle: along each edge of the fill face in the result solid, the angle between the
+    fill's normal (at the projected point) and the neighbour's normal (through the
+    edge's pcurve on the neighbour), both oriented as in the solid, so that a flipped
+    fill counts as 180 degrees.
+    """
+    fills = faces_in(res.shape, res.faces)
+    assert len(fills) == len(res.faces), "a fill face is not in the result solid"
+    gap = 0.0
+    holes = free_edges(shell)
+    for e in holes:
+        for p in edge_points(e):
+            gap = max(gap, min(project(p, f)[0] for f in fills))
+    efm = ancestors(res.shape, TopAbs_EDGE, TopAbs_FACE)
+    angle, pc_gap, n_fill_edges = 0.0, 0.0, 0
+    for f in fills:
+        fs = BRepAdaptor_Surface(f)
+        for e in unique_edges(f):
+            others = [a for a in ancestor_list(efm, e) if not a.IsSame(f)]
+            assert len(others) == 1, "a fill edge does not border exactly one other face"
+            nb = faces_in(res.shape, others)[0]       # the neighbour with its orientation in the solid
+            c3, c2n, c2f = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, nb), BRepAdaptor_Curve2d(e, f)
+            t0, t1 = c3.FirstParameter(), c3.LastParameter()
+            n_fill_edges += 1
+            for k in range(N_SAMPLES + 1):
+                t = t0 + (t1 - t0) * k / N_SAMPLES
+                p, uvn, uvf = c3.Value(t), c2n.Value(t), c2f.Value(t)
+                pc_gap = max(pc_gap, p.Distance(fs.Value(uvf.X(), uvf.Y())))
+                _, u, v = project(p, f)
+                na = oriented_normal(nb, uvn.X(), uvn.Y())
+                nf = oriented_normal(f, u, v)
+                angle = max(angle, math.degrees(math.acos(float(np.clip(na @ nf, -1.0, 1.0)))))
+    return Figures(gap, pc_gap, angle, len(holes), n_fill_edges)
+
+
+def assert_g1(fig: Figures, name: str):
+    assert fig.hole_edges > 0 and fig.fill_edges == fig.hole_edges, fig
+    assert fig.gap <= GAP_TOL, f"{name}: largest gap {fig.gap:.3e} > {GAP_TOL:g}"
+    assert fig.pcurve_gap <= GAP_TOL, f"{name}: largest gap through the pcurves {fig.pcurve_gap:.3e} > {GAP_TOL:g}"
+    assert fig.angle_deg <= ANGLE_TOL_DEG, \
+        f"{name}: largest normal angle {fig.angle_deg:.5f} deg > {ANGLE_TOL_DEG} deg"
+
+
+def fill_points(face, deflection=0.005) -> np.ndarray:
+    """Nodes of a fine triangulation of the (trimmed) fill face."""
+    BRepMesh_IncrementalMesh(face, deflection, False, 0.1, False)
+    loc = TopLoc_Location()
+    tri = static(BRep_Tool, "Triangulation")(face, loc)
+    assert tri is not None, "the fill face could not be triangulated"
+    trsf = loc.Transformation()
+    return np.array([pnt(tri.Node(i).Transformed(trsf)) for i in range(1, tri.NbNodes() + 1)])
+
+
+def hole_diameter(shell) -> float:
+    P = np.array([pnt(p) for e in free_edges(shell) for p in edge_points(e, 16)])
+    return float(np.max(np.linalg.norm(P[:, None, :] - P[None, :, :], axis=2)))
+
+
+def fingerprint(shape):
+    """Counts and a hash of vertex points, vertex and edge tolerances, edge ranges and
+    the number of curve representations (3D curve, pcurves) each edge carries."""
+    h = hashlib.sha256()
+    vs, es, fs = sub(shape, TopAbs_VERTEX), sub(shape, TopAbs_EDGE), sub(shape, TopAbs_FACE)
+    tol = static(BRep_Tool, "Tolerance")
+    for v in vs:
+        p = static(BRep_Tool, "Pnt")(v)
+        h.update(struct.pack("<4d", p.X(), p.Y(), p.Z(), tol(v)))
+    for e in es:
+        c = BRepAdaptor_Curve(e)
+        reps = e.TShape().Curves().Size() if hasattr(e.TShape(), "Curves") else -1
+        h.update(struct.pack("<3di", tol(e), c.FirstParameter(), c.LastParameter(), reps))
+    return len(fs), len(es), len(vs), h.hexdigest()
+
+
+def check_closed_valid_solid(res, intact_volume):
+    s = topods(res.shape)
+    assert s.ShapeType() == TopAbs_SOLID, f"the result is a {s.ShapeType()}, not a solid"
+    assert len(sub(s, TopAbs_SOLID)) == 1
+    assert len(sub(s, TopAbs_SHELL)) == 1
+    fb = ShapeAnalysis_FreeBounds(s)
+    assert sub(fb.GetClosedWires(), TopAbs_EDGE) == [] and sub(fb.GetOpenWires(), TopAbs_EDGE) == [], \
+        "the result has free edges"
+    assert is_valid(s), "BRepCheck_Analyzer says the result is not valid"
+    vol = volume(s)
+    assert vol > 0, "the solid is inside out"
+    assert abs(vol - intact_volume) <= VOLUME_RTOL * intact_volume, (vol, intact_volume)
+
+
+# --------------------------------------------------------------------------- cases (CadQuery)
+
+def polygon(n, r, center=(0.0, 0.0)):
+    return [(center[0] + r * math.cos(2 * math.pi * k / n), center[1] + r * math.sin(2 * math.pi * k / n))
+            for k in range(n)]
+
+
+def split(shape, tool):
+    """``shape``'s faces cut along ``tool``'s (General Fuse splitter)."""
+    sp = BOPAlgo_Splitter()
+    a, t = ShapeList(), ShapeList()
+    a.Append(topods(shape))
+    t.Append(topods(tool))
+    sp.SetArguments(a)
+    sp.SetTools(t)
+    sp.Perform()
+    assert not sp.HasErrors()
+    return sp.Shape()
+
+
+def inside(solid, face) -> bool:
+    """Whether a point of ``face`` away from its boundary lies inside ``solid``.
+
+    The point is the centroid of the largest triangle of a coarse triangulation,
+    projected back onto the surface (a face's centre of mass can lie over another
+    face, as an annulus' does)."""
+    BRepMesh_IncrementalMesh(face, 0.1, False, 0.5, False)
+    loc = TopLoc_Location()
+    tri = static(BRep_Tool, "Triangulation")(face, loc)
+    trsf = loc.Transformation()
+    V = np.array([pnt(tri.Node(i).Transformed(trsf)) for i in range(1, tri.NbNodes() + 1)])
+    T = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
+    A, B, C = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+    k = int(np.argmax(np.linalg.norm(np.cross(B - A, C - A), axis=1)))
+    _, u, v = project(gp_Pnt(*((A[k] + B[k] + C[k]) / 3)), face)
+    cl = BRepClass3d_SolidClassifier(topods(solid), BRepAdaptor_Surface(face).Value(u, v), 1e-7)
+    return cl.State() == TopAbs_IN
+
+
+def cut_region(solid, tool):
+    """(kept faces, removed faces): ``solid``'s faces split by ``tool``, those inside it removed."""
+    faces = sub(split(sub(solid, TopAbs_SHELL)[0], tool), TopAbs_FACE)
+    ins = [inside(tool, f) for f in faces]
+    keep = [f for f, i in zip(faces, ins) if not i]
+    removed = [f for f, i in zip(faces, ins) if i]
+    assert removed and keep
+    return keep, removed
+
+
+class Case:
+    def __init__(self, name, shell, removed, intact_volume, distance):
+        self.name, self.shell, self.removed, self.volume = name, shell, removed, intact_volume
+        self.distance = distance      # exact distance from a point (array) to the removed surface
+
+
+def cq_shell(cq, faces):
+    return cq.Shell.makeShell([cq.Face(f) for f in faces])
+
+
+def sphere_distance(c, r):
+    return lambda P: np.abs(np.linalg.norm(P - np.asarray(c), axis=1) - r)
+
+
+def case_sphere5(cq):
+    s = cq.Solid.makeSphere(10, angleDegrees1=-90)
+    tool = cq.Workplane("XY").polyline(polygon(5, 4)).close().extrude(20).val()
+    keep, removed = cut_region(s, tool)
+    return Case("sphere5", cq_shell(cq, keep), removed, s.Volume(), sphere_distance((0, 0, 0), 10))
+
+
+def case_torus6(cq):
+    R, r = 10.0, 4.0
+    t = cq.Solid.makeTorus(R, r)
+    # a hexagonal prism along +Y through the inner (saddle) side, away from the seams at y = 0
+    tool = cq.Workplane("XZ").polyline(polygon(6, 2.2)).close().extrude(-8).val()
+    keep, removed = cut_region(t, tool)
+
+    def dist(P):
+        return np.abs(np.hypot(np.hypot(P[:, 0], P[:, 1]) - R, P[:, 2]) - r)
+    return Case("torus6", cq_shell(cq, keep), removed, t.Volume(), dist)
+
+
+def case_box_corner(cq):
+    box = cq.Workplane("XY").box(10, 10, 10).edges().fillet(2.5).val()
+    corner = cq.Vector(5, 5, 5)
+    pick = [f.geomType() == "SPHERE" and (f.Center() - corner).Length < 2.5 for f in box.Faces()]
+    assert sum(pick) == 1
+    keep = [f for f, p in zip(box.Faces(), pick) if not p]
+    removed = [f.wrapped for f, p in zip(box.Faces(), pick) if p]
+    return Case("box_corner", cq.Shell.makeShell(keep), removed, box.Volume(),
+                sphere_distance((2.5, 2.5, 2.5), 2.5))
+
+
+CASES = {"sphere5": case_sphere5, "torus6": case_torus6, "box_corner": case_box_corner}
+
+# Largest distance from the fill to the removed original surface, over the hole's
+# diameter.  Measured at the defaults (resolution 1500, tension 1) on OCP 7.9:
+# sphere5 0.039%, torus6 0.129%, box_corner 0.64%.  The biharmonic patch minimises
+# the Laplacian energy; it does not reproduce a sphere or a torus, so some deviation
+# is the method's, not an error.  The bounds are about three to five times the
+# measured figures: room for legitimate changes of the mesh, the fit or the default
+# resolution, and for other platforms' solvers, while still far below what a wrong
+# cross-boundary derivative gives (tension 1.5 on sphere5 already deviates 3.3%,
+# tension 2 6.6%: see test_tension_changes_the_patch).
+MAX_REL_DEVIATION = {"sphere5": 0.002, "torus6": 0.004, "box_corner": 0.02}
+
+
+@pytest.fixture(scope="module")
+def cq():
+    return pytest.importorskip("cadquery", reason="CadQuery is not installed (build123d-only environment)")
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def filled(request, cq):
+    """(case, result, input fingerprint before, after, boundary figures): one fill per case."""
+    case = CASES[request.param](cq)
+    before = fingerprint(case.shell)
+    res = cqb.fill_holes(case.shell)
+    after = fingerprint(case.shell)
+    return case, res, before, after, boundary_figures(case.shell, res)
+
+
+# --------------------------------------------------------------------------- pipeline tests
+
+def test_result_is_one_closed_valid_solid_of_the_right_volume(filled, cq):
+    case, res, *_ = filled
+    assert isinstance(res.shape, cq.Solid)
+    check_closed_valid_solid(res, case.volume)
+    assert len(res.faces) == 1
+    # the solid is the input's faces and the fill: nothing dropped, nothing added
+    assert len(sub(res.shape, TopAbs_FACE)) == len(sub(case.shell, TopAbs_FACE)) + 1
+
+
+def test_gap_and_normal_angle_along_every_hole_edge(filled):
+    case, res, _, _, fig = filled
+    assert_g1(fig, case.name)
+
+
+def test_fill_stays_close_to_the_removed_face(filled):
+    case, res, *_ = filled
+    P = fill_points(topods(res.faces[0]))
+    dev = float(np.max(case.distance(P)))
+    diam = hole_diameter(case.shell)
+    bound = MAX_REL_DEVIATION[case.name] * diam
+    assert dev <= bound, f"{case.name}: fill is {dev:.4f} from the removed face (bound {bound:.4f}, diameter {diam:.3f})"
+
+
+def test_input_shape_is_unchanged(filled):
+    _, _, before, after, _ = filled
+    assert after == before
+
+
+def test_report_agrees_with_the_independent_figures(filled):
+    """The package's own report covers every hole edge and passes exactly when the figures
+    measured here pass."""
+    case, res, _, _, fig = filled
+    assert len(res.report.edges) == fig.hole_edges
+    assert res.report.closed and res.report.valid
+    assert res.report.ok == (max(fig.gap, fig.pcurve_gap) <= GAP_TOL and fig.angle_deg <= ANGLE_TOL_DEG)
+
+
+def test_tension_changes_the_patch(cq):
+    """A larger tension makes the patch bulge out of the sphere, far past the deviation bound
+    (so that bound can tell a wrong cross-boundary derivative from a right one)."""
+    case = case_sphere5(cq)
+    diam = hole_diameter(case.shell)
+
+    def rel_dev(**opts):
+        res = cqb.fill_holes(case.shell, **opts)
+        return float(np.max(case.distance(fill_points(topods(res.faces[0]))))) / diam
+    # (tension 1 passes the bound: test_fill_stays_close_to_the_removed_face)
+    tense = rel_dev(tension=2.0)
+    assert tense > 10 * MAX_REL_DEVIATION["sphere5"], tense
+
+
+def test_annular_hole_two_loops_one_patch(cq):
+    s = cq.Solid.makeSphere(10, angleDegrees1=-90)
+    tool = cq.Workplane("XY").circle(6).circle(2.5).extrude(20).val()
+    keep, _ = cut_region(s, tool)
+    shell = cq_shell(cq, keep)
+    outer, inner = free_wires(shell)
+    res = cqb.fill_holes(shell, [[cq.Wire(outer), cq.Wire(inner)]])
+    assert len(res.faces) == 1
+    f = topods(res.faces[0])
+    assert len(sub(f, TopAbs_WIRE)) == 2, "the annular fill must have an outer and an inner wire"
+    check_closed_valid_solid(res, s.Volume())
+    fig = boundary_figures(shell, res)
+    assert fig.hole_edges >= 2
+    assert_g1(fig, "annulus")
+    # measured 0.49% of the outer diameter (12); three times that, as for MAX_REL_DEVIATION
+    dev = float(np.max(sphere_distance((0, 0, 0), 10)(fill_points(f))))
+    assert dev <= 0.015 * hole_diameter(shell), dev
+
+
+# --------------------------------------------------------------------------- errors
+
+@pytest.fixture(scope="module")
+def sphere5_shell(cq):
+    return case_sphere5(cq).shell
+
+
+def square_hole_shell(bd):
+    """A build123d sphere with a square region around its north pole cut out (no CadQuery)."""
+    sphere = bd.Solid.make_sphere(10)
+    square = bd.Face(bd.Wire.make_polygon([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]))
+    keep, _ = cut_region(sphere, bd.Solid.extrude(square, (0, 0, 20)))
+    return bd.Shell([bd.Face(f) for f in keep])
+
+
+@pytest.fixture(scope="module")
+def bd():
+    return pytest.importorskip("build123d")
+
+
+@pytest.fixture(scope="module")
+def bd_shell(bd):
+    return square_hole_shell(bd)
+
+
+@pytest.mark.parametrize("bad", [None, 42, "shell.step", 1.5, [1, 2], TopoDS_Shape()])
+def test_not_a_shape_raises_fill_error(bad):
+    with pytest.raises(cqb.FillError):
+        cqb.fill_holes(bad)
+
+
+def test_closed_solid_without_holes_raises_fill_error(bd):
+    with pytest.raises(cqb.FillError, match="hole"):
+        cqb.fill_holes(bd.Solid.make_box(1, 2, 3))
+
+
+def test_fill_error_is_a_value_error():
+    assert issubclass(cqb.FillError, ValueError)
+
+
+@pytest.mark.parametrize("opts", [dict(tolerance=float("nan")), dict(tolerance=float("inf")),
+                                  dict(tolerance=-1e-6), dict(tolerance=0.0),
+                                  dict(angle_tolerance=float("nan")), dict(tension=float("nan")),
+                                  dict(continuity="G2"), dict(continuity="C1"), dict(continuity=1),
+                                  dict(resolution=float("nan"))])
+def test_bad_options_raise_fill_error(bd_shell, opts):
+    with pytest.raises(cqb.FillError):
+        cqb.fill_holes(bd_shell, **opts)
+
+
+def test_edge_of_another_shape_raises_fill_error(bd, bd_shell):
+    other = bd.Wire.make_polygon([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)])
+    with pytest.raises(cqb.FillError, match="not an edge of the shape"):
+        cqb.fill_holes(bd_shell, [other])
+
+
+# --------------------------------------------------------------------------- libraries in and out
+
+def test_workplane_method(cq, sphere5_shell):
+    wp = cq.Workplane().add(sphere5_shell).fillHoles()
+    assert isinstance(wp, cq.Workplane)
+    vals = wp.vals()
+    assert len(vals) == 1 and isinstance(vals[0], cq.Solid)
+    assert vals[0].isValid()
+    assert abs(vals[0].Volume() - 4 / 3 * math.pi * 1000) <= VOLUME_RTOL * 4 / 3 * math.pi * 1000
+
+
+def test_topods_in_topods_out(bd_shell):
+    res = cqb.fill_holes(bd_shell.wrapped)
+    assert isinstance(res.shape, TopoDS_Shape)
+    assert res.shape.ShapeType() == TopAbs_SOLID
+    assert all(isinstance(f, TopoDS_Shape) and f.ShapeType() == TopAbs_FACE for f in res.faces)
+    assert is_valid(res.shape)
+
+
+def test_build123d_in_build123d_out(sphere5_shell):
+    bd = pytest.importorskip("build123d")
+    shell = bd.Shape.cast(sphere5_shell.wrapped)
+    res = cqb.fill_holes(shell)
+    assert isinstance(res.shape, bd.Solid)
+    assert all(isinstance(f, bd.Face) for f in res.faces)
+    assert res.shape.is_valid
+    assert abs(res.shape.volume - 4 / 3 * math.pi * 1000) <= VOLUME_RTOL * 4 / 3 * math.pi * 1000
+
+
+def test_find_holes_then_fill_hole(cq, sphere5_shell):
+    holes = cqb.find_holes(sphere5_shell)
+    assert len(holes) == 1 and len(holes[0]) == 1
+    assert isinstance(holes[0][0], cq.Wire)
+    res = cqb.fill_hole(sphere5_shell, holes[0])
+    assert isinstance(res.face, cq.Face)
+    assert res.shape.isValid()
+
+
+# --------------------------------------------------------------------------- build123d only (OCP 8 too)
+
+def test_build123d_only_sphere_with_a_square_hole(bd, bd_shell):
+    """build123d and OCP alone, no CadQuery: the path the build123d 0.13 / OCP 8 env takes."""
+    shell = bd_shell
+    before = fingerprint(shell)
+    res = cqb.fill_holes(shell)
+    assert fingerprint(shell) == before
+    assert isinstance(res.shape, bd.Solid)
+    assert isinstance(res.faces[0], bd.Face)
+    check_closed_valid_solid(res, 4 / 3 * math.pi * 1000)
+    fig = boundary_figures(shell, res)
+    # four sides, one of them split in two where it crosses the sphere's seam
+    assert fig.hole_edges == 5
+    assert_g1(fig, "build123d square hole")
+    dev = float(np.max(sphere_distance((0, 0, 0), 10)(fill_points(topods(res.faces[0])))))
+    # measured 0.099% of the hole's 8.5-unit diagonal, the same on OCP 7.9 and 8; the
+    # bound is four times that, as for MAX_REL_DEVIATION
+    assert dev <= 0.004 * hole_diameter(shell), dev
