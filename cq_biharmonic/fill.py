@@ -18,7 +18,7 @@ from .face import EdgeFigures, bspline_curve2d, bspline_surface, make_face, meas
 from .fit import FitReport, fit_surface, interpolate_curve
 from .loops import Loop
 from .mesh import default_max_area, triangulate
-from .operators import boundary_mass, cotmatrix, massmatrix
+from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import Side, harmonic, local_parameterizations, normal_derivative
 from .ribbons import EdgeRibbon, edge_parameters, sample_edge
 
@@ -92,7 +92,15 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
     """Fill one hole bounded by ``loops`` (outer first), whose edges belong to a private copy.
 
     Returns the trimmed face (its edges carry their new pcurves) and the figures.
+    BLAS runs single-threaded here: the systems are small and banded, and a
+    threaded BLAS beside another busy process slows them down tenfold.
     """
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _fill(loops, opts)
+
+
+def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     notes: list[str] = []
     lengths = [[le.length() for le in lp.edges] for lp in loops]
     total = sum(map(sum, lengths))
@@ -220,7 +228,8 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
                             mesh.V[interior], U[interior],
                             np.vstack(chk_uv), np.vstack(chk_X), np.vstack(chk_N),
                             opts.tolerance, opts.angle_tolerance,
-                            max_refinements=opts.max_refinements)
+                            max_refinements=opts.max_refinements,
+                            quad_uv=mesh.V[mesh.F].mean(axis=1), quad_w=triangle_areas(mesh.V, mesh.F))
     # the fit's normal must agree with the neighbours' (orientation-preserving domain)
     allN = np.vstack(bnd_N)
     good = np.isfinite(allN).all(1)

@@ -7,12 +7,17 @@ squares solution of
 * positions on the boundary:  S(p_j) = X_j                 (residuals / gap tolerance)
 * tangent planes (G1 sides):  N_j . S_u(p_j) = 0,  N_j . S_v(p_j) = 0
                                                          (residuals / angle tolerance)
-* the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices
-* fairness:                   second differences of the control net (thin-plate-like),
-                              which keep control points outside the domain tame.
+* the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices,
+                              held loosely near the boundary where the boundary rows
+                              decide and the discrete solution is least accurate
+* fairness:                   the Laplacian energy of S over the domain (the energy the
+                              biharmonic patch minimises, by quadrature on the mesh
+                              triangles) and a weak thin-plate energy over the whole
+                              parameter box, which keeps control points off the domain tame.
 
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
-together (one sparse factorisation, refined once against the residual).  The
+together: the unknowns are interleaved so that the normal equations are banded,
+and one banded Cholesky factorisation (refined once against the residual) solves them.  The
 knots are refined locally (the spans around the points that miss the
 tolerances are halved, degree unchanged) until the measured gap and normal
 angle at the samples and at check points between them meet the tolerances,
@@ -26,6 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+
+
+#: The interior data are held with weight min(1, d / (TAPER h))^2 at distance d from the boundary.
+TAPER = 2.0
+#: Weight of the thin-plate energy over the whole parameter box (tames control points off the domain).
+FAIR = 0.1
+#: Weight of the Laplacian energy over the domain (the biharmonic patch's own fairness).
+ENERGY = 1.0
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -153,37 +166,59 @@ def _split_spans(t: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
     return np.concatenate((np.full(k, u[0]), inner, np.full(k, u[-1])))
 
 
-def _second_differences(nu: int, nv: int) -> sp.csr_matrix:
-    def d2(n):
-        return sp.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(n - 2, n))
-
-    def d1(n):
-        return sp.diags([-1.0, 1.0], [0, 1], shape=(n - 1, n))
-    Iu, Iv = sp.identity(nu), sp.identity(nv)
-    return sp.vstack([sp.kron(d2(nu), Iv), sp.kron(Iu, d2(nv)),
-                      np.sqrt(2.0) * sp.kron(d1(nu), d1(nv))]).tocsr()
+def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre points and weights (n per knot span; 2 integrate the
+    thin-plate integrand of a bicubic exactly) over the knot vector's range."""
+    u = np.unique(t)
+    g, w = np.polynomial.legendre.leggauss(n)
+    a, b = u[:-1, None], u[1:, None]
+    return (0.5 * (a + b) + 0.5 * (b - a) * g).ravel(), (0.5 * (b - a) * w).ravel()
 
 
-def _solve(A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-    """Weighted least squares by the banded Cholesky factor of the normal equations,
-    plus one step of iterative refinement against the original residual.
+def _thin_plate(S: "Surface") -> sp.csr_matrix:
+    """Rows whose squared norm is the thin-plate energy of S over its whole parameter box:
+    integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 by Gauss quadrature on every knot span."""
+    gu, wu = _gauss_points(S.tu, S.k)
+    gv, wv = _gauss_points(S.tv, S.k)
+    uv = np.column_stack((np.repeat(gu, len(gv)), np.tile(gv, len(gu))))
+    w = np.sqrt(np.outer(wu, wv).ravel())
+    W = sp.diags(w)
+    return sp.vstack([W @ S.design(uv, 2, 0), np.sqrt(2.0) * (W @ S.design(uv, 1, 1)),
+                      W @ S.design(uv, 0, 2)]).tocsr()
 
-    The unknowns are ordered so that A^T A is banded (tensor-product B-spline
-    columns, coordinates interleaved), which keeps the factorisation linear in
-    the number of unknowns."""
+
+def _solve(G: sp.spmatrix, C: list[list[sp.spmatrix]], rhs: np.ndarray) -> np.ndarray:
+    """Solve the normal equations  (I3 x G + [C_ab]) P = rhs  by banded Cholesky.
+
+    G (n, n) is the Gram matrix of the rows shared by x, y and z; C[a][b] (n, n)
+    the coupling of coordinates a and b by the tangent-plane rows; rhs (n, 3).
+    Unknowns are interleaved (3 * control point + coordinate), so the matrix is
+    banded for tensor-product B-spline columns and the factorisation is linear
+    in the number of unknowns.  One step of iterative refinement follows.
+    Returns P (n, 3)."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
-    AT = A.T.tocsr()
-    K = (AT @ A).tocoo()
-    n = K.shape[0]
-    bw = int(np.abs(K.row - K.col).max())
-    ab = np.zeros((bw + 1, n))
-    up = K.row <= K.col
-    np.add.at(ab, (bw + K.row[up] - K.col[up], K.col[up]), K.data[up])
+    n = G.shape[0]
+    rows, cols, vals = [], [], []
+    for a in range(3):
+        for b in range(3):
+            K = (C[a][b] + G if a == b else C[a][b]).tocoo()
+            rows.append(3 * K.row + a)
+            cols.append(3 * K.col + b)
+            vals.append(K.data)
+    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    up = r <= c
+    r, c, v = r[up], c[up], v[up]
+    bw = int((c - r).max())
+    ab = np.zeros((bw + 1, 3 * n))
+    np.add.at(ab, (bw + r - c, c), v)
     ab[bw] += 1e-14 * ab[bw].max()   # a whisper of ridge keeps round-off from breaking definiteness
+    K = sp.csr_matrix((v, (r, c)), shape=(3 * n, 3 * n))
+    K = K + sp.triu(K, 1).T
     cb = cholesky_banded(ab, lower=False)
-    x = cho_solve_banded((cb, False), AT @ b)
-    x += cho_solve_banded((cb, False), AT @ (b - A @ x))
-    return x
+    f = rhs.ravel()
+    x = cho_solve_banded((cb, False), f)
+    x += cho_solve_banded((cb, False), f - K @ x)
+    return x.reshape(n, 3)
 
 
 def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
@@ -191,7 +226,9 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 chk_uv: np.ndarray, chk_X: np.ndarray, chk_N: np.ndarray,
                 gap_tol: float, angle_tol_deg: float, *, degree: int = 3,
                 cells: int = 18, max_refinements: int = 4,
-                int_sigma: float | None = None) -> tuple[Surface, FitReport]:
+                int_sigma: float | None = None,
+                quad_uv: np.ndarray | None = None, quad_w: np.ndarray | None = None,
+                ) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring).
 
     Args:
@@ -224,6 +261,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     # is least accurate (corners)
     from scipy.spatial import cKDTree
     dist = cKDTree(bnd_uv).query(int_uv)[0] if len(int_uv) else np.zeros(0)
+    area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
     tu = clamped_knots(lo[0], hi[0], int(cells0[0]), degree)
@@ -236,28 +274,30 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         B = S.design(bnd_uv)
         Bu = S.design(bnd_uv[g1], 1, 0)
         Bv = S.design(bnd_uv[g1], 0, 1)
-        wi = np.minimum(1.0, dist / (2.0 * h)) ** 2 / sigma_i
+        wi = np.minimum(1.0, dist / (TAPER * h)) ** 2 / sigma_i
         Bi = sp.diags(wi) @ S.design(int_uv)
-        D = _second_differences(nu, nv)
+        D = _thin_plate(S)
         # fairness weight: a curvature of 1/size over the box costs like sigma_i
-        ws = (h ** 2 / size) / sigma_i * np.sqrt(len(int_uv) / max(D.shape[0], 1)) * 0.3
+        ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
         Ng = bnd_N[g1]
 
-        def coupled(Bd):  # row j: sum_c N_jc (Bd P)_c
-            return sp.hstack([sp.diags(Ng[:, c]) @ Bd for c in range(3)])
-
-        def per_coord(Bd):  # the same rows for x, y and z
-            return sp.block_diag([Bd] * 3)
-
-        rows = [per_coord(B / gap_tol), coupled(Bu) / ang, coupled(Bv) / ang,
-                per_coord(Bi), per_coord(D * ws)]
-        # columns were [x block, y block, z block]; interleave them (3 * cp + c) for a narrow band
-        perm = np.arange(3 * n).reshape(3, n).T.ravel()
-        A = sp.vstack(rows).tocsc()[:, perm].tocsr()
-        rhs = np.concatenate([bnd_X.T.ravel() / gap_tol, np.zeros(2 * int(g1.sum())),
-                              (int_X * wi[:, None]).T.ravel(), np.zeros(3 * D.shape[0])])
-        x = _solve(A, rhs)
-        S.P = x.reshape(nu, nv, 3)
+        # normal equations: Gram matrix of the rows shared by x, y, z ...
+        G = (B.T @ B) / gap_tol ** 2 + Bi.T @ Bi + (ws ** 2) * (D.T @ D)
+        rhs = (B.T @ bnd_X) / gap_tol ** 2 + Bi.T @ (int_X * wi[:, None])
+        if quad_uv is not None and ENERGY > 0:
+            # Laplacian energy over the domain, the biharmonic patch's own fairness
+            we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+            Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
+            G = G + Lap.T @ Lap
+        # ... and the coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0
+        C = [[None] * 3 for _ in range(3)]
+        for ca in range(3):
+            for cb in range(ca, 3):
+                w = Ng[:, ca] * Ng[:, cb] / ang ** 2
+                C[ca][cb] = Bu.T @ sp.diags(w) @ Bu + Bv.T @ sp.diags(w) @ Bv
+                C[cb][ca] = C[ca][cb].T
+        x = _solve(G, C, rhs)
+        S.P = np.asarray(x).reshape(nu, nv, 3)
         # errors at the check points and at the fitted samples themselves
         pts = np.vstack((chk_uv, bnd_uv))
         gaps = np.concatenate((np.linalg.norm(S(chk_uv) - chk_X, axis=1),
