@@ -124,8 +124,11 @@ def _plane_normal(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> np.ndarra
     return vt[2]
 
 
-def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.ndarray], str | None]:
-    """Projection onto the mean tangent plane.  Returns (loops, reason it fails or None)."""
+def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.ndarray], str | None, float]:
+    """Projection onto the mean tangent plane.
+
+    Returns (loops, the reason it fails or None, the steepest angle in degrees
+    between an adjacent tangent plane and the projection plane)."""
     n = _plane_normal(X, N)
     a = np.eye(3)[np.argmin(np.abs(n))]
     e1 = np.cross(n, a)
@@ -133,11 +136,14 @@ def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.n
     e2 = np.cross(n, e1)
     c = np.vstack(X).mean(axis=0)
     loops = [np.column_stack(((Xk - c) @ e1, (Xk - c) @ e2)) for Xk in X]
+    steep = 0.0
     for k, Nk in enumerate(N):
         good = np.isfinite(Nk).all(axis=1)
-        if good.any() and (Nk[good] @ n).min() < np.cos(np.radians(85.0)):
-            return loops, f"the faces along loop {k} turn away from every projection plane"
-    return loops, None
+        if good.any():
+            steep = max(steep, float(np.degrees(np.arccos(np.clip((Nk[good] @ n).min(), -1, 1)))))
+        if steep > 85.0:
+            return loops, f"the faces along loop {k} turn away from every projection plane", steep
+    return loops, None, steep
 
 
 def _develop_loop(X: np.ndarray, N: np.ndarray, target: float) -> np.ndarray:
@@ -216,8 +222,9 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     if method not in ("auto", "project", "develop"):
         raise FillError(f"domain method must be 'auto', 'project' or 'develop', not {method!r}")
     reasons = []
+    candidates = []
     if method in ("auto", "project"):
-        loops, why = project(X, N)
+        loops, why, steep = project(X, N)
         mirrored = False
         if why is None:
             if signed_area(loops[0]) < 0:
@@ -225,13 +232,21 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
                 mirrored = True
             why = check(loops)
         if why is None:
-            return Domain(loops, "project", mirrored)
-        reasons.append(f"projection: {why}")
+            if method == "project" or steep <= 45.0:
+                return Domain(loops, "project", mirrored)
+            candidates.append(Domain(loops, "project", mirrored))
+        else:
+            reasons.append(f"projection: {why}")
     if method in ("auto", "develop"):
-        loops = develop(X, N)
-        why = check(loops)
+        try:
+            loops = develop(X, N)
+            why = check(loops)
+        except FillError as e:
+            why = str(e)
         if why is None:
             return Domain(loops, "develop", False)
         reasons.append(f"development: {why}")
+    if candidates:
+        return candidates[0]
     raise FillError("the hole cannot be mapped to a planar domain (" + "; ".join(reasons) +
                     "); split it into smaller holes or check that its loops are given outer loop first")
