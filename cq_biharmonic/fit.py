@@ -166,6 +166,15 @@ def _split_spans(t: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
     return np.concatenate((np.full(k, u[0]), inner, np.full(k, u[-1])))
 
 
+def _nearest_distance(P: np.ndarray, Q: np.ndarray, chunk: int = 512) -> np.ndarray:
+    """(#P,) distance from each point of P (#P,2) to the nearest point of Q (#Q,2)."""
+    out = np.empty(len(P))
+    for a in range(0, len(P), chunk):
+        d2 = ((P[a:a + chunk, None, :] - Q[None, :, :]) ** 2).sum(-1)
+        out[a:a + chunk] = np.sqrt(d2.min(axis=1))
+    return out
+
+
 def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre points and weights (n per knot span; 2 integrate the
     thin-plate integrand of a bicubic exactly) over the knot vector's range."""
@@ -259,8 +268,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     # distance of each interior point to the boundary: the solution is held loosely
     # near the boundary, where the boundary rows decide and the discrete solution
     # is least accurate (corners)
-    from scipy.spatial import cKDTree
-    dist = cKDTree(bnd_uv).query(int_uv)[0] if len(int_uv) else np.zeros(0)
+    dist = _nearest_distance(int_uv, bnd_uv)
     area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
