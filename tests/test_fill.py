@@ -2,7 +2,8 @@
 
 Every figure is recomputed here with OCCT calls of its own, never read from the
 package's report: the gap is the distance from points of the hole's edges to
-the fill's surface (GeomAPI_ProjectPointOnSurf), the angle is between the
+the fill's surface (GeomAPI_ProjectPointOnSurf), and along each fill edge through
+its pcurve on the fill; the angle is between the
 normals (BRepLProp_SLProps) of the fill and of the face across the edge, as
 oriented in the result solid, and the deviation from the removed face is an
 exact distance to the analytic surface that was cut (sphere, torus).
@@ -485,7 +486,7 @@ def square_hole_shell(bd):
 
 @pytest.fixture(scope="module")
 def bd():
-    return pytest.importorskip("build123d")
+    return pytest.importorskip("build123d", reason="build123d is not installed")
 
 
 @pytest.fixture(scope="module")
@@ -543,8 +544,7 @@ def test_topods_in_topods_out(bd_shell):
     assert is_valid(res.shape)
 
 
-def test_build123d_in_build123d_out(sphere5_shell):
-    bd = pytest.importorskip("build123d")
+def test_build123d_in_build123d_out(bd, sphere5_shell):
     shell = bd.Shape.cast(sphere5_shell.wrapped)
     res = cqb.fill_holes(shell)
     assert isinstance(res.shape, bd.Solid)

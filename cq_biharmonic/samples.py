@@ -1,0 +1,195 @@
+"""Sample shapes with holes: for the demo, the examples, the benchmarks and the tests.
+
+Each builder returns a :class:`Sample`: an open shell (a smooth solid with a
+region cut out), its holes (outer loop first), the removed faces and the
+intact solid's volume, so a fill can be judged against what was there.
+Needs CadQuery.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+
+@dataclass
+class Sample:
+    """A shell with holes and what was cut away.
+
+    Attributes:
+        name: short name.
+        shell: the open shell (cadquery.Shell).
+        holes: per hole, its wires (outer loop first).
+        removed: the faces cut away (cadquery.Face), the 'truth'.
+        volume: the intact solid's volume.
+        notes: what makes the sample interesting.
+    """
+    name: str
+    shell: object
+    holes: list
+    removed: list
+    volume: float
+    notes: str = ""
+
+
+def _point_in(face):
+    """A point well inside a face (the centre of a triangle of its tessellation)."""
+    vs, ts = face.tessellate(0.05)
+    a, b, c = ts[len(ts) // 2]
+    return (vs[a] + vs[b] + vs[c]) * (1 / 3)
+
+
+def _free_wires(shell):
+    import cadquery as cq
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    fb = ShapeAnalysis_FreeBounds(shell.wrapped)
+    return sorted(cq.Shape.cast(fb.GetClosedWires()).Wires(), key=lambda w: -w.Length())
+
+
+def cut(name: str, solid, tool, notes: str = "", one_hole: bool = False) -> Sample:
+    """Split the solid's shell by the tool solid's shell and remove the faces inside the tool.
+
+    one_hole: all boundary loops bound one multiply connected hole (else one hole per loop)."""
+    import cadquery as cq
+    from OCP.BOPAlgo import BOPAlgo_Splitter
+    from OCP.TopTools import TopTools_ListOfShape
+    faces = []
+    for sh in solid.Shells():
+        sp = BOPAlgo_Splitter()
+        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+        args.Append(sh.wrapped)
+        for tsh in tool.Shells():
+            tools.Append(tsh.wrapped)
+        sp.SetArguments(args)
+        sp.SetTools(tools)
+        sp.Perform()
+        faces += cq.Shape.cast(sp.Shape()).Faces()
+    inside = [tool.isInside(_point_in(f)) for f in faces]
+    keep = [f for f, i in zip(faces, inside) if not i]
+    shell = cq.Shell.makeShell(keep)
+    wires = _free_wires(shell)
+    holes = [wires] if one_hole else [[w] for w in wires]
+    return Sample(name, shell, holes, [f for f, i in zip(faces, inside) if i], solid.Volume(), notes)
+
+
+def remove(name: str, solid, pick: Callable, notes: str = "") -> Sample:
+    """Remove the faces for which pick(face) is true."""
+    import cadquery as cq
+    faces = solid.Faces()
+    keep = [f for f in faces if not pick(f)]
+    shell = cq.Shell.makeShell(keep)
+    return Sample(name, shell, [[w] for w in _free_wires(shell)], [f for f in faces if pick(f)],
+                  solid.Volume(), notes)
+
+
+def _polygon(n, r, phase=0.0, centre=(0.0, 0.0)):
+    return [(centre[0] + r * math.cos(phase + 2 * math.pi * k / n),
+             centre[1] + r * math.sin(phase + 2 * math.pi * k / n)) for k in range(n)]
+
+
+def _prism(points, plane="XY", depth=30.0, origin=(0, 0, 0)):
+    import cadquery as cq
+    return cq.Workplane(plane, origin=origin).polyline(points).close().extrude(depth).val()
+
+
+def _sphere():
+    import cadquery as cq
+    return cq.Solid.makeSphere(10, angleDegrees1=-90)
+
+
+def sphere_pentagon() -> Sample:
+    """A pentagonal hole on top of a sphere (one adjacent face)."""
+    return cut("sphere_pentagon", _sphere(), _prism(_polygon(5, 4)), "pentagon on a sphere")
+
+
+def sphere_seam() -> Sample:
+    """A square hole straddling the sphere's seam (the seam splits two of its edges)."""
+    tool = _prism(_polygon(4, 3.5, math.pi / 4), "YZ", 30.0)
+    return cut("sphere_seam", _sphere(), tool, "across the sphere's seam")
+
+
+def sphere_star() -> Sample:
+    """A concave five-pointed star on a sphere."""
+    pts = []
+    for k in range(10):
+        r = 4.5 if k % 2 == 0 else 2.2
+        a = math.pi / 2 + math.pi * k / 5
+        pts.append((r * math.cos(a), r * math.sin(a)))
+    return cut("sphere_star", _sphere(), _prism(pts), "concave (star-shaped) hole")
+
+
+def sphere_circle(radius: float = 5.0, name: str = "sphere_circle") -> Sample:
+    """A round hole on top of a sphere: one circular edge."""
+    import cadquery as cq
+    tool = cq.Workplane("XY").circle(radius).extrude(30).val()
+    return cut(name, _sphere(), tool, f"a single circular edge (radius {radius})")
+
+
+def sphere_near_equator() -> Sample:
+    """A round cap cut almost down to the equator (the cap spans 145 degrees)."""
+    return sphere_circle(9.5, "sphere_near_equator")
+
+
+def sphere_slot() -> Sample:
+    """A long thin slot (9 x 1) on a sphere."""
+    return cut("sphere_slot", _sphere(), _prism([(-4.5, -0.5), (4.5, -0.5), (4.5, 0.5), (-4.5, 0.5)]),
+               "long thin slot")
+
+
+def sphere_lens() -> Sample:
+    """A lens bounded by two circular arcs (two edges, two sharp corners)."""
+    import cadquery as cq
+    a = cq.Workplane("XY").center(-2.5, 0).circle(4).extrude(30).val()
+    b = cq.Workplane("XY").center(2.5, 0).circle(4).extrude(30).val()
+    return cut("sphere_lens", _sphere(), a.intersect(b), "two-edge lens")
+
+
+def sphere_two_holes() -> Sample:
+    """Two separate holes in one shell."""
+    tool = _prism(_polygon(4, 2.5, 0.0, (-4.0, 0.0))).fuse(_prism(_polygon(6, 2.5, 0.0, (4.0, 0.0))))
+    return cut("sphere_two_holes", _sphere(), tool, "two separate holes")
+
+
+def sphere_annulus() -> Sample:
+    """An annulus cut out of a sphere: one hole, two loops."""
+    import cadquery as cq
+    tool = cq.Workplane("XY").circle(6).circle(2.5).extrude(30).val()
+    return cut("sphere_annulus", _sphere(), tool, "multiply connected: two loops", one_hole=True)
+
+
+def box_corner() -> Sample:
+    """The vertex blend of a filleted box: three cylindrical neighbours."""
+    import cadquery as cq
+    box = cq.Workplane("XY").box(10, 10, 10).edges().fillet(2.5).val()
+    c = cq.Vector(5, 5, 5)
+    return remove("box_corner", box, lambda f: (f.Center() - c).Length < 2.5, "vertex blend, 3 sides")
+
+
+def box_many_faces() -> Sample:
+    """A ball-shaped region cut at a filleted box's corner: the hole borders three
+    planes and three cylinders (six faces, two surface types)."""
+    import cadquery as cq
+    box = cq.Workplane("XY").box(10, 10, 10).edges().fillet(2.5).val()
+    ball = cq.Solid.makeSphere(4.5, cq.Vector(4.2, 4.2, 4.2), angleDegrees1=-90)
+    return cut("box_many_faces", box, ball, "edges on six faces: planes and cylinders")
+
+
+def cylinder_band() -> Sample:
+    """A band cut out of a capped cylinder: two loops that no plane projection flattens."""
+    import cadquery as cq
+    cyl = cq.Solid.makeCylinder(3, 12)
+    tool = cq.Workplane("XY", origin=(0, 0, 4.5)).circle(10).circle(2).extrude(3).val()
+    return cut("cylinder_band", cyl, tool, "band around a tube: two loops, not a graph", one_hole=True)
+
+
+def torus_hexagon() -> Sample:
+    """A hexagonal hole on a torus' inner, negatively curved side."""
+    import cadquery as cq
+    return cut("torus_hexagon", cq.Solid.makeTorus(10, 4), _prism(_polygon(6, 2.2), "XZ", -8.0),
+               "saddle region")
+
+
+#: The samples, in the order the benchmark prints them.
+SAMPLES = [sphere_pentagon, sphere_seam, sphere_star, sphere_circle, sphere_near_equator, sphere_slot,
+           sphere_lens, sphere_two_holes, sphere_annulus, box_corner, box_many_faces, cylinder_band,
+           torus_hexagon]
