@@ -36,6 +36,11 @@ import numpy as np
 
 from .errors import FillError
 
+#: auto keeps the projection when no adjacent tangent plane is steeper than this (degrees) to
+#: its plane: on the test holes it stays closer to the removed faces than the development
+#: does, even where the development is also valid.
+PROJECT_MAX_STEEP = 85.0
+
 
 @dataclass
 class Domain:
@@ -232,7 +237,7 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
                 mirrored = True
             why = check(loops)
         if why is None:
-            if method == "project" or steep <= 45.0:
+            if method == "project" or steep <= PROJECT_MAX_STEEP:
                 return Domain(loops, "project", mirrored)
             candidates.append(Domain(loops, "project", mirrored))
         else:

@@ -20,7 +20,7 @@ from .loops import Loop
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import Side, harmonic, local_parameterizations, normal_derivative
-from .ribbons import EdgeRibbon, edge_parameters, sample_edge
+from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, sample_edge, smooth_speed
 
 
 @dataclass
@@ -62,6 +62,35 @@ class HoleFill:
 def _continuity(le, opts: Options) -> str:
     c = opts.per_edge.get(le.index, opts.continuity)
     return "G0" if le.face is None else c
+
+
+#: Sub-intervals per fit-sample interval of the pcurve of a curve whose speed varies.
+PCURVE_DENSITY = 4
+
+
+def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int]):
+    """The pcurve of one edge in its own parameter: a cubic spline p(t) with p(t_j) = P_j
+    (increasing t (#m,), domain points P (#m,2)).
+
+    The domain map is smooth along the edge in arc length, but a B-spline curve's
+    parameter can run at very uneven speed (intersection curves), so for such
+    curves the points are first interpolated in arc length (smooth), that spline is
+    evaluated PCURVE_DENSITY times more densely, and those points are interpolated in
+    t, with C0 joins allowed at the curve's C1 knots (``kinks``, sample indices)."""
+    k = 3 if len(t) >= 4 else 1
+    if k == 1 or smooth_speed(le):
+        return interpolate_curve(t, P, k=k, breaks=kinks)
+    q = PCURVE_DENSITY
+    frac = np.arange(q) / q
+    td = np.concatenate(((t[:-1, None] + frac * np.diff(t)[:, None]).ravel(), t[-1:]))
+    sd = arc_lengths(le, td)
+    Pd = interpolate_curve(sd[::q], P, k=3)(sd)
+    Pd[::q] = P
+    return interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
+
+
+def _same_face(a, b) -> bool:
+    return a is None and b is None or (a is not None and b is not None and a.IsSame(b))
 
 
 def _side_starts(nb: int, corner_pos: list[int], seglen: np.ndarray) -> list[int]:
@@ -111,14 +140,18 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     # -- ribbons: sample every edge at the fit density, with check points between
     ribs: list[list[EdgeRibbon]] = []
     fem_segs: list[list[int]] = []
+    kinks: list[list[list[int]]] = []     # per edge: fit-sample indices on the curve's breaks
     for lp, ls in zip(loops, lengths):
-        rl, fl = [], []
+        rl, fl, kl = [], [], []
         for le, L in zip(lp.edges, ls):
             m = max(2 if len(lp.edges) > 1 else 3, int(round(L / hb)))
             fl.append(m)
-            rl.append(sample_edge(le, edge_parameters(le, 2 * sub * m)))
+            t, on = edge_parameters(le, 2 * sub * m, snap_every=2)
+            rl.append(sample_edge(le, t))
+            kl.append([j // 2 for j in on])
         ribs.append(rl)
         fem_segs.append(fl)
+        kinks.append(kl)
 
     # fit samples of each loop (even positions; each edge's last one belongs to the next edge)
     X = [np.vstack([r.X[0:-1:2] for r in rl]) for rl in ribs]
@@ -134,13 +167,14 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
         P = dom.loops[li]
         off = 0
         row = []
-        for le, r in zip(lp.edges, rl):
+        for le, r, kk in zip(lp.edges, rl, kinks[li]):
             m = (len(r.t) - 1) // 2
             idx = (off + np.arange(m + 1)) % len(P)
             pts = P[idx]
             tt = r.t[0::2]
             order = np.argsort(tt)
-            spl = interpolate_curve(tt[order], pts[order], k=3 if m >= 3 else 1)
+            kk = [m - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+            spl = _pcurve_spline(le, tt[order], pts[order], kk)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
             row.append(spl)
             g1 = _continuity(le, opts) == "G1"
@@ -150,6 +184,19 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             chk_uv.append(spl(r.t[1::2])); chk_X.append(r.X[1::2]); chk_N.append(Nuse[1::2])
             off += m
         pc_splines.append(row)
+
+    # -- breaks: smooth junctions where the neighbouring face changes (a plane meeting a
+    # fillet): the data's curvature jumps there, and the fit must be free to follow
+    breaks = []
+    for li, lp in enumerate(loops):
+        P = dom.loops[li]
+        off = 0
+        n = len(lp.edges)
+        for e, (le, r) in enumerate(zip(lp.edges, ribs[li])):
+            prev = lp.edges[e - 1]
+            if n > 1 and e not in lp.corners and not _same_face(prev.face, le.face):
+                breaks.append(P[off % len(P)])
+            off += (len(r.t) - 1) // 2
 
     # -- mesh: the FEM boundary is every sub-th fit sample
     fem_loops, fem_info = [], []
@@ -229,7 +276,8 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
                             np.vstack(chk_uv), np.vstack(chk_X), np.vstack(chk_N),
                             opts.tolerance, opts.angle_tolerance,
                             max_refinements=opts.max_refinements,
-                            quad_uv=mesh.V[mesh.F].mean(axis=1), quad_w=triangle_areas(mesh.V, mesh.F))
+                            quad_uv=mesh.V[mesh.F].mean(axis=1), quad_w=triangle_areas(mesh.V, mesh.F),
+                            breaks_uv=np.array(breaks).reshape(-1, 2))
     # the fit's normal must agree with the neighbours' (orientation-preserving domain)
     allN = np.vstack(bnd_N)
     good = np.isfinite(allN).all(1)

@@ -39,6 +39,7 @@ TAPER = 2.0
 FAIR = 0.1
 #: Weight of the Laplacian energy over the domain (the biharmonic patch's own fairness).
 ENERGY = 1.0
+_DEBUG = bool(__import__("os").environ.get("CQB_DEBUG_FIT"))
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -95,9 +96,31 @@ class Curve:
         return basis(np.asarray(x, float), self.t, self.k, nu) @ self.c
 
 
-def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3) -> Curve:
-    """The not-a-knot spline of degree k (k = 3, or 1) through points P (#m, d) at increasing x (#m,)."""
+def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3, breaks: list[int] | None = None) -> Curve:
+    """The not-a-knot spline of degree k (k = 3, or 1) through points P (#m, d) at increasing x (#m,).
+
+    breaks: indices of samples where the spline is allowed a kink (C0 there; each
+    piece between breaks is its own not-a-knot spline; a break leaving a piece with
+    fewer than 4 samples is ignored)."""
     x = np.asarray(x, float)
+    P = np.asarray(P, float).reshape(len(x), -1)
+    if k == 3 and breaks:
+        cuts = [0]
+        for b in sorted(breaks):
+            if b - cuts[-1] >= 3 and len(x) - 1 - b >= 3:
+                cuts.append(b)
+        cuts.append(len(x) - 1)
+        if len(cuts) > 2:
+            pieces = [interpolate_curve(x[a:b + 1], P[a:b + 1], 3) for a, b in zip(cuts[:-1], cuts[1:])]
+            t = [np.full(4, x[0])]
+            c = [pieces[0].c]
+            for pc in pieces:
+                t.append(pc.t[4:-4])
+                t.append(np.full(3, pc.t[-1]))
+            t[-1] = np.full(4, x[-1])
+            for pc in pieces[1:]:
+                c.append(pc.c[1:])          # the shared end point once
+            return Curve(np.concatenate(t), np.vstack(c), 3)
     if k == 3 and len(x) >= 4:
         t = np.concatenate((np.full(4, x[0]), x[2:-2], np.full(4, x[-1])))
     else:
@@ -156,14 +179,56 @@ class FitReport:
     refinements: int
 
 
-def _split_spans(t: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
-    """Insert the midpoints of the knot spans containing x."""
+def knot_vector(values: np.ndarray, k: int, breaks: np.ndarray | None = None) -> np.ndarray:
+    """Clamped knot vector of degree k on the sorted distinct values (ends included);
+    interior ``breaks`` get multiplicity k - 1 (the surface is only C1 across them)."""
+    u = np.unique(values)
+    inner = [u[1:-1]]
+    if breaks is not None and len(breaks) and k > 1:
+        inner += [np.repeat(np.asarray(breaks, float), k - 2)]   # values hold them once already
+    return np.concatenate((np.full(k + 1, u[0]), np.sort(np.concatenate(inner)), np.full(k + 1, u[-1])))
+
+
+def _with_breaks(lo: float, hi: float, cells: int, breaks: np.ndarray) -> np.ndarray:
+    """Distinct knot values: ``cells`` uniform spans on [lo, hi], the knot nearest each
+    break moved onto it (or the break added when no knot is near), so no span gets tiny."""
+    u = np.linspace(lo, hi, cells + 1)
+    h = (hi - lo) / cells
+    extra = []
+    for b in np.unique(breaks):
+        j = int(np.argmin(np.abs(u - b)))
+        if 0 < j < len(u) - 1 and abs(u[j] - b) < 0.35 * h:
+            u[j] = b
+        elif lo < b < hi:
+            extra.append(b)
+    return np.unique(np.concatenate((u, extra)))
+
+
+def _merge_close(b: np.ndarray, tol: float) -> np.ndarray:
+    """Sorted values of b with runs closer than tol replaced by their mean (the same
+    knot line for breaks that share a coordinate up to round-off)."""
+    b = np.sort(np.asarray(b, float))
+    if not len(b):
+        return b
+    groups = [[b[0]]]
+    for x in b[1:]:
+        if x - groups[-1][-1] < tol:
+            groups[-1].append(x)
+        else:
+            groups.append([x])
+    return np.array([np.mean(g) for g in groups])
+
+
+def _split_spans(t: np.ndarray, x: np.ndarray, k: int, breaks: np.ndarray | None = None,
+                 min_span: float = 0.0) -> np.ndarray:
+    """Insert the midpoints of the knot spans containing x (break multiplicities kept),
+    except in spans shorter than min_span."""
     u = np.unique(t)
     span = np.clip(np.searchsorted(u, x, side="right") - 1, 0, len(u) - 2)
     hit = np.unique(span)
+    hit = hit[np.diff(u)[hit] >= min_span]
     mids = 0.5 * (u[hit] + u[hit + 1])
-    inner = np.sort(np.concatenate((u, mids)))
-    return np.concatenate((np.full(k, u[0]), inner, np.full(k, u[-1])))
+    return knot_vector(np.concatenate((u, mids)), k, breaks)
 
 
 def _nearest_distance(P: np.ndarray, Q: np.ndarray, chunk: int = 512) -> np.ndarray:
@@ -237,6 +302,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 cells: int = 18, max_refinements: int = 4,
                 int_sigma: float | None = None,
                 quad_uv: np.ndarray | None = None, quad_w: np.ndarray | None = None,
+                breaks_uv: np.ndarray | None = None,
                 ) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring).
 
@@ -251,6 +317,12 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             the points that miss the tolerances are halved) the fit may take.
         int_sigma: how closely (length) the interior is held to the solution;
             default 1e-2 of the domain size.
+        quad_uv, quad_w: (#q,2) quadrature points and (#q,) weights over the domain
+            for its Laplacian energy (none: no such energy).
+        breaks_uv: (#k,2) domain points where the boundary data are only G1 (two
+            neighbouring faces of different curvature meet tangentially): the
+            knots through them get multiplicity degree - 1, so the surface may
+            change curvature there as the data do.
 
     Returns:
         (surface, report) of the best fit found.
@@ -272,12 +344,17 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
-    tu = clamped_knots(lo[0], hi[0], int(cells0[0]), degree)
-    tv = clamped_knots(lo[1], hi[1], int(cells0[1]), degree)
+    brk = np.zeros((0, 2)) if breaks_uv is None else np.asarray(breaks_uv, float).reshape(-1, 2)
+    bu = _merge_close(brk[:, 0], 1e-6 * size)
+    bv = _merge_close(brk[:, 1], 1e-6 * size)
+    tu = knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), degree, bu)
+    tv = knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), degree, bv)
     for r in range(max_refinements + 1):
         nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
         n = nu * nv
-        h = min(np.diff(np.unique(tu)).min(), np.diff(np.unique(tv)).min())
+        # the weights' length scale: the starting span, halved with every refinement
+        # (not the shortest span, which a break may make arbitrarily short)
+        h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
         S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
         B = S.design(bnd_uv)
         Bu = S.design(bnd_uv[g1], 1, 0)
@@ -317,6 +394,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             c = np.abs((S.normals(pts[good]) * allN[good]).sum(1))
             angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
+        if _DEBUG: print("knots", np.round(tu, 4), np.round(tv, 4)); print("fit round", r, rep, "worst gap at", pts[np.argmax(gaps)], "worst angle at", pts[np.argmax(angs)])
         score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
         if best is None or score < best[0]:
             best = (score, S, rep)
@@ -324,6 +402,6 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         if not bad.any():
             break
         # local refinement: halve the knot spans that hold bad points
-        tu = _split_spans(tu, pts[bad, 0], degree)
-        tv = _split_spans(tv, pts[bad, 1], degree)
+        tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * h)
+        tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * h)
     return best[1], best[2]

@@ -106,8 +106,45 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
     return EdgeRibbon(t, X, D, N, T)
 
 
-def edge_parameters(le: LoopEdge, m: int) -> np.ndarray:
-    """m+1 parameters from the traversal start to its end, uniform in arc length."""
+def arc_lengths(le: LoopEdge, t: np.ndarray) -> np.ndarray:
+    """Arc length of the edge's 3D curve from t[0] to each of the increasing parameters t: (#t,)."""
+    from OCP.GCPnts import GCPnts_AbscissaPoint
+    from ._ocp import static
+    length = static(GCPnts_AbscissaPoint, "Length")
+    crv = BRepAdaptor_Curve(le.edge)
+    d = [length(crv, float(a), float(b)) for a, b in zip(t[:-1], t[1:])]
+    return np.concatenate(([0.0], np.cumsum(d)))
+
+
+def smooth_speed(le: LoopEdge) -> bool:
+    """True if the curve's parameter is a fixed multiple of arc length or close to one
+    (lines, circles, ellipses): a spline in t is as good as one in arc length."""
+    from OCP.GeomAbs import GeomAbs_Circle, GeomAbs_Ellipse, GeomAbs_Line
+    return BRepAdaptor_Curve(le.edge).GetType() in (GeomAbs_Line, GeomAbs_Circle, GeomAbs_Ellipse)
+
+
+def curve_breaks(le: LoopEdge) -> np.ndarray:
+    """Parameters inside the edge's range where its 3D curve is only C1 or less (B-spline
+    knots of multiplicity >= degree - 1): the curve's speed and the pcurve's second
+    derivative may jump there.  (#b,) increasing; empty for analytic curves."""
+    from OCP.GeomAbs import GeomAbs_BSplineCurve
+    crv = BRepAdaptor_Curve(le.edge)
+    if crv.GetType() != GeomAbs_BSplineCurve:
+        return np.zeros(0)
+    b = crv.BSpline()
+    t0, t1 = crv.FirstParameter(), crv.LastParameter()
+    eps = 1e-9 * max(1.0, abs(t1 - t0))
+    out = [b.Knot(i) for i in range(1, b.NbKnots() + 1)
+           if b.Multiplicity(i) >= b.Degree() - 1 and t0 + eps < b.Knot(i) < t1 - eps]
+    return np.array(out, float)
+
+
+def edge_parameters(le: LoopEdge, m: int, snap_every: int = 2) -> tuple[np.ndarray, list[int]]:
+    """m+1 parameters from the traversal start to its end, uniform in arc length, with
+    the curve's breaks (:func:`curve_breaks`) moved onto samples whose index is a
+    multiple of ``snap_every`` (the samples between are re-centred).
+
+    Returns (t (m+1,), the indices of the samples that sit on breaks, increasing)."""
     from OCP.GCPnts import GCPnts_UniformAbscissa
     crv = BRepAdaptor_Curve(le.edge)
     t0, t1 = crv.FirstParameter(), crv.LastParameter()
@@ -117,4 +154,20 @@ def edge_parameters(le: LoopEdge, m: int) -> np.ndarray:
         t[0], t[-1] = t0, t1
     else:
         t = np.linspace(t0, t1, m + 1)
-    return t[::-1].copy() if le.reversed else t
+    snapped = []
+    step = max(1, snap_every)
+    for b in curve_breaks(le):
+        cand = np.arange(step, m - step + 1, step)      # never the end points
+        if not len(cand):
+            break
+        j = int(cand[np.argmin(np.abs(t[cand] - b))])
+        if j in snapped or not (t[j - step] < b < t[j + step]):
+            continue
+        t[j] = b
+        snapped.append(j)
+        for a, c in ((j - step, j), (j, j + step)):    # re-centre the samples between
+            t[a + 1:c] = np.linspace(t[a], t[c], c - a + 1)[1:-1]
+    snapped.sort()
+    if le.reversed:
+        return t[::-1].copy(), sorted(m - j for j in snapped)
+    return t, snapped
