@@ -23,14 +23,12 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.Geom import Geom_BSplineSurface
 from OCP.Geom2d import Geom2d_BSplineCurve
-from OCP.TColgp import TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
-from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
-from ._ocp import shapes, static
+from ._ocp import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
 from .fit import Surface
 from .loops import Loop, LoopEdge
 
@@ -44,8 +42,8 @@ def _knots(t: np.ndarray):
         else:
             vals.append(float(x))
             mults.append(1)
-    K = TColStd_Array1OfReal(1, len(vals))
-    M = TColStd_Array1OfInteger(1, len(vals))
+    K = array1_real(1, len(vals))
+    M = array1_int(1, len(vals))
     for i, (v, m) in enumerate(zip(vals, mults), 1):
         K.SetValue(i, v)
         M.SetValue(i, m)
@@ -55,7 +53,7 @@ def _knots(t: np.ndarray):
 def bspline_surface(S: Surface) -> Geom_BSplineSurface:
     """The OCCT surface of a fitted :class:`~cq_biharmonic.fit.Surface` (same knots and poles)."""
     nu, nv, _ = S.P.shape
-    poles = TColgp_Array2OfPnt(1, nu, 1, nv)
+    poles = array2_pnt(1, nu, 1, nv)
     for i in range(nu):
         for j in range(nv):
             x, y, z = S.P[i, j]
@@ -67,7 +65,7 @@ def bspline_surface(S: Surface) -> Geom_BSplineSurface:
 
 def bspline_curve2d(t: np.ndarray, c: np.ndarray, k: int) -> Geom2d_BSplineCurve:
     """A ``Geom2d_BSplineCurve`` from a full knot vector t, coefficients c (#n,2), degree k."""
-    poles = TColgp_Array1OfPnt2d(1, len(c))
+    poles = array1_pnt2d(1, len(c))
     for i, (x, y) in enumerate(c, 1):
         poles.SetValue(i, gp_Pnt2d(float(x), float(y)))
     K, M = _knots(t)

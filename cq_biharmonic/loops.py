@@ -22,10 +22,9 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_WIRE
 from OCP.TopExp import TopExp
-from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.gp import gp_Pnt, gp_Vec
 
-from ._ocp import ancestors, downcast, shapes, static, unique
+from ._ocp import ancestors, downcast, indexed_shape_map, shapes, static, unique
 from .errors import FillError
 
 #: Junctions whose tangents turn by less than this (degrees) are not corners.
@@ -120,7 +119,7 @@ class Topology:
 
     def __init__(self, shape):
         self.shape = shape
-        self.emap = TopTools_IndexedMapOfShape()
+        self.emap = indexed_shape_map()
         static(TopExp, "MapShapes")(shape, TopAbs_EDGE, self.emap)
         self.e2f = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
         # the orientation of each edge inside its (oriented) faces
@@ -136,7 +135,7 @@ class Topology:
         if i == 0 or not self.e2f.Contains(self.emap.FindKey(i)):
             return []
         lst = self.e2f.FindFromKey(self.emap.FindKey(i))
-        out, seen = [], TopTools_IndexedMapOfShape()
+        out, seen = [], indexed_shape_map()
         for f in lst:
             if seen.FindIndex(f) == 0:
                 seen.Add(f)

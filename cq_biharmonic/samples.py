@@ -52,11 +52,11 @@ def cut(name: str, solid, tool, notes: str = "", one_hole: bool = False) -> Samp
     one_hole: all boundary loops bound one multiply connected hole (else one hole per loop)."""
     import cadquery as cq
     from OCP.BOPAlgo import BOPAlgo_Splitter
-    from OCP.TopTools import TopTools_ListOfShape
+    from ._ocp import shape_list
     faces = []
     for sh in solid.Shells():
         sp = BOPAlgo_Splitter()
-        args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+        args, tools = shape_list(), shape_list()
         args.Append(sh.wrapped)
         for tsh in tool.Shells():
             tools.Append(tsh.wrapped)
