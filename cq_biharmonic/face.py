@@ -113,8 +113,12 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
-                  n: int = 24) -> list[EdgeFigures]:
-    """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`)."""
+                  n: int = 24, params: list | None = None) -> list[EdgeFigures]:
+    """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
+
+    Measured at n points uniform in each edge's parameter, at its ends, and at the
+    parameters ``params[k]`` given for the k-th edge (loop by loop), if any: the fill
+    passes the points between its fit samples, where the fit is least constrained."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)
@@ -127,7 +131,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             c2 = BRepAdaptor_Curve2d(le.edge, face)
             t0, t1 = c3.FirstParameter(), c3.LastParameter()
             ts = t0 + (t1 - t0) * (np.arange(n) + 0.5) / n
-            ts = np.concatenate(([t0], ts, [t1]))
+            extra = params[len(out)] if params is not None else []
+            ts = np.unique(np.concatenate(([t0], ts, [t1], np.clip(extra, min(t0, t1), max(t0, t1)))))
             rib = sample_edge(le, ts) if le.face is not None else None
             gap, ang = 0.0, 0.0
             for k, t in enumerate(ts):

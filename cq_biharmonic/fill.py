@@ -69,22 +69,24 @@ PCURVE_DENSITY = 4
 
 
 def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int]):
-    """The pcurve of one edge in its own parameter: a cubic spline p(t) with p(t_j) = P_j
+    """The pcurve of one edge in its own parameter: a spline p(t) with p(t_j) = P_j
     (increasing t (#m,), domain points P (#m,2)).
 
-    The domain map is smooth along the edge in arc length, but a B-spline curve's
-    parameter can run at very uneven speed (intersection curves), so for such
-    curves the points are first interpolated in arc length (smooth), that spline is
-    evaluated PCURVE_DENSITY times more densely, and those points are interpolated in
-    t, with C0 joins allowed at the curve's C1 knots (``kinks``, sample indices)."""
-    k = 3 if len(t) >= 4 else 1
-    if k == 1 or smooth_speed(le):
-        return interpolate_curve(t, P, k=k, breaks=kinks)
+    The domain map is smooth along the edge, but a cubic through the fit samples
+    is not accurate enough for the gap tolerance on strongly curved edges (a
+    circle at 60 samples misses by 3e-6 of its radius), so the samples are
+    interpolated by a quintic: in t itself for lines, circles and ellipses; in
+    arc length for other curves, whose parameter can run at very uneven speed
+    (intersection curves), and then re-interpolated PCURVE_DENSITY times more
+    densely in t by a cubic with C0 joins allowed at the curve's C1 knots
+    (``kinks``, sample indices)."""
+    if len(t) < 6 or smooth_speed(le):
+        return interpolate_curve(t, P, k=5, breaks=kinks)
     q = PCURVE_DENSITY
     frac = np.arange(q) / q
     td = np.concatenate(((t[:-1, None] + frac * np.diff(t)[:, None]).ravel(), t[-1:]))
     sd = arc_lengths(le, td)
-    Pd = interpolate_curve(sd[::q], P, k=3)(sd)
+    Pd = interpolate_curve(sd[::q], P, k=5)(sd)
     Pd[::q] = P
     return interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
 
@@ -162,7 +164,7 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
 
     # -- pcurves: per edge, a cubic spline in the edge's own parameter through its domain points
     pcurves, pc_splines = {}, []
-    chk_uv, chk_X, chk_N, bnd_uv, bnd_X, bnd_N = [], [], [], [], [], []
+    chk_uv, chk_X, chk_N, bnd_uv, bnd_X, bnd_N, chk_t = [], [], [], [], [], [], []
     for li, (lp, rl) in enumerate(zip(loops, ribs)):
         P = dom.loops[li]
         off = 0
@@ -180,8 +182,14 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             g1 = _continuity(le, opts) == "G1"
             nanN = np.full_like(r.N, np.nan)
             Nuse = r.N if g1 else nanN
-            bnd_uv.append(pts[:-1]); bnd_X.append(r.X[0:-1:2]); bnd_N.append(Nuse[0:-1:2])
-            chk_uv.append(spl(r.t[1::2])); chk_X.append(r.X[1::2]); chk_N.append(Nuse[1::2])
+            # fit rows at every sample (the odd ones placed by the pcurve), checks between them
+            uv = spl(r.t[:-1])
+            uv[0::2] = pts[:-1]
+            bnd_uv.append(uv); bnd_X.append(r.X[:-1]); bnd_N.append(Nuse[:-1])
+            tm = 0.5 * (r.t[:-1] + r.t[1:])
+            rm = sample_edge(le, tm)
+            chk_t.append(tm)
+            chk_uv.append(spl(tm)); chk_X.append(rm.X); chk_N.append(rm.N if g1 else np.full_like(rm.N, np.nan))
             off += m
         pc_splines.append(row)
 
@@ -289,6 +297,6 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     gs = bspline_surface(surf)
     face = make_face(gs, loops, pcurves)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
-    figs = measure_edges(face, loops, cont)
+    figs = measure_edges(face, loops, cont, params=chk_t)
     settle_tolerances(loops, figs)
     return HoleFill(face, loops, figs, rep, len(mesh.V), dom.method, notes)

@@ -4,9 +4,9 @@ The surface S(u, v) (u, v the domain coordinates, degree 3 x 3 by default,
 uniform clamped knots over the domain's bounding box) is the weighted least
 squares solution of
 
-* positions on the boundary:  S(p_j) = X_j                 (residuals / gap tolerance)
+* positions on the boundary:  S(p_j) = X_j          (residuals / (margin x gap tolerance))
 * tangent planes (G1 sides):  N_j . S_u(p_j) = 0,  N_j . S_v(p_j) = 0
-                                                         (residuals / angle tolerance)
+                                               (residuals / (margin x angle tolerance))
 * the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices,
                               held loosely near the boundary where the boundary rows
                               decide and the discrete solution is least accurate
@@ -35,11 +35,17 @@ import scipy.sparse as sp
 
 #: The interior data are held with weight min(1, d / (TAPER h))^2 at distance d from the boundary.
 TAPER = 2.0
+#: The taper keeps the starting span through the refinements.
+TAPER_FIXED = True
 #: Weight of the thin-plate energy over the whole parameter box (tames control points off the domain).
 FAIR = 0.1
 #: Weight of the Laplacian energy over the domain (the biharmonic patch's own fairness).
 ENERGY = 1.0
-_DEBUG = bool(__import__("os").environ.get("CQB_DEBUG_FIT"))
+#: The boundary rows are weighted as if the tolerances were this much tighter (positions,
+#: tangent planes), so the fit meets the real ones at the points between its samples.
+#: The first pair suits most holes; when its fit misses a tolerance, the next is tried
+#: (tighter positions help where the data's curvature jumps) and the best fit kept.
+MARGINS = ((0.3, 0.5), (0.1, 0.3))
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -97,34 +103,37 @@ class Curve:
 
 
 def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3, breaks: list[int] | None = None) -> Curve:
-    """The not-a-knot spline of degree k (k = 3, or 1) through points P (#m, d) at increasing x (#m,).
+    """The not-a-knot spline of odd degree k (3 or 5; 1 when there are too few points)
+    through points P (#m, d) at increasing x (#m,).
 
     breaks: indices of samples where the spline is allowed a kink (C0 there; each
     piece between breaks is its own not-a-knot spline; a break leaving a piece with
-    fewer than 4 samples is ignored)."""
+    fewer than k + 1 samples is ignored)."""
     x = np.asarray(x, float)
     P = np.asarray(P, float).reshape(len(x), -1)
-    if k == 3 and breaks:
+    if k > 1 and len(x) < k + 1:
+        k = 3 if len(x) >= 4 else 1
+    if k > 1 and breaks:
         cuts = [0]
         for b in sorted(breaks):
-            if b - cuts[-1] >= 3 and len(x) - 1 - b >= 3:
+            if b - cuts[-1] >= k and len(x) - 1 - b >= k:
                 cuts.append(b)
         cuts.append(len(x) - 1)
         if len(cuts) > 2:
-            pieces = [interpolate_curve(x[a:b + 1], P[a:b + 1], 3) for a, b in zip(cuts[:-1], cuts[1:])]
-            t = [np.full(4, x[0])]
+            pieces = [interpolate_curve(x[a:b + 1], P[a:b + 1], k) for a, b in zip(cuts[:-1], cuts[1:])]
+            t = [np.full(k + 1, x[0])]
             c = [pieces[0].c]
             for pc in pieces:
-                t.append(pc.t[4:-4])
-                t.append(np.full(3, pc.t[-1]))
-            t[-1] = np.full(4, x[-1])
+                t.append(pc.t[k + 1:-(k + 1)])
+                t.append(np.full(k, pc.t[-1]))
+            t[-1] = np.full(k + 1, x[-1])
             for pc in pieces[1:]:
                 c.append(pc.c[1:])          # the shared end point once
-            return Curve(np.concatenate(t), np.vstack(c), 3)
-    if k == 3 and len(x) >= 4:
-        t = np.concatenate((np.full(4, x[0]), x[2:-2], np.full(4, x[-1])))
+            return Curve(np.concatenate(t), np.vstack(c), k)
+    if k > 1:
+        h = (k + 1) // 2
+        t = np.concatenate((np.full(k + 1, x[0]), x[h:-h], np.full(k + 1, x[-1])))
     else:
-        k = 1
         t = np.concatenate(([x[0]], x, [x[-1]]))
     from scipy.sparse.linalg import spsolve
     B = basis(x, t, k).tocsc()
@@ -347,61 +356,64 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     brk = np.zeros((0, 2)) if breaks_uv is None else np.asarray(breaks_uv, float).reshape(-1, 2)
     bu = _merge_close(brk[:, 0], 1e-6 * size)
     bv = _merge_close(brk[:, 1], 1e-6 * size)
-    tu = knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), degree, bu)
-    tv = knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), degree, bv)
-    for r in range(max_refinements + 1):
-        nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
-        n = nu * nv
-        # the weights' length scale: the starting span, halved with every refinement
-        # (not the shortest span, which a break may make arbitrarily short)
-        h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
-        S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
-        B = S.design(bnd_uv)
-        Bu = S.design(bnd_uv[g1], 1, 0)
-        Bv = S.design(bnd_uv[g1], 0, 1)
-        wi = np.minimum(1.0, dist / (TAPER * h)) ** 2 / sigma_i
-        Bi = sp.diags(wi) @ S.design(int_uv)
-        D = _thin_plate(S)
-        # fairness weight: a curvature of 1/size over the box costs like sigma_i
-        ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-        Ng = bnd_N[g1]
-
-        # normal equations: Gram matrix of the rows shared by x, y, z ...
-        G = (B.T @ B) / gap_tol ** 2 + Bi.T @ Bi + (ws ** 2) * (D.T @ D)
-        rhs = (B.T @ bnd_X) / gap_tol ** 2 + Bi.T @ (int_X * wi[:, None])
-        if quad_uv is not None and ENERGY > 0:
-            # Laplacian energy over the domain, the biharmonic patch's own fairness
-            we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-            Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
-            G = G + Lap.T @ Lap
-        # ... and the coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0
-        C = [[None] * 3 for _ in range(3)]
-        for ca in range(3):
-            for cb in range(ca, 3):
-                w = Ng[:, ca] * Ng[:, cb] / ang ** 2
-                C[ca][cb] = Bu.T @ sp.diags(w) @ Bu + Bv.T @ sp.diags(w) @ Bv
-                C[cb][ca] = C[ca][cb].T
-        x = _solve(G, C, rhs)
-        S.P = np.asarray(x).reshape(nu, nv, 3)
-        # errors at the check points and at the fitted samples themselves
-        pts = np.vstack((chk_uv, bnd_uv))
-        gaps = np.concatenate((np.linalg.norm(S(chk_uv) - chk_X, axis=1),
-                               np.linalg.norm(S(bnd_uv) - bnd_X, axis=1)))
-        angs = np.zeros(len(pts))
-        allN = np.vstack((chk_N, bnd_N))
-        good = np.isfinite(allN).all(1)
-        if good.any():
-            c = np.abs((S.normals(pts[good]) * allN[good]).sum(1))
-            angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
-        rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
-        if _DEBUG: print("knots", np.round(tu, 4), np.round(tv, 4)); print("fit round", r, rep, "worst gap at", pts[np.argmax(gaps)], "worst angle at", pts[np.argmax(angs)])
-        score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
-        if best is None or score < best[0]:
-            best = (score, S, rep)
-        bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
-        if not bad.any():
+    t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), degree, bu),
+               knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), degree, bv))
+    for pos_margin, ang_margin in MARGINS:
+        if best is not None and best[0] <= 1.0:
             break
-        # local refinement: halve the knot spans that hold bad points
-        tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * h)
-        tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * h)
+        tu, tv = t_start
+        for r in range(max_refinements + 1):
+            nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
+            n = nu * nv
+            # the weights' length scale: the starting span, halved with every refinement
+            # (not the shortest span, which a break may make arbitrarily short)
+            h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
+            S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
+            B = S.design(bnd_uv)
+            Bu = S.design(bnd_uv[g1], 1, 0)
+            Bv = S.design(bnd_uv[g1], 0, 1)
+            wi = np.minimum(1.0, dist / (TAPER * h * (2 ** r if TAPER_FIXED else 1))) ** 2 / sigma_i
+            Bi = sp.diags(wi) @ S.design(int_uv)
+            D = _thin_plate(S)
+            # fairness weight: a curvature of 1/size over the box costs like sigma_i
+            ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+            Ng = bnd_N[g1]
+
+            # normal equations: Gram matrix of the rows shared by x, y, z ...
+            G = (B.T @ B) / (pos_margin * gap_tol) ** 2 + Bi.T @ Bi + (ws ** 2) * (D.T @ D)
+            rhs = (B.T @ bnd_X) / (pos_margin * gap_tol) ** 2 + Bi.T @ (int_X * wi[:, None])
+            if quad_uv is not None and ENERGY > 0:
+                # Laplacian energy over the domain, the biharmonic patch's own fairness
+                we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+                Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
+                G = G + Lap.T @ Lap
+            # ... and the coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0
+            C = [[None] * 3 for _ in range(3)]
+            for ca in range(3):
+                for cb in range(ca, 3):
+                    w = Ng[:, ca] * Ng[:, cb] / (ang_margin * ang) ** 2
+                    C[ca][cb] = Bu.T @ sp.diags(w) @ Bu + Bv.T @ sp.diags(w) @ Bv
+                    C[cb][ca] = C[ca][cb].T
+            x = _solve(G, C, rhs)
+            S.P = np.asarray(x).reshape(nu, nv, 3)
+            # errors at the check points and at the fitted samples themselves
+            pts = np.vstack((chk_uv, bnd_uv))
+            gaps = np.concatenate((np.linalg.norm(S(chk_uv) - chk_X, axis=1),
+                                   np.linalg.norm(S(bnd_uv) - bnd_X, axis=1)))
+            angs = np.zeros(len(pts))
+            allN = np.vstack((chk_N, bnd_N))
+            good = np.isfinite(allN).all(1)
+            if good.any():
+                c = np.abs((S.normals(pts[good]) * allN[good]).sum(1))
+                angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
+            rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
+            score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
+            if best is None or score < best[0]:
+                best = (score, S, rep)
+            bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
+            if not bad.any():
+                break
+            # local refinement: halve the knot spans that hold bad points
+            tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * h)
+            tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * h)
     return best[1], best[2]
