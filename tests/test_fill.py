@@ -261,7 +261,7 @@ def fingerprint(shape):
     return len(fs), len(es), len(vs), h.hexdigest()
 
 
-def check_closed_valid_solid(res, intact_volume):
+def check_closed_valid_solid(res, intact_volume, rtol=VOLUME_RTOL):
     s = topods(res.shape)
     assert s.ShapeType() == TopAbs_SOLID, f"the result is a {s.ShapeType()}, not a solid"
     assert len(sub(s, TopAbs_SOLID)) == 1
@@ -272,7 +272,7 @@ def check_closed_valid_solid(res, intact_volume):
     assert is_valid(s), "BRepCheck_Analyzer says the result is not valid"
     vol = volume(s)
     assert vol > 0, "the solid is inside out"
-    assert abs(vol - intact_volume) <= VOLUME_RTOL * intact_volume, (vol, intact_volume)
+    assert abs(vol - intact_volume) <= rtol * intact_volume, (vol, intact_volume)
 
 
 # --------------------------------------------------------------------------- cases (CadQuery)
