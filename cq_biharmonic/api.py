@@ -105,6 +105,14 @@ class FillResult:
             raise FillError(f"this result has {len(self.faces)} faces; use .faces")
         return self.faces[0]
 
+    def plot(self, path, **options):
+        """Draw the fill's mean curvature and the normal angle along its edges into a PNG.
+
+        Delegates to :func:`cq_biharmonic.plot.plot_result` (same options: title, dpi,
+        size, cmap); needs matplotlib.  Returns the path written."""
+        from .plot import plot_result
+        return plot_result(self, path, **options)
+
 
 def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain) -> Options:
     def number(name, v, lo, hi):

@@ -1,0 +1,512 @@
+"""The ``cq-biharmonic`` command: list and fill the holes of STEP/BREP files, run a demo.
+
+    cq-biharmonic holes part.step
+    cq-biharmonic fill part.step -o filled.step [--hole N ...] [--report r.json] [--png p.png]
+    cq-biharmonic demo [--out-dir DIR]
+
+Progress goes to stderr, results to stdout.  Exit status: 0 success, 1 failure
+(a one-line reason on stderr: unreadable file, hole that cannot be filled,
+--strict tolerance miss...), 2 bad command line, 130 interrupted.  Python
+tracebacks are shown only with ``--debug``.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+PROG = "cq-biharmonic"
+
+EPILOG = """\
+exit status: 0 success, 1 failure (one-line reason on stderr), 2 bad command line.
+Run '%(prog)s COMMAND --help' for the options of each command."""
+
+
+# --------------------------------------------------------------------------- helpers
+
+class _Log:
+    """Progress lines on stderr (silenced by --quiet)."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+
+    def __call__(self, msg: str) -> None:
+        if not self.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+
+def _one_line(msg: str) -> str:
+    return " ".join(str(msg).split())
+
+
+def _surface_name(face) -> str:
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    t = BRepAdaptor_Surface(face).GetType()
+    name = getattr(t, "name", str(t)).split(".")[-1]
+    return name.replace("GeomAbs_", "").replace("SurfaceOf", "").lower()
+
+
+def _volume(shape) -> Optional[float]:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_SOLID
+    from ._ocp import static
+    if shape.ShapeType() != TopAbs_SOLID:
+        return None
+    props = GProp_GProps()
+    static(BRepGProp, "VolumeProperties")(shape, props)
+    return props.Mass()
+
+
+def _bbox(shapes_) -> tuple[float, float, float]:
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from ._ocp import static
+    box = Bnd_Box()
+    for s in shapes_:
+        static(BRepBndLib, "Add")(s, box, False)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return x1 - x0, y1 - y0, z1 - z0
+
+
+def _json_safe(x):
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    return x
+
+
+def _hole_rows(loops) -> list[dict]:
+    """Per loop (= hole of the listing): edges, corners, length, size, adjacent surface types."""
+    rows = []
+    for i, lp in enumerate(loops):
+        types: dict[str, int] = {}
+        for le in lp.edges:
+            name = _surface_name(le.face) if le.face is not None else "none"
+            types[name] = types.get(name, 0) + 1
+        dx, dy, dz = _bbox([le.edge for le in lp.edges])
+        rows.append(dict(hole=i, edges=len(lp.edges), corners=len(lp.corners), length=lp.length(),
+                         size=[dx, dy, dz], adjacent=types))
+    return rows
+
+
+def _adjacent_text(types: dict) -> str:
+    return ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(types.items()))
+
+
+@contextlib.contextmanager
+def _per_hole_progress(log: _Log, labels: list[str], timings: list[float]):
+    """Report each hole as the fill reaches it.
+
+    :func:`cq_biharmonic.fill_holes` fills its holes one after the other
+    through ``api.fill_hole_loops``; that call is wrapped here for the
+    duration of one fill (no progress lines if the name ever goes away).
+    """
+    from . import api
+    orig = getattr(api, "fill_hole_loops", None)
+    if orig is None:
+        yield
+        return
+    n = len(labels)
+
+    def wrapped(loops, opts):
+        i = len(timings)
+        label = labels[i] if i < n else f"hole {i}"
+        ne = sum(len(lp.edges) for lp in loops)
+        log(f"[{i + 1}/{n}] {label}: {len(loops)} loop{'s' if len(loops) > 1 else ''}, "
+            f"{ne} edge{'s' if ne > 1 else ''}: filling ...")
+        t0 = time.perf_counter()
+        h = orig(loops, opts)
+        dt = time.perf_counter() - t0
+        timings.append(dt)
+        log(f"[{i + 1}/{n}] {label}: done in {dt:.2f} s ({h.mesh_vertices} mesh vertices, "
+            f"domain by {h.domain_method})")
+        return h
+
+    api.fill_hole_loops = wrapped
+    try:
+        yield
+    finally:
+        api.fill_hole_loops = orig
+
+
+def _parse_hole_specs(specs: Optional[list[str]], count: int, src: str) -> Optional[list[list[int]]]:
+    """``--hole`` values -> groups of loop indices (``"2"`` or ``"0,1"``: outer loop first)."""
+    from .errors import FillError
+    if not specs:
+        return None
+    groups, seen = [], set()
+    for spec in specs:
+        try:
+            idx = [int(p) for p in spec.split(",") if p.strip() != ""]
+        except ValueError:
+            raise FillError(f"--hole {spec!r}: expected a hole number, or numbers joined by commas "
+                            "(loops of one hole, outer first), e.g. --hole 0 or --hole 0,1") from None
+        if not idx:
+            raise FillError(f"--hole {spec!r}: no hole number")
+        for i in idx:
+            if not 0 <= i < count:
+                rng = f"0-{count - 1}" if count > 1 else "0"
+                raise FillError(f"--hole {i}: {src} has {count} hole{'s' if count != 1 else ''} ({rng}); "
+                                f"see '{PROG} holes {src}'")
+            if i in seen:
+                raise FillError(f"--hole {i} is given twice")
+            seen.add(i)
+        groups.append(idx)
+    return groups
+
+
+def _summary(res, labels: list[str], timings: list[float]) -> str:
+    rep = res.report
+    lines = [f"{'hole':<10} {'edges':>5} {'max gap':>10} {'max angle':>10} {'time(s)':>8}  ok"]
+    for hi, label in enumerate(labels):
+        es = [e for e in rep.edges if e.hole == hi]
+        gap = max((e.gap for e in es), default=0.0)
+        angs = [e.angle_deg for e in es if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        ang = f"{max(angs):10.5f}" if angs else f"{'-':>10}"
+        t = f"{timings[hi]:8.2f}" if hi < len(timings) else f"{'':8}"
+        lines.append(f"{label:<10} {len(es):5d} {gap:10.2e} {ang} {t}  "
+                     f"{'yes' if all(e.ok for e in es) else 'NO'}")
+    lines.append(f"tolerances: gap {rep.tolerance:.1e}, angle {rep.angle_tolerance:g} deg; "
+                 f"result {'closed' if rep.closed else 'OPEN'}, {'valid' if rep.valid else 'INVALID'}")
+    lines += [f"note: {n}" for n in rep.notes]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- commands
+
+def cmd_holes(args, log: _Log) -> int:
+    from .files import read_shape
+    from .loops import find_loops
+    from ._ocp import shapes
+    from OCP.TopAbs import TopAbs_FACE
+    log(f"reading {args.file} ...")
+    shape = read_shape(args.file)
+    loops = find_loops(shape)
+    rows = _hole_rows(loops)
+    if args.json:
+        print(json.dumps(_json_safe(dict(file=str(args.file), faces=len(shapes(shape, TopAbs_FACE)),
+                                         holes=rows)), indent=2))
+        return 0
+    nf = len(shapes(shape, TopAbs_FACE))
+    if not rows:
+        print(f"{args.file}: {nf} faces, no holes (every edge borders two faces)")
+        return 0
+    print(f"{args.file}: {nf} faces, {len(rows)} hole{'s' if len(rows) > 1 else ''} "
+          f"(one per open loop, longest first)")
+    print(f"{'hole':>4} {'edges':>5} {'corners':>7} {'length':>10}  {'size (x y z)':<28} adjacent surfaces")
+    for r in rows:
+        size = " x ".join(f"{v:.4g}" for v in r["size"])
+        print(f"{r['hole']:4d} {r['edges']:5d} {r['corners']:7d} {r['length']:10.4g}  {size:<28} "
+              f"{_adjacent_text(r['adjacent'])}")
+    print(f"fill them with: {PROG} fill {args.file} -o OUT.step [--hole N ...] "
+          "(--hole 0,1 fills loops 0 and 1 as one multiply connected hole, outer first)")
+    return 0
+
+
+def _check_output(out: str, inp: Optional[str]) -> None:
+    from .errors import FillError
+    from .files import file_format, same_file
+    file_format(out)
+    if inp is not None and same_file(out, inp):
+        raise FillError(f"{out}: refusing to overwrite the input file; choose another output name")
+    folder = Path(out).parent
+    if str(folder) and not folder.is_dir():
+        raise FillError(f"{out}: the folder {folder} does not exist")
+
+
+def cmd_fill(args, log: _Log) -> int:
+    from .api import fill_holes
+    from .errors import FillError
+    from .files import read_shape, same_file, write_shape
+    from .loops import find_loops
+    _check_output(args.output, args.file)
+    for extra, what in ((args.report, "--report"), (args.png, "--png")):
+        if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
+            raise FillError(f"{what} {extra}: would overwrite the input or the output file")
+    if args.png is not None:
+        from .plot import require_matplotlib
+        require_matplotlib()
+    log(f"reading {args.file} ...")
+    shape = read_shape(args.file)
+    loops = find_loops(shape)
+    if not loops:
+        raise FillError(f"{args.file}: the shape has no holes (every edge borders two faces)")
+    groups = _parse_hole_specs(args.hole, len(loops), str(args.file))
+    if groups is None:
+        groups = [[i] for i in range(len(loops))]
+    labels = [f"hole {'+'.join(map(str, g))}" for g in groups]
+    holes = [[[le.edge for le in loops[i].edges] for i in g] for g in groups]
+    log(f"{len(loops)} hole{'s' if len(loops) > 1 else ''} in the file; filling {len(groups)}")
+    timings: list[float] = []
+    t0 = time.perf_counter()
+    with _per_hole_progress(log, labels, timings):
+        res = fill_holes(shape, holes, continuity=args.continuity, tension=args.tension,
+                         tolerance=args.tolerance, angle_tolerance=args.angle_tolerance,
+                         resolution=args.resolution, domain=args.domain, strict=args.strict)
+    total = time.perf_counter() - t0
+    log(f"writing {args.output} ...")
+    write_shape(res.shape, args.output, input_path=args.file)
+    vol = _volume(res.shape)
+    if args.report is not None:
+        _write_report(args, res, groups, labels, timings, vol)
+        log(f"wrote {args.report}")
+    if args.png is not None:
+        from .plot import plot_result
+        log(f"drawing {args.png} ...")
+        plot_result(res, args.png, title=f"{Path(args.file).name} filled")
+        log(f"wrote {args.png}")
+    print(_summary(res, labels, timings))
+    if args.verbose:
+        print(res.report)
+    kind = "solid" if vol is not None else "shell"
+    print(f"wrote {args.output}: one {kind}" + (f", volume {vol:.6g}" if vol is not None else "") +
+          f"; {len(groups)} hole{'s' if len(groups) > 1 else ''} filled in {total:.2f} s")
+    if not res.report.ok:
+        bad = sum(not e.ok for e in res.report.edges)
+        why = "the result is not a valid solid" if not res.report.valid else \
+            f"{bad} edge{'s' if bad > 1 else ''} miss the tolerances"
+        print(f"{PROG}: warning: {why} (see the table; --strict makes this an error)", file=sys.stderr)
+    return 0
+
+
+def _write_report(args, res, groups, labels, timings, vol) -> None:
+    from .errors import FillError
+    rep = res.report.to_dict()
+    holes = []
+    for hi, (g, label) in enumerate(zip(groups, labels)):
+        es = [e for e in res.report.edges if e.hole == hi]
+        h = res.holes[hi]
+        angs = [e.angle_deg for e in es if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        holes.append(dict(hole=hi, label=label, loops=g, edges=len(es),
+                          max_gap=max((e.gap for e in es), default=0.0),
+                          max_angle_deg=max(angs, default=0.0), ok=all(e.ok for e in es),
+                          mesh_vertices=h.mesh_vertices, domain=h.domain_method,
+                          seconds=timings[hi] if hi < len(timings) else None))
+    doc = dict(input=str(args.file), output=str(args.output),
+               options=dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
+                            angle_tolerance=args.angle_tolerance, resolution=args.resolution,
+                            domain=args.domain, strict=args.strict),
+               volume=vol, holes=holes, **rep)
+    tmp = f"{args.report}.tmp{os.getpid()}"
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(_json_safe(doc), fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, args.report)
+    except OSError as e:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise FillError(f"{args.report}: cannot write the report ({e.strerror or e})") from None
+
+
+def demo_shape():
+    """The demo's open shell: a 10 mm box with 2.5 mm fillets on every edge, its corner
+    blend at (+x, +y, +z) removed (a 3-sided hole between three cylinders).
+
+    Returns (TopoDS shell, intact solid's volume, description).  Uses
+    :func:`cq_biharmonic.samples.box_corner` with CadQuery, plain OCP without it.
+    """
+    try:
+        import cadquery  # noqa: F401
+    except ImportError:
+        return _demo_shape_ocp()
+    from .samples import box_corner
+    s = box_corner()
+    return s.shell.wrapped, s.volume, "samples.box_corner (CadQuery)"
+
+
+def _demo_shape_ocp():
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    from OCP.BRepGProp import BRepGProp
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopoDS import TopoDS_Shell
+    from OCP.gp import gp_Pnt
+    from ._ocp import shapes, static, unique
+    box = BRepPrimAPI_MakeBox(gp_Pnt(-5, -5, -5), 10.0, 10.0, 10.0).Shape()
+    mk = BRepFilletAPI_MakeFillet(box)
+    for e in unique(box, TopAbs_EDGE):
+        mk.Add(2.5, e)
+    mk.Build()
+    solid = mk.Shape()
+    b = BRep_Builder()
+    shell = TopoDS_Shell()
+    b.MakeShell(shell)
+    corner = gp_Pnt(5, 5, 5)
+    for f in shapes(solid, TopAbs_FACE):
+        props = GProp_GProps()
+        static(BRepGProp, "SurfaceProperties")(f, props)
+        if props.CentreOfMass().Distance(corner) >= 2.5:
+            b.Add(shell, f)
+    return shell, _volume(solid), "filleted box built with OCP"
+
+
+def cmd_demo(args, log: _Log) -> int:
+    from .api import fill_holes
+    from .errors import FillError
+    from .files import write_shape
+    from .loops import find_loops
+    out_dir = Path(args.out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise FillError(f"{out_dir}: cannot create the output folder ({e.strerror or e})") from None
+    step, png = out_dir / "demo.step", out_dir / "demo.png"
+    log("demo: a 10 mm box with 2.5 mm fillets, its corner blend removed (a 3-sided hole "
+        "between three cylinders)")
+    shell, intact, how = demo_shape()
+    loops = find_loops(shell)
+    log(f"shape: {how}; {len(loops)} hole, {sum(len(lp.edges) for lp in loops)} edges")
+    labels = [f"hole {i}" for i in range(len(loops))]
+    timings: list[float] = []
+    with _per_hole_progress(log, labels, timings):
+        res = fill_holes(shell)
+    write_shape(res.shape, step)
+    log(f"wrote {step}")
+    try:
+        from .plot import plot_result
+        plot_result(res, png, title="demo: filleted box corner")
+        log(f"wrote {png}")
+        wrote_png = True
+    except FillError as e:  # matplotlib missing: the demo still fills and writes STEP
+        log(f"{PROG}: warning: no picture: {_one_line(e)}")
+        wrote_png = False
+    print("continuity report (gap in mm, angle between the normals of the fill and its neighbour):")
+    print(res.report)
+    vol = _volume(res.shape)
+    if vol is not None:
+        print(f"volume {vol:.4f} mm^3; intact rounded box {intact:.4f} mm^3 "
+              f"({100 * (vol - intact) / intact:+.3f}%)")
+    print(f"wrote {step}" + (f" and {png}" if wrote_png else ""))
+    return 0 if res.report.ok else 1
+
+
+# --------------------------------------------------------------------------- parser
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+    p = argparse.ArgumentParser(
+        prog=PROG, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Fill holes in B-rep shells (STEP or BREP files) with ribbon-based biharmonic "
+                    "patches: one smooth B-spline face per hole, tangent (G1) to the faces around it, "
+                    "sewn into a closed solid.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
+    common.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of a failure (for bug reports)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    h = sub.add_parser("holes", parents=[common], help="list the holes of a STEP/BREP file",
+                       description="List the holes of a STEP or BREP file: one hole per open boundary "
+                                   "loop (free edges, bordering one face), longest first, with its number "
+                                   "of edges and corners, length, size (bounding box) and the surface "
+                                   "types of the faces around it.  The numbers are the ones 'fill --hole' "
+                                   "takes.")
+    h.add_argument("file", metavar="FILE", help="STEP (.step, .stp) or BREP (.brep, .brp) file")
+    h.add_argument("--json", action="store_true", help="print the list as JSON")
+    h.set_defaults(func=cmd_holes)
+
+    f = sub.add_parser(
+        "fill", parents=[common], help="fill holes of a STEP/BREP file and write the result",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Fill all holes of FILE (or those given with --hole) and write the result to OUT, "
+                    "STEP or BREP by OUT's extension.  OUT is written atomically and never over FILE.",
+        epilog="examples:\n"
+               f"  {PROG} fill part.step -o filled.step\n"
+               f"  {PROG} fill part.step -o filled.step --hole 1 --png fill.png --report fill.json\n"
+               f"  {PROG} fill tube.brep -o tube_filled.brep --hole 0,1   # one hole bounded by loops 0 and 1\n"
+               "exit status: 0 written (a missed tolerance is a warning unless --strict), 1 failure.")
+    f.add_argument("file", metavar="FILE", help="input STEP (.step, .stp) or BREP (.brep, .brp) file")
+    f.add_argument("-o", "--output", metavar="OUT", required=True,
+                   help="output file: .step/.stp writes STEP, .brep/.brp writes BREP; must differ from FILE")
+    f.add_argument("--hole", metavar="N", action="append",
+                   help="fill hole N (the numbers of 'holes FILE'); repeat for several holes; N,M,... "
+                        "fills loops N, M, ... as one multiply connected hole, outer loop first "
+                        "(default: every open loop, each its own hole)")
+    f.add_argument("--continuity", type=str.upper, choices=["G0", "G1"], default="G1",
+                   help="G1: tangent to the faces around the hole; G0: position only (default: %(default)s)")
+    f.add_argument("--tension", type=float, default=1.0, metavar="T",
+                   help="scale of the cross-boundary derivatives: 1 makes the patch isometric to its "
+                        "domain at the boundary, larger values make it bulge (default: %(default)s)")
+    f.add_argument("--tolerance", type=float, default=1e-6, metavar="TOL",
+                   help="largest gap allowed between a hole edge and the fill, model units "
+                        "(default: %(default)g)")
+    f.add_argument("--angle-tolerance", type=float, default=0.01, metavar="DEG",
+                   help="largest angle allowed between the normals of the fill and the adjacent face "
+                        "along G1 edges, degrees (default: %(default)g)")
+    f.add_argument("--resolution", type=int, default=1500, metavar="N",
+                   help="about how many vertices the domain mesh of each hole has; more is slower and "
+                        "closer (default: %(default)s)")
+    f.add_argument("--domain", choices=["auto", "project", "develop"], default="auto",
+                   help="how the hole's loops are mapped to the plane: best-fit plane projection, "
+                        "development of the loops, or chosen per hole (default: %(default)s)")
+    f.add_argument("--report", metavar="JSON",
+                   help="write the continuity report (per edge: gap, normal angle, ok) and per-hole "
+                        "figures as JSON")
+    f.add_argument("--png", metavar="PNG",
+                   help="draw the mean curvature of the fill and its neighbouring faces and the normal "
+                        "angle along the hole edges into a PNG (needs matplotlib)")
+    f.add_argument("--strict", action="store_true",
+                   help="fail (exit status 1, nothing written) when a tolerance is missed or the result "
+                        "is not a valid solid, instead of warning")
+    f.add_argument("-v", "--verbose", action="store_true", help="also print the per-edge report")
+    f.set_defaults(func=cmd_fill)
+
+    d = sub.add_parser("demo", parents=[common], help="fill a sample hole, write demo.step and demo.png",
+                       description="Build a 10 mm box with 2.5 mm fillets, remove its corner blend, fill "
+                                   "the 3-sided hole, write demo.step and demo.png and print the "
+                                   "continuity report.  Exit status 1 if a tolerance is missed.")
+    d.add_argument("--out-dir", metavar="DIR", default=".",
+                   help="folder for demo.step and demo.png, created if missing (default: the current folder)")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the command line; returns the exit status (the console script exits with it)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return 2
+    log = _Log(args.quiet)
+    from .errors import FillError
+    try:
+        return args.func(args, log)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except FillError as e:
+        if args.debug:
+            raise
+        print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
+        return 1
+    except OSError as e:
+        if args.debug:
+            raise
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"{PROG}: error: {where}{e.strerror or _one_line(e)}", file=sys.stderr)
+        return 1
+    except Exception as e:  # a bug or an OCCT failure: still one line, the traceback on request
+        if args.debug:
+            raise
+        print(f"{PROG}: error: unexpected {type(e).__name__}: {_one_line(e) or 'no message'} "
+              "(rerun with --debug for the traceback and please report it)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

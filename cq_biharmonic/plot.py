@@ -1,0 +1,531 @@
+"""Pictures of a fill: mean curvature around the hole, normal angle along its edges.
+
+:func:`plot_result` draws one PNG with two panels, offscreen (matplotlib's Agg
+canvas; no window, no pyplot state):
+
+1. the **mean curvature** of each fill and of the faces around its hole, as a
+   shaded 3D surface coloured by H with a colour bar, the hole's edges drawn
+   as thick black lines.  The faces are triangulated (``BRepMesh``) and H is
+   evaluated at every mesh vertex on the face's own surface
+   (``BRepLProp_SLProps``), positive where the surface bulges outward (a
+   sphere of radius r, seen from outside, has H = 1/r).
+2. the **normal angle** along every hole edge against the angle tolerance:
+   at points along each edge, the angle between the normal of the fill and the
+   normal of the adjacent face (each through the edge's own pcurve on that
+   face), plotted against arc length along the loop.  The continuity report
+   has only the maxima; this is the whole profile, measured here again.
+
+:meth:`cq_biharmonic.FillResult.plot` and ``cq-biharmonic fill --png`` call
+:func:`plot_result`.  Needs matplotlib (the ``viz`` extra).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .errors import FillError
+
+#: Points per hole edge in the angle profile.
+PROFILE_SAMPLES = 120
+
+
+def require_matplotlib():
+    """Import matplotlib (for the Agg canvas) or raise :class:`FillError` saying how to install it."""
+    try:
+        import matplotlib  # noqa: F401
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
+        from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
+    except ImportError as e:
+        raise FillError(f"pictures need matplotlib ({e}); install it with "
+                        "pip install matplotlib (or the package's [viz] extra)") from None
+    return matplotlib
+
+
+# --------------------------------------------------------------------------- measurements
+
+@dataclass
+class CurvatureMesh:
+    """A triangulated face with the mean curvature at its vertices.
+
+    Attributes:
+        V: (#V, 3) vertex positions.
+        F: (#F, 3) triangles (vertex indices), ordered counter-clockwise about ``N``.
+        H: (#V,) mean curvature, positive where the surface bulges along ``N``; NaN where undefined.
+        N: (#V, 3) unit outward normals (the face's orientation applied).
+        fill: whether the face is a fill (else a neighbour of the hole).
+    """
+    V: np.ndarray
+    F: np.ndarray
+    H: np.ndarray
+    N: np.ndarray
+    fill: bool
+
+
+@dataclass
+class EdgeProfile:
+    """The normal angle along one hole edge, in traversal order.
+
+    Attributes:
+        hole, loop, edge: where the edge is (indices as in the report).
+        s: (m,) arc length from the start of the loop.
+        angle_deg: (m,) angle between the fill's and the adjacent face's normals.
+        X: (m, 3) the points of the edge.
+    """
+    hole: int
+    loop: int
+    edge: int
+    s: np.ndarray
+    angle_deg: np.ndarray
+    X: np.ndarray
+
+
+def _topods(x):
+    return x.wrapped if hasattr(x, "wrapped") else x
+
+
+def _oriented_like(face, shape):
+    """The face as it sits in ``shape`` (orientation included), or the face itself."""
+    from OCP.TopAbs import TopAbs_FACE
+    from ._ocp import shapes
+    for f in shapes(shape, TopAbs_FACE):
+        if f.IsSame(face):
+            return f
+    return face
+
+
+def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflection: float = 0.2,
+                   max_edge: Optional[float] = None,
+                   region: Optional[tuple[np.ndarray, float]] = None) -> Optional[CurvatureMesh]:
+    """Triangulate a face (a copy: the caller's face gains no mesh) and evaluate H per vertex.
+
+    Args:
+        face: a ``TopoDS_Face``, oriented as in its solid.
+        deflection, angular_deflection: ``BRepMesh`` parameters (model units, radians).
+        max_edge: split triangles (in the face's parameter space, new vertices on the
+            surface) until no edge is longer; BRepMesh leaves cylinders and planes in long
+            strips, too coarse for a colour map.
+        region: (centre, radius): only the triangles within ``radius`` of ``centre``.
+
+    Returns:
+        A :class:`CurvatureMesh`, or None if the face cannot be meshed (or nothing is in the region).
+    """
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopLoc import TopLoc_Location
+    from ._ocp import downcast, static
+    cp = downcast(BRepBuilderAPI_Copy(face, True, False).Shape())
+    BRepMesh_IncrementalMesh(cp, deflection, False, angular_deflection, True)
+    loc = TopLoc_Location()
+    tri = static(BRep_Tool, "Triangulation")(cp, loc)
+    if tri is None or tri.NbTriangles() == 0:
+        return None
+    trsf = loc.Transformation()
+    flip = -1.0 if cp.Orientation() == TopAbs_REVERSED else 1.0
+    nv, nt = tri.NbNodes(), tri.NbTriangles()
+    V = np.array([[q.X(), q.Y(), q.Z()] for q in (tri.Node(i).Transformed(trsf) for i in range(1, nv + 1))])
+    F = np.array([tri.Triangle(k).Get() for k in range(1, nt + 1)], dtype=int) - 1
+    if flip < 0:
+        F = F[:, [0, 2, 1]]
+    if region is not None:
+        F = _in_region(V, F, *region, slack=True)
+        if len(F) == 0:
+            return None
+    if not tri.HasUVNodes():  # no parameters: the mesh's own normals, no curvature
+        return CurvatureMesh(V, F, np.full(len(V), np.nan), _vertex_normals(V, F), fill)
+    UV = np.array([[q.X(), q.Y()] for q in (tri.UVNode(i) for i in range(1, nv + 1))])
+    props = BRepLProp_SLProps(BRepAdaptor_Surface(cp), 2, 1e-9)
+    is_trsf = not loc.IsIdentity()
+
+    def evaluate(uv: np.ndarray):
+        """Points, outward normals and H at parameters uv (#, 2)."""
+        P = np.empty((len(uv), 3))
+        N = np.full((len(uv), 3), np.nan)
+        H = np.full(len(uv), np.nan)
+        for i, (u, v) in enumerate(uv):
+            props.SetParameters(float(u), float(v))
+            q = props.Value()
+            if is_trsf:
+                q = q.Transformed(trsf)
+            P[i] = q.X(), q.Y(), q.Z()
+            if props.IsNormalDefined():
+                n = props.Normal()
+                if is_trsf:
+                    n = n.Transformed(trsf)
+                N[i] = flip * n.X(), flip * n.Y(), flip * n.Z()
+            if props.IsCurvatureDefined():
+                # OCCT's H is positive where the surface bends towards its normal; the picture's
+                # is positive where it bulges along the outward normal (a ball has H = 1/r > 0)
+                H[i] = -flip * props.MeanCurvature()
+        return P, N, H
+
+    _, N, H = evaluate(UV)
+    if max_edge is not None:
+        V, UV, N, H, F = _refine(V, UV, N, H, F, max_edge, evaluate)
+        if region is not None:
+            F = _in_region(V, F, *region, slack=False)
+    bad = ~np.isfinite(N).all(axis=1)
+    if bad.any():  # vertices without a surface normal (a pole): the triangles' normals
+        N[bad] = _vertex_normals(V, F)[bad]
+    return CurvatureMesh(V, F, H, N, fill)
+
+
+def _vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    acc = np.zeros_like(V)
+    for j in range(3):
+        np.add.at(acc, F[:, j], fn)
+    return acc / np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-300)
+
+
+def _in_region(V, F, centre, radius, slack: bool):
+    """Triangles whose centroid is within radius of centre (plus their size, with slack)."""
+    T = V[F]
+    d = np.linalg.norm(T.mean(axis=1) - centre, axis=1)
+    if slack:
+        d = d - np.linalg.norm(T - T.mean(axis=1, keepdims=True), axis=2).max(axis=1)
+    return F[d <= radius]
+
+
+def _refine(V, UV, N, H, F, max_edge: float, evaluate, passes: int = 10):
+    """Split triangles until no edge is longer than max_edge (conforming: each pass marks
+    the longest edge of every long triangle and splits every triangle along its marked
+    edges, in two, three or four).  New vertices are the
+    parameter-space midpoints, evaluated on the surface."""
+    for _ in range(passes):
+        E = np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1)       # (#F, 3, 2)
+        L = np.linalg.norm(V[E[..., 0]] - V[E[..., 1]], axis=2)                  # (#F, 3)
+        long_ = L.max(axis=1) > max_edge
+        if not long_.any():
+            break
+        nv = len(V)
+        keys = np.sort(E, axis=2)
+        keys = keys[..., 0] * nv + keys[..., 1]                                  # (#F, 3)
+        rows = np.nonzero(long_)[0]
+        marked = np.unique(keys[rows, L[rows].argmax(axis=1)])
+        m = np.isin(keys, marked)
+        a, b = marked // nv, marked % nv
+        P, Nn, Hn = evaluate(0.5 * (UV[a] + UV[b]))
+        V = np.vstack([V, P]); UV = np.vstack([UV, 0.5 * (UV[a] + UV[b])])
+        N = np.vstack([N, Nn]); H = np.concatenate([H, Hn])
+        mid = np.where(m, nv + np.searchsorted(marked, keys), -1)                # (#F, 3)
+        cnt = m.sum(axis=1)
+        out = [F[cnt == 0]]
+        for e in range(3):
+            sel = (cnt == 1) & m[:, e]
+            i, j, k = F[sel, e], F[sel, (e + 1) % 3], F[sel, (e + 2) % 3]
+            x = mid[sel, e]
+            out += [np.stack([i, x, k], axis=1), np.stack([x, j, k], axis=1)]
+        for u in range(3):  # two marked edges: the unmarked one is u, split in three
+            sel = (cnt == 2) & ~m[:, u]
+            a_, b_, c_ = F[sel, (u + 1) % 3], F[sel, (u + 2) % 3], F[sel, u]
+            x, y = mid[sel, (u + 1) % 3], mid[sel, (u + 2) % 3]
+            out += [np.stack(t, axis=1) for t in ((x, b_, y), (a_, x, y), (a_, y, c_))]
+        sel = cnt == 3
+        A, B, C = F[sel, 0], F[sel, 1], F[sel, 2]
+        ab, bc, ca = mid[sel, 0], mid[sel, 1], mid[sel, 2]
+        out += [np.stack(t, axis=1) for t in ((A, ab, ca), (ab, B, bc), (ca, bc, C), (ab, bc, ca))]
+        F = np.vstack(out)
+    return V, UV, N, H, F
+
+
+def _normal(surf, uv_curve, t: float) -> Optional[np.ndarray]:
+    from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+    uv = gp_Pnt2d()
+    uv_curve.D0(t, uv)
+    p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    surf.D1(uv.X(), uv.Y(), p, du, dv)
+    n = du.Crossed(dv)
+    m = n.Magnitude()
+    if m < 1e-300:
+        return None
+    return np.array([n.X(), n.Y(), n.Z()]) / m
+
+
+def angle_profiles(result, samples: int = PROFILE_SAMPLES) -> list[EdgeProfile]:
+    """The normal angle along every G1-capable hole edge of a :class:`~cq_biharmonic.FillResult`.
+
+    Edges without an adjacent face (G0 only) are left out.  The angle is
+    unsigned (0..90 degrees), as in the report.
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.GCPnts import GCPnts_AbscissaPoint
+    from OCP.gp import gp_Pnt
+    from ._ocp import static
+    length = static(GCPnts_AbscissaPoint, "Length")
+    out = []
+    for hi, h in enumerate(result.holes):
+        fs = BRepAdaptor_Surface(h.face)
+        for li, loop in enumerate(h.loops):
+            s0 = 0.0
+            for ei, le in enumerate(loop.edges):
+                c3 = BRepAdaptor_Curve(le.edge)
+                t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                L = length(c3)
+                if le.face is None:
+                    s0 += L
+                    continue
+                try:
+                    c_fill = BRepAdaptor_Curve2d(le.edge, h.face)
+                    c_adj = BRepAdaptor_Curve2d(le.edge, le.face)
+                except Exception:  # an edge without a pcurve on one of its faces
+                    s0 += L
+                    continue
+                asurf = BRepAdaptor_Surface(le.face)
+                ts = np.linspace(t0, t1, samples)
+                if le.reversed:
+                    ts = ts[::-1]
+                X = np.empty((samples, 3))
+                ang = np.full(samples, np.nan)
+                p = gp_Pnt()
+                for k, t in enumerate(ts):
+                    c3.D0(float(t), p)
+                    X[k] = p.X(), p.Y(), p.Z()
+                    n1, n2 = _normal(fs, c_fill, float(t)), _normal(asurf, c_adj, float(t))
+                    if n1 is not None and n2 is not None:
+                        ang[k] = math.degrees(math.acos(min(1.0, abs(float(n1 @ n2)))))
+                seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
+                s = s0 + np.concatenate(([0.0], np.cumsum(seg)))
+                out.append(EdgeProfile(hi, li, ei, s, ang, X))
+                s0 += L
+    return out
+
+
+# --------------------------------------------------------------------------- drawing
+
+def _neighbourhood(result, shape):
+    """(fill faces, adjacent faces) of the result, oriented as in its shape, without repeats."""
+    fills, adj = [], []
+
+    def add(lst, f):
+        if f is not None and not any(g.IsSame(f) for g in fills + adj):
+            lst.append(_oriented_like(f, shape))
+    for h in result.holes:
+        add(fills, h.face)
+    for h in result.holes:
+        for loop in h.loops:
+            for le in loop.edges:
+                add(adj, le.face)
+    return fills, adj
+
+
+def _edge_points(edge, n: int = 80) -> np.ndarray:
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.gp import gp_Pnt
+    c = BRepAdaptor_Curve(edge)
+    p = gp_Pnt()
+    out = np.empty((n, 3))
+    for k, t in enumerate(np.linspace(c.FirstParameter(), c.LastParameter(), n)):
+        c.D0(float(t), p)
+        out[k] = p.X(), p.Y(), p.Z()
+    return out
+
+
+def _view(meshes: list[CurvatureMesh]) -> tuple[float, float, np.ndarray]:
+    """(elevation, azimuth) in degrees of a camera outside the fills, looking at them, and the
+    unit direction towards that camera."""
+    acc = np.zeros(3)
+    for m in meshes:
+        if not m.fill:
+            continue
+        a, b, c = m.V[m.F[:, 0]], m.V[m.F[:, 1]], m.V[m.F[:, 2]]
+        acc += np.cross(b - a, c - a).sum(axis=0)
+    n = acc / np.linalg.norm(acc) if np.linalg.norm(acc) > 0 else np.array([1.0, -1.0, 1.0]) / math.sqrt(3)
+    horiz = math.hypot(n[0], n[1])
+    azim = math.degrees(math.atan2(n[1], n[0])) if horiz > 0.15 else -60.0
+    elev = math.degrees(math.atan2(n[2], horiz))
+    # not straight down the axis: a little from the side shows the shape of the surface
+    elev = max(-55.0, min(55.0, elev)) - 8.0
+    azim += 22.0
+    e, a = math.radians(elev), math.radians(azim)
+    cam = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    return elev, azim, cam
+
+
+def _crop(meshes: list[CurvatureMesh], centre: np.ndarray, radius: float, cam: np.ndarray):
+    """Triangles near the holes and facing the camera: (vertices (#T,3,3), H per triangle,
+    shade per triangle, fill flag per triangle)."""
+    tris, hs, shades, isfill = [], [], [], []
+    light = cam + np.array([0.0, 0.0, 0.6])
+    light /= np.linalg.norm(light)
+    for m in meshes:
+        T = m.V[m.F]                                   # (#F, 3, 3)
+        cen = T.mean(axis=1)
+        fn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+        fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+        near = np.linalg.norm(cen - centre, axis=1) <= radius
+        facing = fn @ cam > -0.05
+        keep = near & (facing | m.fill)
+        with np.errstate(all="ignore"):
+            h = np.nanmean(m.H[m.F[keep]], axis=1)
+        tris.append(T[keep])
+        hs.append(h)
+        shades.append(np.abs(fn[keep] @ light))
+        isfill.append(np.full(int(keep.sum()), m.fill))
+    if not tris:
+        return np.empty((0, 3, 3)), np.empty(0), np.empty(0), np.empty(0, bool)
+    return np.concatenate(tris), np.concatenate(hs), np.concatenate(shades), np.concatenate(isfill)
+
+
+def _colour_range(h: np.ndarray, isfill: np.ndarray) -> tuple[float, float]:
+    """A colour range that shows the fill's variation and includes its neighbours' values,
+    robust to the odd spike at a mesh corner."""
+    ok = np.isfinite(h)
+    if not ok.any():
+        return -1.0, 1.0
+    lo, hi = np.percentile(h[ok], [1.0, 99.0])
+    if (ok & isfill).any():
+        flo, fhi = np.percentile(h[ok & isfill], [0.5, 99.5])
+        lo, hi = min(lo, flo), max(hi, fhi)
+    if hi - lo < 1e-9 * max(1.0, abs(hi)):
+        lo, hi = lo - 0.5 * max(abs(lo), 1e-3), hi + 0.5 * max(abs(hi), 1e-3)
+    pad = 0.06 * (hi - lo)  # values at the ends of the range keep a colour that shows shading
+    return float(lo - pad), float(hi + pad)
+
+
+def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
+                cmap: str = "RdYlBu_r", size: Sequence[float] = (13.0, 5.6),
+                max_triangles: int = 60000) -> Path:
+    """Draw the mean-curvature map and the normal-angle profile of a fill into a PNG.
+
+    Args:
+        result: a :class:`~cq_biharmonic.FillResult`.
+        path: the PNG to write.
+        title: the figure's title (default: "biharmonic fill").
+        dpi, size: resolution and size in inches of the picture.
+        cmap: matplotlib colour map for the mean curvature.
+        max_triangles: coarser meshes above this many triangles (keeps big shapes quick).
+
+    Returns:
+        The path written.
+
+    Raises:
+        FillError: matplotlib is missing, or the file cannot be written.
+    """
+    require_matplotlib()
+    from matplotlib import colormaps
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    shape = _topods(result.shape)
+    fills, adj = _neighbourhood(result, shape)
+    # size of the region: the holes' boundary
+    loops_pts = [_edge_points(le.edge) for h in result.holes for lp in h.loops for le in lp.edges]
+    P = np.vstack(loops_pts) if loops_pts else np.zeros((1, 3))
+    lo_b, hi_b = P.min(axis=0), P.max(axis=0)
+    diag = float(np.linalg.norm(hi_b - lo_b)) or 1.0
+    centre = 0.5 * (lo_b + hi_b)
+    radius = 0.5 * diag * 1.8
+
+    region = (centre, radius)
+    # BRepMesh gives the boundary; the splitting gives even triangles (finer on the fills)
+    edge_len = diag / 30.0
+    meshes: list[CurvatureMesh] = []
+    for _ in range(4):
+        meshes = [m for m in (curvature_mesh(f, 3e-3 * diag, True, 0.25, 0.5 * edge_len, region)
+                              for f in fills) if m]
+        meshes += [m for m in (curvature_mesh(f, 3e-2 * diag, False, 0.8, edge_len, region)
+                               for f in adj) if m]
+        if sum(len(m.F) for m in meshes) <= max_triangles:
+            break
+        edge_len *= 1.5
+    elev, azim, cam = _view(meshes)
+    tris, h, shade, isfill = _crop(meshes, centre, radius, cam)
+    vmin, vmax = _colour_range(h, isfill)
+    cm = colormaps[cmap]
+    norm = Normalize(vmin, vmax)
+    colours = cm(norm(np.where(np.isfinite(h), h, 0.5 * (vmin + vmax))))
+    colours[:, :3] *= (0.6 + 0.4 * shade)[:, None]
+
+    fig = Figure(figsize=tuple(size), dpi=dpi)
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(1, 4, width_ratios=[1.0, 0.025, 0.16, 0.95], left=0.0, right=0.975,
+                          top=0.86, bottom=0.11, wspace=0.05)
+    ax = fig.add_subplot(gs[0, 0], projection="3d")
+    ax.computed_zorder = False
+    # edges in the face colour: no hairline gaps between the triangles
+    coll = Poly3DCollection(tris, facecolors=colours, edgecolors=colours, linewidths=0.25, zorder=1)
+    ax.add_collection3d(coll)
+    for h_ in result.holes:
+        for lp in h_.loops:
+            for le in lp.edges:
+                X = _edge_points(le.edge)
+                ax.plot(X[:, 0], X[:, 1], X[:, 2], color="black", lw=2.6, zorder=5, solid_capstyle="round")
+    if len(tris):
+        V = tris.reshape(-1, 3)
+        lo, hi = V.min(axis=0), V.max(axis=0)
+    else:
+        lo, hi = lo_b, hi_b
+    mid, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) or 1.0
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_axis_off()
+    ax.set_title("mean curvature of the fill and the faces around the hole\n(hole edges in black)",
+                 fontsize=11)
+    from matplotlib.cm import ScalarMappable
+    sm = ScalarMappable(norm=norm, cmap=cm)
+    cax = fig.add_subplot(gs[0, 1].subgridspec(3, 1, height_ratios=[0.12, 0.76, 0.12])[1, 0])
+    cb = fig.colorbar(sm, cax=cax)
+    cb.set_label("mean curvature H (1 / model unit; > 0 convex)", fontsize=9)
+    cb.ax.tick_params(labelsize=8)
+
+    # -- normal angle profile
+    ax2 = fig.add_subplot(gs[0, 3])
+    profiles = angle_profiles(result)
+    tol = result.report.angle_tolerance
+    keys = sorted({(p.hole, p.loop) for p in profiles})
+    palette = colormaps["tab10"]
+    peak = 0.0
+    for j, key in enumerate(keys):
+        colour = palette(j % 10)
+        first = True
+        for p in (q for q in profiles if (q.hole, q.loop) == key):
+            label = None
+            if first:
+                nedges = sum(1 for q in profiles if (q.hole, q.loop) == key)
+                label = (f"hole {key[0]}" + (f" loop {key[1]}" if len(result.holes[key[0]].loops) > 1 else "")
+                         + f" ({nedges} edge{'s' if nedges > 1 else ''})")
+                first = False
+            ax2.plot(p.s, p.angle_deg, color=colour, lw=1.6, label=label)
+            ax2.axvline(p.s[0], color=colour, ls=":", lw=1.0, alpha=0.6)
+            if np.isfinite(p.angle_deg).any():
+                peak = max(peak, float(np.nanmax(p.angle_deg)))
+    ax2.axhline(tol, color="crimson", ls="--", lw=1.4, label=f"angle tolerance {tol:g}°")
+    if peak > 30 * tol:
+        ax2.set_yscale("log")
+        ax2.set_ylim(max(1e-6, tol * 1e-3), peak * 2.0)
+    else:
+        ax2.set_ylim(0.0, max(peak, tol) * 1.25)
+    ax2.set_xlabel("arc length along the hole's loop (model units; dotted lines: an edge starts)", fontsize=9)
+    ax2.set_ylabel("angle between the normals of fill and face (degrees)", fontsize=9)
+    ax2.set_title("normal angle along the hole edges (G1 error)", fontsize=11)
+    ax2.grid(True, alpha=0.3)
+    ax2.tick_params(labelsize=8)
+    if not profiles:
+        ax2.text(0.5, 0.5, "no G1 edges (no face across the hole's edges)", ha="center",
+                 transform=ax2.transAxes)
+    ax2.legend(fontsize=8, loc="upper right", framealpha=0.9)
+
+    rep = result.report
+    head = title or "biharmonic fill"
+    fig.suptitle(f"{head} — max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "
+                 f"{rep.max_angle_deg:.4f}° (tolerance {rep.angle_tolerance:g}°); "
+                 f"{'closed' if rep.closed else 'open'}, {'valid' if rep.valid else 'INVALID'}", fontsize=11)
+    out = Path(path)
+    try:
+        fig.savefig(out, format="png", dpi=dpi)
+    except OSError as e:
+        raise FillError(f"{out}: cannot write the picture ({e.strerror or e})") from None
+    return out
