@@ -46,6 +46,9 @@ ENERGY = 1.0
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
 #: (tighter positions help where the data's curvature jumps) and the best fit kept.
 MARGINS = ((0.3, 0.5), (0.1, 0.3))
+#: A fit whose largest gap and angle at the check points are within this fraction of the
+#: tolerances is kept (the final face is measured at the same points and more).
+GOOD_ENOUGH = 0.8
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -345,11 +348,10 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     sigma_i = int_sigma if int_sigma is not None else 1e-2 * size
     ang = np.radians(angle_tol_deg)
     g1 = np.isfinite(bnd_N).all(1)
-    chk_g1 = np.isfinite(chk_N).all(1)
     # distance of each interior point to the boundary: the solution is held loosely
     # near the boundary, where the boundary rows decide and the discrete solution
     # is least accurate (corners)
-    dist = _nearest_distance(int_uv, bnd_uv)
+    dist = _nearest_distance(int_uv, bnd_uv[::4])   # a quarter of the samples is plenty for a taper
     area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
@@ -358,62 +360,79 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     bv = _merge_close(brk[:, 1], 1e-6 * size)
     t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), degree, bu),
                knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), degree, bv))
+    pts = np.vstack((chk_uv, bnd_uv))
+    ptX = np.vstack((chk_X, bnd_X))
+    allN = np.vstack((chk_N, bnd_N))
+    good = np.isfinite(allN).all(1)
+    Ng = bnd_N[g1]
+    cache: dict = {}
+
+    def assemble(tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
+        """The margin-free pieces of the normal equations for one pair of knot vectors
+        (the second margin pair reuses them), and the designs of the check points."""
+        key = (tu.tobytes(), tv.tobytes(), r)
+        if key in cache:
+            return cache[key]
+        nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
+        # the weights' length scale: the starting span, halved with every refinement
+        # (not the shortest span, which a break may make arbitrarily short)
+        h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
+        S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
+        B = S.design(bnd_uv)
+        Bu = S.design(bnd_uv[g1], 1, 0)
+        Bv = S.design(bnd_uv[g1], 0, 1)
+        wi = np.minimum(1.0, dist / (TAPER * h * (2 ** r if TAPER_FIXED else 1))) ** 2 / sigma_i
+        Bi = sp.diags(wi) @ S.design(int_uv)
+        D = _thin_plate(S)
+        # fairness weight: a curvature of 1/size over the box costs like sigma_i
+        ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+        Gf = Bi.T @ Bi + (ws ** 2) * (D.T @ D)
+        if quad_uv is not None and ENERGY > 0:
+            # Laplacian energy over the domain, the biharmonic patch's own fairness
+            we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+            Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
+            Gf = Gf + Lap.T @ Lap
+        # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
+        C = [[None] * 3 for _ in range(3)]
+        for ca in range(3):
+            for cb in range(ca, 3):
+                W = sp.diags(Ng[:, ca] * Ng[:, cb])
+                C[ca][cb] = Bu.T @ W @ Bu + Bv.T @ W @ Bv
+                C[cb][ca] = C[ca][cb].T
+        out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ bnd_X, Gf=Gf, rhs_f=Bi.T @ (int_X * wi[:, None]), C=C,
+                   E0=S.design(pts), Eu=S.design(pts[good], 1, 0), Ev=S.design(pts[good], 0, 1))
+        cache[key] = out
+        return out
+
     for pos_margin, ang_margin in MARGINS:
-        if best is not None and best[0] <= 1.0:
+        if best is not None and best[0] <= GOOD_ENOUGH:
             break
         tu, tv = t_start
         for r in range(max_refinements + 1):
-            nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
-            n = nu * nv
-            # the weights' length scale: the starting span, halved with every refinement
-            # (not the shortest span, which a break may make arbitrarily short)
-            h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
-            S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
-            B = S.design(bnd_uv)
-            Bu = S.design(bnd_uv[g1], 1, 0)
-            Bv = S.design(bnd_uv[g1], 0, 1)
-            wi = np.minimum(1.0, dist / (TAPER * h * (2 ** r if TAPER_FIXED else 1))) ** 2 / sigma_i
-            Bi = sp.diags(wi) @ S.design(int_uv)
-            D = _thin_plate(S)
-            # fairness weight: a curvature of 1/size over the box costs like sigma_i
-            ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-            Ng = bnd_N[g1]
-
-            # normal equations: Gram matrix of the rows shared by x, y, z ...
-            G = (B.T @ B) / (pos_margin * gap_tol) ** 2 + Bi.T @ Bi + (ws ** 2) * (D.T @ D)
-            rhs = (B.T @ bnd_X) / (pos_margin * gap_tol) ** 2 + Bi.T @ (int_X * wi[:, None])
-            if quad_uv is not None and ENERGY > 0:
-                # Laplacian energy over the domain, the biharmonic patch's own fairness
-                we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-                Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
-                G = G + Lap.T @ Lap
-            # ... and the coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0
-            C = [[None] * 3 for _ in range(3)]
-            for ca in range(3):
-                for cb in range(ca, 3):
-                    w = Ng[:, ca] * Ng[:, cb] / (ang_margin * ang) ** 2
-                    C[ca][cb] = Bu.T @ sp.diags(w) @ Bu + Bv.T @ sp.diags(w) @ Bv
-                    C[cb][ca] = C[ca][cb].T
+            A = assemble(tu, tv, r)
+            wp, wa = 1.0 / (pos_margin * gap_tol) ** 2, 1.0 / (ang_margin * ang) ** 2
+            G = A["BtB"] * wp + A["Gf"]
+            rhs = A["BtX"] * wp + A["rhs_f"]
+            C = [[A["C"][ca][cb] * wa for cb in range(3)] for ca in range(3)]
             x = _solve(G, C, rhs)
-            S.P = np.asarray(x).reshape(nu, nv, 3)
+            S = Surface(tu, tv, degree, np.asarray(x).reshape(A["S"].P.shape))
+            P = S.P.reshape(-1, 3)
             # errors at the check points and at the fitted samples themselves
-            pts = np.vstack((chk_uv, bnd_uv))
-            gaps = np.concatenate((np.linalg.norm(S(chk_uv) - chk_X, axis=1),
-                                   np.linalg.norm(S(bnd_uv) - bnd_X, axis=1)))
+            gaps = np.linalg.norm(A["E0"] @ P - ptX, axis=1)
             angs = np.zeros(len(pts))
-            allN = np.vstack((chk_N, bnd_N))
-            good = np.isfinite(allN).all(1)
             if good.any():
-                c = np.abs((S.normals(pts[good]) * allN[good]).sum(1))
+                nrm = np.cross(A["Eu"] @ P, A["Ev"] @ P)
+                nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+                c = np.abs((nrm * allN[good]).sum(1))
                 angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
             rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
             score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
             if best is None or score < best[0]:
                 best = (score, S, rep)
-            bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
-            if not bad.any():
+            if score <= GOOD_ENOUGH:
                 break
+            bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
             # local refinement: halve the knot spans that hold bad points
-            tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * h)
-            tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * h)
+            tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * A["h"])
+            tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * A["h"])
     return best[1], best[2]
