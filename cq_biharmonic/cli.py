@@ -52,12 +52,13 @@ def _surface_name(face) -> str:
     return name.replace("GeomAbs_", "").replace("SurfaceOf", "").lower()
 
 
-def _volume(shape) -> Optional[float]:
+def _volume(shape, any_type: bool = False) -> Optional[float]:
+    """The volume of a solid (None for a shell, unless any_type)."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_SOLID
     from ._ocp import static
-    if shape.ShapeType() != TopAbs_SOLID:
+    if shape.ShapeType() != TopAbs_SOLID and not any_type:
         return None
     props = GProp_GProps()
     static(BRepGProp, "VolumeProperties")(shape, props)
@@ -71,8 +72,8 @@ def _bbox(shapes_) -> tuple[float, float, float]:
     box = Bnd_Box()
     for s in shapes_:
         static(BRepBndLib, "Add")(s, box, False)
-    x0, y0, z0, x1, y1, z1 = box.Get()
-    return x1 - x0, y1 - y0, z1 - z0
+    lo, hi = box.CornerMin(), box.CornerMax()   # (Bnd_Box.Get() is not bound in OCP 8)
+    return hi.X() - lo.X(), hi.Y() - lo.Y(), hi.Z() - lo.Z()
 
 
 def _json_safe(x):
@@ -93,7 +94,8 @@ def _hole_rows(loops) -> list[dict]:
         for le in lp.edges:
             name = _surface_name(le.face) if le.face is not None else "none"
             types[name] = types.get(name, 0) + 1
-        dx, dy, dz = _bbox([le.edge for le in lp.edges])
+        size = _bbox([le.edge for le in lp.edges])
+        dx, dy, dz = (v if v > 1e-6 * max(size) else 0.0 for v in size)
         rows.append(dict(hole=i, edges=len(lp.edges), corners=len(lp.corners), length=lp.length(),
                          size=[dx, dy, dz], adjacent=types))
     return rows
@@ -350,7 +352,7 @@ def _demo_shape_ocp():
         static(BRepGProp, "SurfaceProperties")(f, props)
         if props.CentreOfMass().Distance(corner) >= 2.5:
             b.Add(shell, f)
-    return shell, _volume(solid), "filleted box built with OCP"
+    return shell, _volume(solid, any_type=True), "filleted box built with OCP"
 
 
 def cmd_demo(args, log: _Log) -> int:

@@ -448,7 +448,7 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
 
     fig = Figure(figsize=tuple(size), dpi=dpi)
     FigureCanvasAgg(fig)
-    gs = fig.add_gridspec(1, 4, width_ratios=[1.0, 0.025, 0.16, 0.95], left=0.0, right=0.975,
+    gs = fig.add_gridspec(1, 4, width_ratios=[1.0, 0.025, 0.24, 0.95], left=0.0, right=0.975,
                           top=0.86, bottom=0.11, wspace=0.05)
     ax = fig.add_subplot(gs[0, 0], projection="3d")
     ax.computed_zorder = False
@@ -509,7 +509,7 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
     else:
         ax2.set_ylim(0.0, max(peak, tol) * 1.25)
     ax2.set_xlabel("arc length along the hole's loop (model units; dotted lines: an edge starts)", fontsize=9)
-    ax2.set_ylabel("angle between the normals of fill and face (degrees)", fontsize=9)
+    ax2.set_ylabel("angle between the normals of fill and face (°)", fontsize=9)
     ax2.set_title("normal angle along the hole edges (G1 error)", fontsize=11)
     ax2.grid(True, alpha=0.3)
     ax2.tick_params(labelsize=8)

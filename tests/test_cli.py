@@ -1,0 +1,368 @@
+"""The ``cq-biharmonic`` command line: holes, fill, demo, and its failures.
+
+Most tests call ``cli.main(argv)`` in-process; a few run the real entry point
+in a subprocess (``python -m cq_biharmonic.cli`` and the installed console
+script) to check exit statuses and that no Python traceback reaches the user.
+Results are checked with OCCT calls of their own (STEPControl_Reader,
+BRepCheck, ShapeAnalysis_FreeBounds, BRepGProp), not with the package's reader.
+
+The input is the demo's shape: a 10 mm box with 2.5 mm fillets, its corner
+blend removed (CadQuery's sample where CadQuery is installed, the same shape
+built with OCP elsewhere), so every test runs in both environments.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+from OCP.IFSelect import IFSelect_RetDone
+from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+from OCP.STEPControl import STEPControl_Reader
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID
+from OCP.TopExp import TopExp_Explorer
+
+from cq_biharmonic import cli, files
+from cq_biharmonic._ocp import static
+
+VOLUME_RTOL = 0.01
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _count(shape, kind) -> int:
+    ex, n = TopExp_Explorer(shape, kind), 0
+    while ex.More():
+        n += 1
+        ex.Next()
+    return n
+
+
+def _read_step(path):
+    r = STEPControl_Reader()
+    assert r.ReadFile(str(path)) == IFSelect_RetDone
+    r.TransferRoots()
+    return r.OneShape()
+
+
+def _volume(shape) -> float:
+    props = GProp_GProps()
+    static(BRepGProp, "VolumeProperties")(shape, props)
+    return props.Mass()
+
+
+def _free_edges(shape) -> int:
+    fb = ShapeAnalysis_FreeBounds(shape)
+    return sum(_count(w, TopAbs_EDGE) for w in (fb.GetClosedWires(), fb.GetOpenWires()) if not w.IsNull())
+
+
+def _png_size(path) -> tuple[int, int]:
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG file"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def _sha(path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _error_line(err: str) -> str:
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert lines, "no message on stderr"
+    assert "Traceback" not in err
+    assert lines[-1].startswith("cq-biharmonic: error: "), lines[-1]
+    return lines[-1]
+
+
+@pytest.fixture(scope="module")
+def open_step(tmp_path_factory):
+    """(STEP file of the open shell, intact solid's volume)."""
+    shell, volume, _ = cli.demo_shape()
+    path = tmp_path_factory.mktemp("in") / "box corner.step"   # a space in the name, on purpose
+    files.write_shape(shell, path)
+    return path, volume
+
+
+@pytest.fixture(scope="module")
+def filled(open_step, tmp_path_factory):
+    """One fill through the CLI with every output: (rc, stdout, stderr, out dir, intact volume)."""
+    src, volume = open_step
+    out = tmp_path_factory.mktemp("out")
+    capture = _Capture()
+    with capture:
+        rc = cli.main(["fill", str(src), "-o", str(out / "filled.step"), "--report", str(out / "r.json"),
+                       "--png", str(out / "fill.png")])
+    return rc, capture.out, capture.err, out, volume
+
+
+class _Capture:
+    """Capture sys.stdout/sys.stderr of an in-process main() (module-scoped fixtures cannot use capsys)."""
+
+    def __enter__(self):
+        import io
+        self._o, self._e = sys.stdout, sys.stderr
+        sys.stdout, sys.stderr = io.StringIO(), io.StringIO()
+        return self
+
+    def __exit__(self, *exc):
+        self.out, self.err = sys.stdout.getvalue(), sys.stderr.getvalue()
+        sys.stdout, sys.stderr = self._o, self._e
+
+
+# --------------------------------------------------------------------------- holes
+
+def test_holes_lists_the_corner_hole(open_step, capsys):
+    src, _ = open_step
+    assert cli.main(["holes", str(src)]) == 0
+    out = capsys.readouterr().out
+    assert "1 hole" in out
+    row = [ln for ln in out.splitlines() if ln.split()[:1] == ["0"]]
+    assert len(row) == 1
+    cols = row[0].split()
+    assert cols[1] == "3" and cols[2] == "3"          # three edges, three corners
+    assert "cylinder x3" in row[0]
+
+
+def test_holes_json(open_step, capsys):
+    src, _ = open_step
+    assert cli.main(["holes", str(src), "--json", "-q"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["faces"] > 3
+    (hole,) = doc["holes"]
+    assert hole["edges"] == 3 and hole["adjacent"] == {"cylinder": 3}
+    # the corner blend's boundary: three quarter circles of radius 2.5
+    assert hole["length"] == pytest.approx(3 * 0.5 * 3.141592653589793 * 2.5, rel=1e-6)
+    assert max(hole["size"]) == pytest.approx(2.5, rel=1e-6)
+
+
+def test_holes_of_a_closed_solid(tmp_path, capsys):
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    path = tmp_path / "box.brep"
+    files.write_shape(BRepPrimAPI_MakeBox(1.0, 2.0, 3.0).Shape(), path)
+    assert cli.main(["holes", str(path)]) == 0
+    assert "no holes" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- fill
+
+def test_fill_writes_one_valid_closed_solid_with_the_intact_volume(filled):
+    rc, out, err, folder, volume = filled
+    assert rc == 0, err
+    shape = _read_step(folder / "filled.step")
+    assert _count(shape, TopAbs_SOLID) == 1
+    assert BRepCheck_Analyzer(shape).IsValid()
+    assert _free_edges(shape) == 0
+    assert _volume(shape) == pytest.approx(volume, rel=VOLUME_RTOL)
+    assert "hole 0" in out and "yes" in out and "wrote" in out
+
+
+def test_fill_progress_goes_to_stderr(filled):
+    rc, out, err, _, _ = filled
+    assert "[1/1] hole 0" in err and "done in" in err
+    assert "[1/1]" not in out
+
+
+def test_fill_report_json(filled):
+    rc, _, _, folder, volume = filled
+    doc = json.loads((folder / "r.json").read_text())
+    assert doc["ok"] is True and doc["closed"] is True and doc["valid"] is True
+    assert doc["output"].endswith("filled.step")
+    assert doc["options"]["continuity"] == "G1" and doc["options"]["tolerance"] == 1e-6
+    assert len(doc["edges"]) == 3
+    for e in doc["edges"]:
+        assert e["continuity"] == "G1" and e["ok"] is True
+        assert 0 <= e["gap"] <= doc["tolerance"]
+        assert 0 <= e["angle_deg"] <= doc["angle_tolerance"]
+    (hole,) = doc["holes"]
+    assert hole["loops"] == [0] and hole["edges"] == 3 and hole["mesh_vertices"] > 100
+    assert doc["max_gap"] == max(e["gap"] for e in doc["edges"])
+    assert doc["volume"] == pytest.approx(volume, rel=VOLUME_RTOL)
+
+
+def test_fill_png(filled):
+    _, _, _, folder, _ = filled
+    w, h = _png_size(folder / "fill.png")
+    assert w >= 800 and h >= 400
+    assert (folder / "fill.png").stat().st_size < 1_000_000
+
+
+def test_fill_leaves_no_temporary_files(filled):
+    _, _, _, folder, _ = filled
+    assert sorted(p.name for p in folder.iterdir()) == ["fill.png", "filled.step", "r.json"]
+
+
+def test_fill_to_brep_with_options(open_step, tmp_path, capsys):
+    src, volume = open_step
+    out = tmp_path / "filled.brep"
+    rc = cli.main(["fill", str(src), "-o", str(out), "--hole", "0", "--continuity", "g0",
+                   "--resolution", "800", "--tension", "1.2", "-q"])
+    assert rc == 0
+    shape = files.read_shape(out)
+    assert _count(shape, TopAbs_SOLID) == 1 and BRepCheck_Analyzer(shape).IsValid()
+    assert "G0" not in capsys.readouterr().err  # quiet
+
+
+def test_fill_strict_miss_fails_and_writes_nothing(open_step, tmp_path, capsys):
+    src, _ = open_step
+    out = tmp_path / "x.step"
+    rc = cli.main(["fill", str(src), "-o", str(out), "--angle-tolerance", "1e-9", "--strict", "-q"])
+    assert rc == 1
+    assert "miss the tolerances" in _error_line(capsys.readouterr().err)
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_fill_miss_without_strict_warns(open_step, tmp_path, capsys):
+    src, _ = open_step
+    rc = cli.main(["fill", str(src), "-o", str(tmp_path / "x.step"), "--angle-tolerance", "1e-9", "-q"])
+    assert rc == 0
+    assert "warning" in capsys.readouterr().err
+    assert (tmp_path / "x.step").exists()
+
+
+# --------------------------------------------------------------------------- failures
+
+def _fails(argv, capsys) -> str:
+    rc = cli.main(argv)
+    assert rc == 1
+    return _error_line(capsys.readouterr().err)
+
+
+def test_missing_file(tmp_path, capsys):
+    msg = _fails(["fill", str(tmp_path / "nope.step"), "-o", str(tmp_path / "o.step")], capsys)
+    assert "no such file" in msg
+    assert "no such file" in _fails(["holes", str(tmp_path / "nope.step")], capsys)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "corrupted", "garbage", "empty", "no data"])
+def test_damaged_step(open_step, tmp_path, capsys, damage):
+    src, _ = open_step
+    data = src.read_bytes()
+    bad = {"truncated": data[: len(data) // 2],
+           "corrupted": data[: len(data) // 3] + b"#77 = FACE_BOUND('',#999999,.T.);\n#78 = (((;\n"
+                        + data[len(data) // 3:],
+           "garbage": b"\x00\x01 not a step file",
+           "empty": b"",
+           "no data": b"ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\nENDSEC;\nEND-ISO-10303-21;\n"}[damage]
+    path = tmp_path / "bad.step"
+    path.write_bytes(bad)
+    out = tmp_path / "o.step"
+    msg = _fails(["fill", str(path), "-o", str(out)], capsys)
+    assert "bad.step" in msg
+    assert not out.exists()
+
+
+def test_truncated_brep(tmp_path, capsys):
+    """OCCT's BREP reader loops forever on some truncated files: they are refused first."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
+    path = tmp_path / "s.brep"
+    files.write_shape(BRepPrimAPI_MakeSphere(3.0).Shape(), path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    assert "truncated" in _fails(["holes", str(path)], capsys)
+
+
+def test_refuses_to_overwrite_the_input(open_step, tmp_path, capsys):
+    src, _ = open_step
+    before = _sha(src)
+    assert "refusing to overwrite" in _fails(["fill", str(src), "-o", str(src)], capsys)
+    alias = tmp_path / "alias.step"
+    os.symlink(src, alias)
+    assert "refusing to overwrite" in _fails(["fill", str(src), "-o", str(alias)], capsys)
+    dotted = src.parent / "x" / ".." / src.name
+    assert "refusing to overwrite" in _fails(["fill", str(src), "-o", str(dotted)], capsys)
+    assert "overwrite" in _fails(["fill", str(src), "-o", str(tmp_path / "o.step"), "--png", str(src)],
+                                 capsys)
+    assert _sha(src) == before
+
+
+def test_bad_output_and_options(open_step, tmp_path, capsys):
+    src, _ = open_step
+    assert "unknown file type" in _fails(["fill", str(src), "-o", str(tmp_path / "o.obj")], capsys)
+    assert "does not exist" in _fails(["fill", str(src), "-o", str(tmp_path / "no" / "o.step")], capsys)
+    assert "has 1 hole" in _fails(["fill", str(src), "-o", str(tmp_path / "o.step"), "--hole", "4"], capsys)
+    assert "--hole" in _fails(["fill", str(src), "-o", str(tmp_path / "o.step"), "--hole", "x"], capsys)
+    assert "tension" in _fails(["fill", str(src), "-o", str(tmp_path / "o.step"), "--tension", "nan"], capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_usage_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["fill", "x.step"])            # no -o
+    assert e.value.code == 2
+    with pytest.raises(SystemExit) as e:
+        cli.main(["fill", "x.step", "-o", "y.step", "--continuity", "G2"])
+    assert e.value.code == 2
+    assert cli.main([]) == 2
+
+
+def test_help_explains_every_option(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["fill", "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    for opt in ("--output", "--hole", "--continuity", "--tension", "--tolerance", "--angle-tolerance",
+                "--resolution", "--domain", "--report", "--png", "--strict", "--quiet", "--debug"):
+        assert opt in text, opt
+    for cmd in ("holes", "demo"):
+        with pytest.raises(SystemExit):
+            cli.main([cmd, "--help"])
+        assert "usage: cq-biharmonic " + cmd in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- demo
+
+def test_demo(tmp_path, capsys):
+    out = tmp_path / "new" / "dir"
+    assert cli.main(["demo", "--out-dir", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "max gap" in text and "closed, valid" in text and "intact" in text
+    shape = _read_step(out / "demo.step")
+    assert _count(shape, TopAbs_SOLID) == 1 and BRepCheck_Analyzer(shape).IsValid()
+    _png_size(out / "demo.png")
+
+
+def test_demo_shape_without_cadquery_matches_the_sample():
+    """The OCP-only demo shape (used where CadQuery is absent) is the CadQuery sample's twin."""
+    shell, volume, _ = cli._demo_shape_ocp()
+    from cq_biharmonic.loops import find_loops
+    (loop,) = find_loops(shell)
+    assert len(loop.edges) == 3
+    assert volume == pytest.approx(859.9742, rel=1e-5)   # rounded box: (a-2r)^3 + ... with a=10, r=2.5
+
+
+# --------------------------------------------------------------------------- the real entry point
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "cq_biharmonic.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def test_subprocess_fill_and_failure(open_step, tmp_path):
+    src, volume = open_step
+    p = _run("fill", src, "-o", tmp_path / "o.stp")
+    assert p.returncode == 0, p.stderr
+    assert _volume(_read_step(tmp_path / "o.stp")) == pytest.approx(volume, rel=VOLUME_RTOL)
+    bad = tmp_path / "bad.step"
+    bad.write_bytes(src.read_bytes()[:5000])
+    p = _run("fill", bad, "-o", tmp_path / "o2.step")
+    assert p.returncode == 1
+    assert _error_line(p.stderr).count("\n") == 0
+    assert "truncated" in p.stderr and p.stdout == ""
+
+
+def test_console_script():
+    exe = shutil.which("cq-biharmonic", path=str(Path(sys.executable).parent))
+    if exe is None:
+        pytest.skip("the cq-biharmonic console script is not installed next to this Python")
+    p = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and "cq-biharmonic" in p.stdout
