@@ -331,13 +331,26 @@ def _edge_points(edge, n: int = 80) -> np.ndarray:
 def _view(meshes: list[CurvatureMesh]) -> tuple[float, float, np.ndarray]:
     """(elevation, azimuth) in degrees of a camera outside the fills, looking at them, and the
     unit direction towards that camera."""
-    acc = np.zeros(3)
+    acc, total, pts = np.zeros(3), 0.0, []
     for m in meshes:
         if not m.fill:
             continue
         a, b, c = m.V[m.F[:, 0]], m.V[m.F[:, 1]], m.V[m.F[:, 2]]
-        acc += np.cross(b - a, c - a).sum(axis=0)
-    n = acc / np.linalg.norm(acc) if np.linalg.norm(acc) > 0 else np.array([1.0, -1.0, 1.0]) / math.sqrt(3)
+        cr = np.cross(b - a, c - a)
+        acc += cr.sum(axis=0)
+        total += float(np.linalg.norm(cr, axis=1).sum())
+        pts.append(m.V)
+    if total > 0 and np.linalg.norm(acc) > 0.3 * total:
+        n = acc / np.linalg.norm(acc)
+    elif pts:
+        # the normals cancel (a band around a tube): look across the smallest extent, from above
+        P = np.vstack(pts)
+        w, vecs = np.linalg.eigh(np.cov((P - P.mean(axis=0)).T))
+        axis = vecs[:, 0] if vecs[2, 0] >= 0 else -vecs[:, 0]
+        n = vecs[:, 2] + 0.45 * axis
+        n /= np.linalg.norm(n)
+    else:
+        n = np.array([1.0, -1.0, 1.0]) / math.sqrt(3)
     horiz = math.hypot(n[0], n[1])
     azim = math.degrees(math.atan2(n[1], n[0])) if horiz > 0.15 else -60.0
     elev = math.degrees(math.atan2(n[2], horiz))
