@@ -113,41 +113,57 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
-                  n: int = 24, params: list | None = None) -> list[EdgeFigures]:
+                  samples: list | None = None, n: int = 24) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
-    Measured at n points uniform in each edge's parameter, at its ends, and at the
-    parameters ``params[k]`` given for the k-th edge (loop by loop), if any: the fill
-    passes the points between its fit samples, where the fit is least constrained."""
+    For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
+    parameters (#m,), the edge's points there (#m,3) and the adjacent face's unit
+    normals (#m,3, NaN without a face), as the fill sampled them between its fit
+    samples, where the fit is least constrained, and for the gap also n points uniform
+    in the edge's parameter; without samples, those n points and the edge's ends.  The gap is |C(t) - S(p(t))| with p the edge's
+    pcurve on the fill, the angle is between S's normal there and N."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)
     out = []
-    p, q, du, dv = gp_Pnt(), gp_Pnt(), gp_Vec(), gp_Vec()
+    q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
     uv = gp_Pnt2d()
     for li, loop in enumerate(loops):
         for ei, le in enumerate(loop.edges):
-            c3 = BRepAdaptor_Curve(le.edge)
+            if samples is not None:
+                ts, X, N = samples[len(out)]
+            else:
+                c3 = BRepAdaptor_Curve(le.edge)
+                t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                ts = np.concatenate(([t0], t0 + (t1 - t0) * (np.arange(n) + 0.5) / n, [t1]))
+                rib = sample_edge(le, ts)
+                X, N = rib.X, rib.N
             c2 = BRepAdaptor_Curve2d(le.edge, face)
-            t0, t1 = c3.FirstParameter(), c3.LastParameter()
-            ts = t0 + (t1 - t0) * (np.arange(n) + 0.5) / n
-            extra = params[len(out)] if params is not None else []
-            ts = np.unique(np.concatenate(([t0], ts, [t1], np.clip(extra, min(t0, t1), max(t0, t1)))))
-            rib = sample_edge(le, ts) if le.face is not None else None
-            gap, ang = 0.0, 0.0
-            for k, t in enumerate(ts):
-                c3.D0(float(t), p)
-                c2.D0(float(t), uv)
+            S, Su, Sv = [], [], []
+            for t in np.asarray(ts, float).tolist():
+                c2.D0(t, uv)
                 fs.D1(uv.X(), uv.Y(), q, du, dv)
-                gap = max(gap, p.Distance(q))
-                if rib is not None and np.isfinite(rib.N[k]).all():
-                    nf = du.Crossed(dv)
-                    m = nf.Magnitude()
-                    if m > 0:
-                        c = abs(nf.X() * rib.N[k, 0] + nf.Y() * rib.N[k, 1] + nf.Z() * rib.N[k, 2]) / m
-                        ang = max(ang, math.degrees(math.acos(min(1.0, c))))
-            out.append(EdgeFigures(li, ei, gap, ang if rib is not None else float("nan"),
-                                   continuity.get(le.index, "G1")))
+                S.append((q.X(), q.Y(), q.Z()))
+                Su.append((du.X(), du.Y(), du.Z()))
+                Sv.append((dv.X(), dv.Y(), dv.Z()))
+            gap = float(np.linalg.norm(np.array(S) - X, axis=1).max())
+            if samples is not None:
+                # and the gap alone at n points uniform in t (where BRepCheck looks)
+                c3 = BRepAdaptor_Curve(le.edge)
+                t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                p = gp_Pnt()
+                for t in (t0 + (t1 - t0) * (np.arange(n) + 0.5) / n).tolist():
+                    c3.D0(t, p)
+                    c2.D0(t, uv)
+                    fs.D0(uv.X(), uv.Y(), q)
+                    gap = max(gap, p.Distance(q))
+            has = le.face is not None and np.isfinite(N).all()
+            ang = float("nan")
+            if has:
+                nf = np.cross(np.array(Su), np.array(Sv))
+                c = np.abs((nf * N).sum(1)) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
+                ang = float(np.degrees(np.arccos(np.clip(c, 0.0, 1.0))).max())
+            out.append(EdgeFigures(li, ei, gap, ang, continuity.get(le.index, "G1")))
     return out
 
 

@@ -187,8 +187,10 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             uv[0::2] = pts[:-1]
             bnd_uv.append(uv); bnd_X.append(r.X[:-1]); bnd_N.append(Nuse[:-1])
             tm = 0.5 * (r.t[:-1] + r.t[1:])
+            # and the edge's ends, where two edges' data meet
+            tm = np.concatenate((r.t[:1], tm, r.t[-1:]))
             rm = sample_edge(le, tm)
-            chk_t.append(tm)
+            chk_t.append((tm, rm.X, rm.N))
             chk_uv.append(spl(tm)); chk_X.append(rm.X); chk_N.append(rm.N if g1 else np.full_like(rm.N, np.nan))
             off += m
         pc_splines.append(row)
@@ -297,6 +299,6 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     gs = bspline_surface(surf)
     face = make_face(gs, loops, pcurves)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
-    figs = measure_edges(face, loops, cont, params=chk_t)
+    figs = measure_edges(face, loops, cont, samples=chk_t)
     settle_tolerances(loops, figs)
     return HoleFill(face, loops, figs, rep, len(mesh.V), dom.method, notes)

@@ -46,8 +46,12 @@ ENERGY = 1.0
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
 #: (tighter positions help where the data's curvature jumps) and the best fit kept.
 MARGINS = ((0.3, 0.5), (0.1, 0.3))
+#: Smallest tolerances the weights follow (relative gap, angle in degrees).
+WEIGHT_FLOOR_GAP = 1e-7
+WEIGHT_FLOOR_ANGLE_DEG = 5e-3
 #: A fit whose largest gap and angle at the check points are within this fraction of the
-#: tolerances is kept (the final face is measured at the same points and more).
+#: tolerances ends the refinement; one within the tolerances ends the search over MARGINS
+#: (the final face is measured at the same points).
 GOOD_ENOUGH = 0.8
 
 
@@ -347,6 +351,10 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     ext = hi - lo
     sigma_i = int_sigma if int_sigma is not None else 1e-2 * size
     ang = np.radians(angle_tol_deg)
+    # the weights stop growing below these tolerances: tighter ones only make the
+    # normal equations ill-conditioned (the fit gets worse, not better)
+    w_gap = max(gap_tol, WEIGHT_FLOOR_GAP * size)
+    w_ang = max(ang, np.radians(WEIGHT_FLOOR_ANGLE_DEG))
     g1 = np.isfinite(bnd_N).all(1)
     # distance of each interior point to the boundary: the solution is held loosely
     # near the boundary, where the boundary rows decide and the discrete solution
@@ -405,12 +413,13 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         return out
 
     for pos_margin, ang_margin in MARGINS:
-        if best is not None and best[0] <= GOOD_ENOUGH:
+        if best is not None and best[0] <= 1.0:
             break
         tu, tv = t_start
+        prev = np.inf
         for r in range(max_refinements + 1):
             A = assemble(tu, tv, r)
-            wp, wa = 1.0 / (pos_margin * gap_tol) ** 2, 1.0 / (ang_margin * ang) ** 2
+            wp, wa = 1.0 / (pos_margin * w_gap) ** 2, 1.0 / (ang_margin * w_ang) ** 2
             G = A["BtB"] * wp + A["Gf"]
             rhs = A["BtX"] * wp + A["rhs_f"]
             C = [[A["C"][ca][cb] * wa for cb in range(3)] for ca in range(3)]
@@ -429,8 +438,9 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
             if best is None or score < best[0]:
                 best = (score, S, rep)
-            if score <= GOOD_ENOUGH:
+            if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
                 break
+            prev = score
             bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
             # local refinement: halve the knot spans that hold bad points
             tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * A["h"])

@@ -250,7 +250,7 @@ def loop_wire(loop: Loop):
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeWire
     mk = BRepBuilderAPI_MakeWire()
     for le in loop.edges:
-        mk.Add(le.edge.Reversed() if le.reversed else le.edge)
+        mk.Add(downcast(le.edge.Reversed()) if le.reversed else le.edge)
     if not mk.IsDone():
         from OCP.BRep import BRep_Builder
         from OCP.TopoDS import TopoDS_Wire

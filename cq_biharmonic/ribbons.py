@@ -70,10 +70,13 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
     N = np.full((m, 3), np.nan)
     crv = BRepAdaptor_Curve(le.edge)
     p, v = gp_Pnt(), gp_Vec()
-    for k, tk in enumerate(t):
-        crv.D1(float(tk), p, v)
-        X[k] = p.X(), p.Y(), p.Z()
-        D[k] = v.X(), v.Y(), v.Z()
+    xs, ds = [], []
+    for tk in t.tolist():
+        crv.D1(tk, p, v)
+        xs.append((p.X(), p.Y(), p.Z()))
+        ds.append((v.X(), v.Y(), v.Z()))
+    X = np.array(xs, float).reshape(m, 3)
+    D = np.array(ds, float).reshape(m, 3)
     if le.reversed:
         D = -D
     if le.face is not None:
@@ -83,9 +86,10 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
         q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
         uv = gp_Pnt2d()
         proj = None
-        for k, tk in enumerate(t):
+        ns = []
+        for k, tk in enumerate(t.tolist()):
             if c2d is not None:
-                c2d.D0(float(tk), uv)
+                c2d.D0(tk, uv)
                 u, w = uv.X(), uv.Y()
             else:
                 if proj is None:
@@ -97,9 +101,11 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
                 u, w = uvp.X(), uvp.Y()
             surf.D1(u, w, q, du, dv)
             n = du.Crossed(dv)
-            mag = n.Magnitude()
-            if mag > 1e-300:
-                N[k] = flip * n.X() / mag, flip * n.Y() / mag, flip * n.Z() / mag
+            ns.append((n.X(), n.Y(), n.Z()))
+        Nr = np.array(ns, float).reshape(m, 3)
+        mag = np.linalg.norm(Nr, axis=1, keepdims=True)
+        ok = mag[:, 0] > 1e-300
+        N[ok] = flip * Nr[ok] / mag[ok]
     tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
     T = np.cross(N, tang)
     T /= np.linalg.norm(T, axis=1, keepdims=True)

@@ -53,3 +53,30 @@ def test_report_says_ok(filled):
 def test_input_unchanged(filled):
     _, _, before, after = filled
     assert before == after
+
+
+@pytest.mark.parametrize("name", [b.__name__ for b in samples.SAMPLES])
+def test_find_holes_returns_closed_wires_of_every_free_edge(name):
+    from OCP.BRep import BRep_Tool
+    from cq_biharmonic import find_holes
+    from test_fill import free_edges
+    s = getattr(samples, name)()
+    holes = find_holes(s.shell)
+    wires = [w for h in holes for w in h]
+    assert all(isinstance(w, cq.Wire) and w.IsClosed() for w in wires)
+    got = sorted(round(e.Length(), 9) for w in wires for e in w.Edges())
+    want = sorted(round(cq.Edge(e).Length(), 9) for e in free_edges(s.shell.wrapped))
+    assert got == want
+    # the sample's own hole count: one loop per hole, except the multiply connected ones
+    assert len(wires) == sum(len(h) for h in s.holes)
+
+
+def test_a_tolerance_tighter_than_reachable_does_not_spoil_the_fill():
+    """Asking for 1e-12 cannot be met by a bicubic fit; it must still give a fill as good
+    as the default's (the weights stop following the tolerance), and say it missed."""
+    s = samples.sphere_pentagon()
+    res = fill_holes(s.shell, s.holes, tolerance=1e-12)
+    fig = boundary_figures(s.shell, res)
+    assert fig.gap <= 1e-6 and fig.angle_deg <= 0.01, fig
+    check_closed_valid_solid(res, s.volume, 1e-3)
+    assert not res.report.ok and res.report.max_gap > 1e-12
