@@ -60,26 +60,45 @@ def signed_area(P: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool) -> bool:
-    """Do segments of closed polyline P cross segments of Q (excluding shared ends if same)?"""
+def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool, block: int = 32) -> bool:
+    """Do segments of closed polyline P cross segments of Q (excluding shared ends if same)?
+
+    Segments are tested in blocks of ``block`` consecutive ones, and only block pairs
+    whose bounding boxes overlap are compared, so a dense smooth loop costs about
+    linear time."""
     a, b = P, np.roll(P, -1, axis=0)
     c, d = Q, np.roll(Q, -1, axis=0)
+
+    def boxes(s, e):
+        lo, hi = np.minimum(s, e), np.maximum(s, e)
+        nb = -(-len(s) // block)
+        pad = nb * block - len(s)
+        lo = np.concatenate((lo, np.repeat(lo[-1:], pad, 0))).reshape(nb, block, 2).min(1)
+        hi = np.concatenate((hi, np.repeat(hi[-1:], pad, 0))).reshape(nb, block, 2).max(1)
+        return lo, hi
+
+    lo1, hi1 = boxes(a, b)
+    lo2, hi2 = boxes(c, d)
+    over = ((lo1[:, None, :] <= hi2[None, :, :]) & (lo2[None, :, :] <= hi1[:, None, :])).all(-1)
 
     def orient(p, q, r):
         return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
 
-    A, B = a[:, None, :], b[:, None, :]
-    C, D = c[None, :, :], d[None, :, :]
-    o1, o2 = orient(A, B, C), orient(A, B, D)
-    o3, o4 = orient(C, D, A), orient(C, D, B)
-    hit = (o1 * o2 < 0) & (o3 * o4 < 0)
-    if same:
-        n = len(P)
-        i = np.arange(n)
-        hit[i, i] = False
-        hit[i, (i + 1) % n] = False
-        hit[(i + 1) % n, i] = False
-    return bool(hit.any())
+    n, m = len(P), len(Q)
+    for bi, bj in zip(*np.nonzero(over)):
+        i = np.arange(bi * block, min(n, (bi + 1) * block))
+        j = np.arange(bj * block, min(m, (bj + 1) * block))
+        A, B = a[i][:, None, :], b[i][:, None, :]
+        C, D = c[j][None, :, :], d[j][None, :, :]
+        o1, o2 = orient(A, B, C), orient(A, B, D)
+        o3, o4 = orient(C, D, A), orient(C, D, B)
+        hit = (o1 * o2 < 0) & (o3 * o4 < 0)
+        if same:
+            I, J = i[:, None], j[None, :]
+            hit &= (I != J) & ((I + 1) % n != J) & ((J + 1) % n != I)
+        if hit.any():
+            return True
+    return False
 
 
 def inside(P: np.ndarray, pts: np.ndarray) -> np.ndarray:

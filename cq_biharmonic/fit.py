@@ -98,6 +98,62 @@ def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix
     return (lower @ Dm).tocsr()
 
 
+def ders(x: np.ndarray, t: np.ndarray, k: int, nd: int) -> tuple[np.ndarray, np.ndarray]:
+    """The non-zero B-spline basis functions of degree k on knots t and their derivatives
+    up to order nd at x (The NURBS Book, A2.3, vectorised over x).
+
+    Returns (first (#x,), D (nd+1, #x, k+1)): D[d, j, r] is the d-th derivative of basis
+    function first[j] + r at x[j]."""
+    x = np.clip(np.asarray(x, float), t[k], t[-k - 1])
+    m, n = len(x), len(t) - k - 1
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
+    ndu = np.zeros((m, k + 1, k + 1))
+    ndu[:, 0, 0] = 1.0
+    left = np.zeros((m, k + 1))
+    right = np.zeros((m, k + 1))
+    for j in range(1, k + 1):
+        left[:, j] = x - t[i + 1 - j]
+        right[:, j] = t[i + j] - x
+        saved = np.zeros(m)
+        for r in range(j):
+            ndu[:, j, r] = right[:, r + 1] + left[:, j - r]          # knot differences
+            den = ndu[:, j, r]
+            temp = np.where(den != 0, ndu[:, r, j - 1] / np.where(den != 0, den, 1.0), 0.0)
+            ndu[:, r, j] = saved + right[:, r + 1] * temp
+            saved = left[:, j - r] * temp
+        ndu[:, j, j] = saved
+    D = np.zeros((nd + 1, m, k + 1))
+    D[0] = ndu[:, :, k]
+    for r in range(k + 1):
+        a = np.zeros((2, m, k + 1))
+        a[0, :, 0] = 1.0
+        s1, s2 = 0, 1
+        for d in range(1, min(nd, k) + 1):
+            dd = np.zeros(m)
+            rk, pk = r - d, k - d
+            if r >= d:
+                den = ndu[:, pk + 1, rk]
+                a[s2, :, 0] = np.where(den != 0, a[s1, :, 0] / np.where(den != 0, den, 1.0), 0.0)
+                dd = a[s2, :, 0] * ndu[:, rk, pk]
+            j1 = 1 if rk >= -1 else -rk
+            j2 = d - 1 if r - 1 <= pk else k - r
+            for j in range(j1, j2 + 1):
+                den = ndu[:, pk + 1, rk + j]
+                a[s2, :, j] = np.where(den != 0, (a[s1, :, j] - a[s1, :, j - 1]) / np.where(den != 0, den, 1.0), 0.0)
+                dd = dd + a[s2, :, j] * ndu[:, rk + j, pk]
+            if r <= pk:
+                den = ndu[:, pk + 1, r]
+                a[s2, :, d] = np.where(den != 0, -a[s1, :, d - 1] / np.where(den != 0, den, 1.0), 0.0)
+                dd = dd + a[s2, :, d] * ndu[:, r, pk]
+            D[d, :, r] = dd
+            s1, s2 = s2, s1
+    fac = k
+    for d in range(1, nd + 1):
+        D[d] *= fac
+        fac *= k - d
+    return i - k, D
+
+
 @dataclass
 class Curve:
     """A B-spline curve: full knot vector t, coefficients c (#n, d), degree k."""
@@ -175,7 +231,25 @@ class Surface:
     P: np.ndarray
 
     def design(self, uv: np.ndarray, du: int = 0, dv: int = 0) -> sp.csr_matrix:
-        return tensor(basis(uv[:, 0], self.tu, self.k, du), basis(uv[:, 1], self.tv, self.k, dv))
+        return self.designs(uv, [(du, dv)])[0]
+
+    def designs(self, uv: np.ndarray, orders: list[tuple[int, int]]) -> list[sp.csr_matrix]:
+        """Design matrices (#p, nu*nv) of the partial derivatives d^(a+b)/du^a dv^b at the
+        points uv (#p,2), one per (a, b) in orders, from one basis evaluation per direction."""
+        k = self.k
+        nu, nv = len(self.tu) - k - 1, len(self.tv) - k - 1
+        nd = max(max(a for a, _ in orders), max(b for _, b in orders))
+        fu, Du = ders(uv[:, 0], self.tu, k, nd)
+        fv, Dv = ders(uv[:, 1], self.tv, k, nd)
+        m = len(uv)
+        r = np.arange(k + 1)
+        cols = ((fu[:, None] + r)[:, :, None] * nv + (fv[:, None] + r)[:, None, :]).reshape(m, -1)
+        indptr = np.arange(0, m * (k + 1) ** 2 + 1, (k + 1) ** 2)
+        out = []
+        for a, b in orders:
+            val = (Du[a][:, :, None] * Dv[b][:, None, :]).reshape(m, -1)
+            out.append(sp.csr_matrix((val.ravel(), cols.ravel(), indptr), shape=(m, nu * nv)))
+        return out
 
     def __call__(self, uv: np.ndarray, du: int = 0, dv: int = 0) -> np.ndarray:
         """S or its partial derivatives at (#p,2) domain points: (#p,3)."""
@@ -265,16 +339,26 @@ def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.nda
     return (0.5 * (a + b) + 0.5 * (b - a) * g).ravel(), (0.5 * (b - a) * w).ravel()
 
 
-def _thin_plate(S: "Surface") -> sp.csr_matrix:
-    """Rows whose squared norm is the thin-plate energy of S over its whole parameter box:
-    integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 by Gauss quadrature on every knot span."""
-    gu, wu = _gauss_points(S.tu, S.k)
-    gv, wv = _gauss_points(S.tv, S.k)
-    uv = np.column_stack((np.repeat(gu, len(gv)), np.tile(gv, len(gu))))
-    w = np.sqrt(np.outer(wu, wv).ravel())
-    W = sp.diags(w)
-    return sp.vstack([W @ S.design(uv, 2, 0), np.sqrt(2.0) * (W @ S.design(uv, 1, 1)),
-                      W @ S.design(uv, 0, 2)]).tocsr()
+def _gram_1d(t: np.ndarray, k: int, d: int) -> sp.csr_matrix:
+    """Gram matrix of the d-th derivatives of the degree-k B-splines on t: the integral of
+    B_i^(d) B_j^(d) over the knot range, exact by (k+1)-point Gauss quadrature per span."""
+    g, w = _gauss_points(t, k, k + 1)
+    f, D = ders(g, t, k, d)
+    n = len(t) - k - 1
+    r = np.arange(k + 1)
+    rows = np.repeat((f[:, None] + r), k + 1, axis=1).ravel()
+    cols = np.tile((f[:, None] + r), (1, k + 1)).ravel()
+    vals = (w[:, None, None] * D[d][:, :, None] * D[d][:, None, :]).ravel()
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+def _thin_plate_gram(S: "Surface") -> sp.csr_matrix:
+    """The thin-plate energy of S over its whole parameter box as a quadratic form in the
+    control points: integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 = P^T T P, with T built from
+    1D Gram matrices (tensor-product B-splines: T = G2u x G0v + 2 G1u x G1v + G0u x G2v)."""
+    g = {(c, d): _gram_1d(t, S.k, d) for c, t in (("u", S.tu), ("v", S.tv)) for d in (0, 1, 2)}
+    return (sp.kron(g["u", 2], g["v", 0]) + 2.0 * sp.kron(g["u", 1], g["v", 1])
+            + sp.kron(g["u", 0], g["v", 2])).tocsr()
 
 
 def _solve(G: sp.spmatrix, C: list[list[sp.spmatrix]], rhs: np.ndarray) -> np.ndarray:
@@ -386,19 +470,19 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         # (not the shortest span, which a break may make arbitrarily short)
         h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
         S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
-        B = S.design(bnd_uv)
-        Bu = S.design(bnd_uv[g1], 1, 0)
-        Bv = S.design(bnd_uv[g1], 0, 1)
+        B, Bu, Bv = S.designs(bnd_uv, [(0, 0), (1, 0), (0, 1)])
+        Bu, Bv = Bu[g1], Bv[g1]
         wi = np.minimum(1.0, dist / (TAPER * h * (2 ** r if TAPER_FIXED else 1))) ** 2 / sigma_i
         Bi = sp.diags(wi) @ S.design(int_uv)
-        D = _thin_plate(S)
+        DtD = _thin_plate_gram(S)
         # fairness weight: a curvature of 1/size over the box costs like sigma_i
         ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-        Gf = Bi.T @ Bi + (ws ** 2) * (D.T @ D)
+        Gf = Bi.T @ Bi + (ws ** 2) * DtD
         if quad_uv is not None and ENERGY > 0:
             # Laplacian energy over the domain, the biharmonic patch's own fairness
             we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-            Lap = sp.diags(np.sqrt(quad_w) * we) @ (S.design(quad_uv, 2, 0) + S.design(quad_uv, 0, 2))
+            Suu, Svv = S.designs(quad_uv, [(2, 0), (0, 2)])
+            Lap = sp.diags(np.sqrt(quad_w) * we) @ (Suu + Svv)
             Gf = Gf + Lap.T @ Lap
         # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
         C = [[None] * 3 for _ in range(3)]
@@ -408,7 +492,8 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 C[ca][cb] = Bu.T @ W @ Bu + Bv.T @ W @ Bv
                 C[cb][ca] = C[ca][cb].T
         out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ bnd_X, Gf=Gf, rhs_f=Bi.T @ (int_X * wi[:, None]), C=C,
-                   E0=S.design(pts), Eu=S.design(pts[good], 1, 0), Ev=S.design(pts[good], 0, 1))
+                   **dict(zip(("E0", "Eu", "Ev"), S.designs(pts, [(0, 0), (1, 0), (0, 1)]))))
+        out["Eu"], out["Ev"] = out["Eu"][good], out["Ev"][good]
         cache[key] = out
         return out
 

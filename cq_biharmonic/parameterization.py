@@ -120,7 +120,7 @@ def boundary_gradient(
             d = d / rho
             x, y = d[:, 0], d[:, 1]
             X = np.column_stack([x, y, 0.5 * x * x, x * y, 0.5 * y * y])
-            sv = np.linalg.svd(X, compute_uv=False)
+            U, sv, Vt = np.linalg.svd(X, full_matrices=False)
             if S.size >= 8 and sv[-1] > 1e-3 * sv[0]:
                 break
         else:
@@ -128,7 +128,9 @@ def boundary_gradient(
                 raise FillError(
                     f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
                 )
-        W = np.linalg.pinv(X)[:2] / rho
+        # the first two rows of the pseudo-inverse of X, from the same SVD
+        keep = sv > 1e-15 * sv[0]
+        W = (Vt[keep, :2].T / sv[keep]) @ U[:, keep].T / rho
         rows.append(np.full(S.size + 1, r))
         cols.append(np.concatenate([S, [i]]))
         wx.append(np.concatenate([W[0], [-W[0].sum()]]))
