@@ -13,12 +13,15 @@ from typing import Any, Optional, Sequence
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 from OCP.TopAbs import TopAbs_FACE
 
-from ._ocp import shapes
+from OCP.BRep import BRep_Tool
+
+from ._ocp import downcast, shapes, static
 from .adapters import unwrap
 from .errors import FillError
 from .face import assemble
 from .fill import HoleFill, Options, fill_hole_loops
 from .loops import Loop, Topology, find_loops, loop_wire, loops_of
+from .validate import check_holes, check_topology, faceless_edges, where
 
 
 @dataclass
@@ -114,11 +117,32 @@ class FillResult:
         return plot_result(self, path, **options)
 
 
-def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain) -> Options:
+#: The largest ``resolution`` (domain mesh vertices per hole).  At 200k vertices a fill
+#: takes about a minute and 2 GB of memory (the factorised mixed system and the fit);
+#: more is refused rather than risk exhausting memory.
+MAX_RESOLUTION = 200_000
+
+
+def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False) -> Options:
+    import numbers
+
     def number(name, v, lo, hi):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi:
+        if isinstance(v, (bool, np_bool())) or not isinstance(v, numbers.Real) or not math.isfinite(v) \
+                or not lo < v <= hi:
             raise FillError(f"option {name}={v!r} must be a finite number in ({lo:g}, {hi:g}]")
         return float(v)
+    if not isinstance(strict, (bool, np_bool())):
+        raise FillError(f"option strict={strict!r} must be True or False")
+    if isinstance(resolution, (bool, np_bool())) or not isinstance(resolution, numbers.Real) \
+            or not math.isfinite(resolution) or resolution != int(resolution):
+        raise FillError(f"option resolution={resolution!r} must be a whole number of mesh vertices "
+                        f"(100 to {MAX_RESOLUTION})")
+    if resolution > MAX_RESOLUTION:
+        raise FillError(f"option resolution={resolution!r} exceeds the cap of {MAX_RESOLUTION} mesh vertices "
+                        "per hole (time and memory grow with it: about a minute and 2 GB at the cap); "
+                        "use a smaller resolution")
+    if not isinstance(domain, str) or domain not in ("auto", "project", "develop"):
+        raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
     per_edge = {}
     if isinstance(continuity, str):
         cont = continuity.upper()
@@ -131,8 +155,16 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
                    tension=number("tension", tension, 0.0, 100.0),
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
                    angle_tolerance=number("angle_tolerance", angle_tolerance, 0.0, 90.0),
-                   resolution=int(number("resolution", resolution, 99.0, 200000.0)),
+                   resolution=int(number("resolution", resolution, 99.0, float(MAX_RESOLUTION))),
                    domain=domain)
+
+
+def np_bool():
+    try:
+        import numpy as np
+        return np.bool_
+    except ImportError:  # pragma: no cover
+        return bool
 
 
 def _copy(shape):
@@ -183,6 +215,8 @@ def _hole_loops(topo: Topology, original: Topology, holes, copier) -> list[list[
         for item in (h if many else [h]):
             mapped = []
             for e in _loop_edges(item):
+                if static(BRep_Tool, "Degenerated")(downcast(e)):
+                    continue        # a pole's edge of a face's wire: not part of any boundary
                 if original.index(e) == 0:
                     from OCP.BRepAdaptor import BRepAdaptor_Curve
                     c = BRepAdaptor_Curve(e)
@@ -246,15 +280,28 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     Raises:
         FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
     """
-    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain)
+    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict)
     ts, wrap = unwrap(shape)
     if not shapes(ts, TopAbs_FACE):
         raise FillError("the shape has no faces: pass the shell or solid whose faces leave the hole")
+    if isinstance(holes, (list, tuple)) and len(holes) == 0:
+        raise FillError("holes=[] names no hole: pass None to fill every open loop, or one wire (or list "
+                        "of wires, outer loop first) per hole")
     work, copier = _copy(ts)
     topo = Topology(work)
+    check_topology(topo)
     groups = _hole_loops(topo, Topology(ts) if holes is not None else topo, holes, copier)
     if not groups:
         raise FillError("the shape has no holes: it has no free edges (every edge borders two faces)")
+    check_holes(groups, _all_loops(topo) if any(len(g) == 1 for g in groups) else ())
+    pre_notes = []
+    for hi, li, le in faceless_edges(groups):
+        if strict and opts.continuity == "G1":
+            raise FillError(f"edge {le.index} of loop {li} of hole {hi} ({where(le.edge)}) borders no face, "
+                            "so G1 cannot be imposed along it (it would be filled G0); pass "
+                            "continuity='G0', or strict=False to accept G0 there")
+        pre_notes.append(f"hole {hi}: edge {le.index} of loop {li} ({where(le.edge)}) borders no face: "
+                         "filled G0 (position only)")
     fills = [fill_hole_loops(g, opts) for g in groups]
     solid, closed, valid = assemble(work, [h.face for h in fills])
     edges = []
@@ -262,7 +309,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         for f in h.figures:
             ok = f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
             edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, ok))
-    notes = [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
+    notes = pre_notes + [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
     report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes)
     if strict and not report.ok:
         bad = [e for e in edges if not e.ok]

@@ -174,7 +174,9 @@ def chain(topo: Topology, idx: Sequence[int], what: str = "edges") -> list[Loop]
     pending = [topo.loop_edge(i) for i in idx]
     loops: list[Loop] = []
     while pending:
-        cur = [pending.pop(0)]
+        # start with an edge that has a face: its direction is fixed, a face-less one's is not
+        first = next((k for k, le in enumerate(pending) if le.face is not None), 0)
+        cur = [pending.pop(first)]
         start_v, end_v = _vertices(cur[0])
         while not end_v.IsSame(start_v):
             nxt = None
@@ -231,16 +233,24 @@ def loops_of(topo: Topology, wire_or_edges) -> list[Loop]:
                             "is not an edge of the shape; take the wires from find_holes(shape) "
                             "or from the shape itself")
         n = len(topo.orient.get(i, []))
-        if n != 1:
-            raise FillError(f"edge {i} of the hole is not a free edge of the shape: it borders "
-                            f"{n} faces; a hole's boundary edges border exactly one face")
+        if n > 1:
+            from .validate import where
+            raise FillError(f"edge {i} of the hole ({where(e)}) is not a free edge of the shape: it "
+                            f"borders {n} faces{' (a seam)' if topo.is_seam(i) else ''}; a hole's boundary "
+                            "edges border exactly one face (or none: a loose edge of the shape, filled G0)")
+        if i in idx:
+            from .validate import where
+            raise FillError(f"edge {i} of the hole ({where(e)}) is given twice in one loop; give each "
+                            "edge of the loop once")
         idx.append(i)
     return chain(topo, idx, "given edges")
 
 
 def find_loops(shape) -> list[Loop]:
     """Every closed loop of free edges of a ``TopoDS_Shape``, longest first."""
+    from .validate import check_topology
     topo = Topology(shape)
+    check_topology(topo)
     loops = chain(topo, topo.free_edges())
     return sorted(loops, key=lambda lp: -lp.length())
 
