@@ -39,6 +39,8 @@ TAPER = 2.0
 TAPER_FIXED = True
 #: Weight of the thin-plate energy over the whole parameter box (tames control points off the domain).
 FAIR = 0.1
+#: Knot spans along the longer side of the domain at the start.
+CELLS = 18
 #: Weight of the Laplacian energy over the domain (the biharmonic patch's own fairness).
 ENERGY = 1.0
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
@@ -53,6 +55,8 @@ WEIGHT_FLOOR_ANGLE_DEG = 5e-3
 #: tolerances ends the refinement; one within the tolerances ends the search over MARGINS
 #: (the final face is measured at the same points).
 GOOD_ENOUGH = 0.8
+#: The knot spans holding points beyond this fraction of a tolerance are halved.
+REFINE_AT = 0.8
 
 
 def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
@@ -399,7 +403,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 int_uv: np.ndarray, int_X: np.ndarray,
                 chk_uv: np.ndarray, chk_X: np.ndarray, chk_N: np.ndarray,
                 gap_tol: float, angle_tol_deg: float, *, degree: int = 3,
-                cells: int = 18, max_refinements: int = 4,
+                cells: int | None = None, max_refinements: int = 4,
                 int_sigma: float | None = None,
                 quad_uv: np.ndarray | None = None, quad_w: np.ndarray | None = None,
                 breaks_uv: np.ndarray | None = None,
@@ -446,6 +450,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     dist = _nearest_distance(int_uv, bnd_uv[::4])   # a quarter of the samples is plenty for a taper
     area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
+    cells = CELLS if cells is None else cells
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
     brk = np.zeros((0, 2)) if breaks_uv is None else np.asarray(breaks_uv, float).reshape(-1, 2)
     bu = _merge_close(brk[:, 0], 1e-6 * size)
@@ -526,7 +531,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
                 break
             prev = score
-            bad = (gaps > 0.5 * gap_tol) | (angs > 0.5 * angle_tol_deg)
+            bad = (gaps > REFINE_AT * gap_tol) | (angs > REFINE_AT * angle_tol_deg)
             # local refinement: halve the knot spans that hold bad points
             tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * A["h"])
             tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * A["h"])
