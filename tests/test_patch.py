@@ -186,3 +186,86 @@ def test_to_face_multiply_connected(three):
         for r in loop:
             gap, ang = _face_figures(face, r, s)
             assert gap < 2e-3 and ang < 0.1     # 1e-5 of the model size, 0.05 deg asked
+
+
+# -- blending functions ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("fx", ["vb", "three"])
+def test_blending_reproduces_the_direct_solve(fx, request):
+    """sum_c B_c P_c (basis maps, Kronecker deltas) equals the solve of u0, d0 evaluated by
+    OCCT, to 1e-10 of the model size."""
+    p = request.getfixturevalue(fx)
+    B, P = p.blending_functions(), p.control_points()
+    assert B.shape == (len(p.mesh.V), p.n_controls)
+    size = np.ptp(p.vertices, axis=0).max()
+    assert np.abs(B @ P - p.vertices).max() < 1e-10 * size
+    assert np.abs(p.evaluate(P) - p.vertices).max() < 1e-10 * size
+
+
+def test_partition_of_unity_and_negative_values(vb, three):
+    for p in (vb, three):
+        B = p.blending_functions()
+        assert np.abs(B.sum(axis=1) - 1.0).max() < 1e-10
+        assert B.min() < -1e-3            # biharmonic blending functions can be negative
+
+
+def test_affine_invariance(vb):
+    B, P = vb.blending_functions(), vb.control_points()
+    A = np.array([[1.3, 0.2, -0.4], [0.1, 0.7, 0.3], [-0.2, 0.5, 1.1]])
+    b = np.array([10.0, -3.0, 7.5])
+    moved = vb.evaluate(P @ A.T + b)
+    np.testing.assert_allclose(moved, vb.vertices @ A.T + b, atol=1e-9)
+    np.testing.assert_allclose(B @ (P @ A.T + b), moved, atol=1e-9)
+
+
+def test_only_the_first_two_rows_enter(vb):
+    idx = vb.control_index()
+    active = set(vb.active_controls().tolist())
+    B = vb.blending_functions()
+    for c, (k, j, i, r) in enumerate(idx):
+        assert (c in active) == (r < 2)
+        if r >= 2:                        # the third row of DoubleVB's fourth ribbon
+            assert not B[:, c].any()
+    assert any(r == 2 for *_, r in idx)
+
+
+def test_moving_a_control_point_does_not_refactorise(vb):
+    lu = vb.solver._lu
+    P = vb.control_points()
+    c = vb.control_index().index((0, 2, 3, 1))     # a tangent control point of ribbon 2
+    delta = np.array([0.0, 5.0, -8.0])
+    fast = vb.moved(c, delta)
+    P2 = P.copy()
+    P2[c] += delta
+    np.testing.assert_allclose(fast, vb.evaluate(P2), atol=1e-9)
+    assert vb.solver._lu is lu
+    # the patch moved where the blending function lives, and the boundary did not
+    d = np.linalg.norm(fast - vb.vertices, axis=1)
+    assert d[vb.boundary].max() < 1e-12 and d.max() > 0.1
+
+
+def test_blended_patch_is_g1_with_moved_ribbons():
+    """Moving the tangent control points of every ribbon (away from the corners, whose
+    tangent planes two ribbons share): the blended patch is G1 with the moved ribbons
+    along every side as far as the mesh resolves it (the normal angle falls as the mesh
+    is refined), and its boundary is theirs."""
+    means = []
+    for res in (1500, 6000):
+        p = BiharmonicPatch(DATA / "patch-1.mgbs", resolution=res)
+        P = p.control_points().copy()
+        rng = np.random.default_rng(3)
+        for c, (k, j, i, r) in enumerate(p.control_index()):
+            if i in (1, 2) and r == 1:
+                P[c] += 0.2 * rng.standard_normal(3)
+        U = p.blending_functions() @ P
+        after = p.continuity(U, P)
+        assert max(c.gap for c in after) < 1e-12
+        means.append(np.array([c.angle_mean_deg for c in after]))
+    assert np.all(means[1] < 0.6 * means[0])
+    assert means[1].max() < 0.3 and max(c.angle_deg for c in after) < 2.5
+
+
+def test_hermite_blending_columns(vb):
+    H1 = vb.hermite_blending("H1", [0, 5])
+    assert H1.shape == (len(vb.mesh.V), 2)
+    assert np.abs(H1[vb.boundary]).max() == 0.0
