@@ -123,7 +123,8 @@ class FillResult:
 MAX_RESOLUTION = 200_000
 
 
-def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False) -> Options:
+def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False,
+             cross="perpendicular") -> Options:
     import numbers
 
     def number(name, v, lo, hi):
@@ -143,6 +144,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
                         "use a smaller resolution")
     if not isinstance(domain, str) or domain not in ("auto", "project", "develop"):
         raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
+    if not isinstance(cross, str) or cross not in ("perpendicular", "own"):
+        raise FillError(f"option cross={cross!r} must be 'perpendicular' or 'own'")
     per_edge = {}
     if isinstance(continuity, str):
         cont = continuity.upper()
@@ -156,7 +159,7 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
                    angle_tolerance=number("angle_tolerance", angle_tolerance, 0.0, 90.0),
                    resolution=int(number("resolution", resolution, 99.0, float(MAX_RESOLUTION))),
-                   domain=domain)
+                   domain=domain, cross=cross)
 
 
 def np_bool():
@@ -255,7 +258,7 @@ def find_holes(shape) -> list[list]:
 
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
-               domain: str = "auto", strict: bool = False) -> FillResult:
+               domain: str = "auto", strict: bool = False, cross: str = "perpendicular") -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
     Args:
@@ -273,6 +276,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         resolution: about how many vertices the domain mesh of each hole has.
         domain: "auto", "project" or "develop" (how loops are mapped to the plane).
         strict: raise :class:`FillError` when a tolerance is missed.
+        cross: the cross-boundary direction of the ribbons: "perpendicular" (the
+            adjacent face's tangent perpendicular to the edge, for every face) or
+            "own" (B-spline and Bezier faces: the direction their own parameter
+            lines leave the edge, as the paper's ribbons do; on holes trimmed across
+            a face's parameter lines this skews the patch, see the README).
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
@@ -280,7 +288,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     Raises:
         FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
     """
-    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict)
+    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
     ts, wrap = unwrap(shape)
     if not shapes(ts, TopAbs_FACE):
         raise FillError("the shape has no faces: pass the shell or solid whose faces leave the hole")

@@ -34,6 +34,7 @@ class Options:
         angle_tolerance: largest allowed normal angle along G1 edges (degrees).
         resolution: about how many vertices the domain mesh has.
         domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.domain`).
+        cross: "perpendicular" or "own" (see :func:`cq_biharmonic.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
     """
     continuity: str = "G1"
@@ -43,6 +44,7 @@ class Options:
     angle_tolerance: float = 0.01
     resolution: int = 1500
     domain: str = "auto"
+    cross: str = "perpendicular"
     max_refinements: int = 2
     fit_density: int = 5
 
@@ -149,7 +151,7 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             m = max(2 if len(lp.edges) > 1 else 3, int(round(L / hb)))
             fl.append(m)
             t, on = edge_parameters(le, 2 * sub * m, snap_every=2)
-            rl.append(sample_edge(le, t))
+            rl.append(sample_edge(le, t, own=opts.cross == "own"))
             kl.append([j // 2 for j in on])
         ribs.append(rl)
         fem_segs.append(fl)
@@ -255,7 +257,7 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             j = slice(0, 2 * sub * m, 2 * sub)           # FEM vertex j is sample 2*sub*j
             speed = np.linalg.norm(spl(r.t[j], 1), axis=1)  # |dp/dt| in the domain
             dCds[k:k + m] = r.D[j] / speed[:, None]          # dC/dsigma, traversal direction
-            Tb[k:k + m] = r.T[j]
+            Tb[k:k + m] = r.R[j]
             g1b[k:k + m] = _continuity(le, opts) == "G1" and r.has_face
             k += m
     # fallback cross derivative (G0 sides): the harmonic extension's normal derivative

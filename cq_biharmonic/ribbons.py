@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
 from OCP.TopAbs import TopAbs_REVERSED
-from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
 
 from .loops import LoopEdge
 
@@ -42,12 +42,22 @@ class EdgeRibbon:
         D: (m,3) derivatives dC/dt, signed along the traversal.
         N: (m,3) unit outward normals of the adjacent face (NaN without a face).
         T: (m,3) unit inward cross-boundary directions (NaN without a face).
+        R: (m,3) the cross direction of the face's own parameterisation, scaled so
+            that R . T = 1: for B-spline and Bezier faces the image of the pcurve's
+            inward normal in the face's parameter plane (the direction the face's
+            own parameter lines leave the edge), so R = T + a tangential skew;
+            R = T for other faces (and where the image degenerates).
     """
     t: np.ndarray
     X: np.ndarray
     D: np.ndarray
     N: np.ndarray
     T: np.ndarray
+    R: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.R is None:
+            self.R = self.T.copy()
 
     @property
     def has_face(self) -> bool:
@@ -61,8 +71,11 @@ def _pcurve(le: LoopEdge):
         return None
 
 
-def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
-    """Sample the ribbon of one edge at the parameters ``t`` (any order)."""
+def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
+    """Sample the ribbon of one edge at the parameters ``t`` (any order).
+
+    own: also compute ``R`` from a B-spline or Bezier face's own parameterisation
+    (else R = T)."""
     t = np.asarray(t, dtype=float)
     m = len(t)
     X = np.empty((m, 3))
@@ -86,10 +99,15 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
         q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
         uv = gp_Pnt2d()
         proj = None
-        ns = []
+        ns, own_dir = [], []
+        own = own and c2d is not None and _own_parameterisation(surf)
+        duv = gp_Vec2d()
         for k, tk in enumerate(t.tolist()):
             if c2d is not None:
-                c2d.D0(tk, uv)
+                if own:
+                    c2d.D1(tk, uv, duv)
+                else:
+                    c2d.D0(tk, uv)
                 u, w = uv.X(), uv.Y()
             else:
                 if proj is None:
@@ -102,6 +120,10 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
             surf.D1(u, w, q, du, dv)
             n = du.Crossed(dv)
             ns.append((n.X(), n.Y(), n.Z()))
+            if own:
+                # the pcurve's normal in (u, v), mapped by the surface's Jacobian
+                a, b = -duv.Y(), duv.X()
+                own_dir.append((a * du.X() + b * dv.X(), a * du.Y() + b * dv.Y(), a * du.Z() + b * dv.Z()))
         Nr = np.array(ns, float).reshape(m, 3)
         mag = np.linalg.norm(Nr, axis=1, keepdims=True)
         ok = mag[:, 0] > 1e-300
@@ -109,7 +131,21 @@ def sample_edge(le: LoopEdge, t: np.ndarray) -> EdgeRibbon:
     tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
     T = np.cross(N, tang)
     T /= np.linalg.norm(T, axis=1, keepdims=True)
-    return EdgeRibbon(t, X, D, N, T)
+    R = T.copy()
+    if le.face is not None and own_dir:
+        Q = np.array(own_dir, float).reshape(m, 3)
+        c = (Q * T).sum(1)
+        # the sign follows T (into the hole); nearly tangential images are not used
+        good = np.abs(c) > 0.2 * np.linalg.norm(Q, axis=1)
+        R[good] = Q[good] / c[good, None]
+
+    return EdgeRibbon(t, X, D, N, T, R)
+
+
+def _own_parameterisation(surf) -> bool:
+    """Faces whose own parameterisation gives the cross derivative: B-spline and Bezier."""
+    from OCP.GeomAbs import GeomAbs_BezierSurface, GeomAbs_BSplineSurface
+    return surf.GetType() in (GeomAbs_BSplineSurface, GeomAbs_BezierSurface)
 
 
 def arc_lengths(le: LoopEdge, t: np.ndarray) -> np.ndarray:

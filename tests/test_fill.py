@@ -368,7 +368,33 @@ def case_box_corner(cq):
                 sphere_distance((2.5, 2.5, 2.5), 2.5))
 
 
-CASES = {"sphere5": case_sphere5, "torus6": case_torus6, "box_corner": case_box_corner}
+def surface_distance(faces, n_max=400):
+    """Distance to the removed faces' own (untrimmed) surfaces by OCCT point projection,
+    at most n_max points (the fill's mesh nodes, evenly thinned)."""
+    surfs = [static(BRep_Tool, "Surface")(f) for f in faces]
+
+    def dist(P):
+        P = P[:: max(1, len(P) // n_max)]
+        out = []
+        for p in P:
+            d = [GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), s) for s in surfs]
+            out.append(min(x.LowerDistance() for x in d if x.NbPoints() > 0))
+        return np.array(out)
+    return dist
+
+
+def case_loft(cq):
+    """A hexagonal hole in a lofted (B-spline) body, away from its seam."""
+    w = [cq.Workplane("XY", origin=(0, 0, z)).spline(pts, periodic=True).val() for z, pts in
+         ((0, [(7, 0), (0, 5), (-6, 0), (0, -4.5)]), (5, [(9, 1), (1, 7), (-8, 0), (0, -6)]),
+          (10, [(5, 0), (0, 4.5), (-5, 1), (1, -3.5)]))]
+    body = cq.Solid.makeLoft([cq.Wire.assembleEdges([e]) for e in w], ruled=False)
+    tool = cq.Workplane("XZ").polyline(polygon(6, 2.5, (0, 5))).close().extrude(-12).val()
+    keep, removed = cut_region(body, tool)
+    return Case("loft", cq_shell(cq, keep), removed, body.Volume(), surface_distance(removed))
+
+
+CASES = {"sphere5": case_sphere5, "torus6": case_torus6, "box_corner": case_box_corner, "loft": case_loft}
 
 # Largest distance from the fill to the removed original surface, over the hole's
 # diameter.  Measured at the defaults (resolution 1500, tension 1) on OCP 7.9:
@@ -379,7 +405,9 @@ CASES = {"sphere5": case_sphere5, "torus6": case_torus6, "box_corner": case_box_
 # resolution, and for other platforms' solvers, while still far below what a wrong
 # cross-boundary derivative gives (tension 1.5 on sphere5 already deviates 3.3%,
 # tension 2 6.6%: see test_tension_changes_the_patch).
-MAX_REL_DEVIATION = {"sphere5": 0.002, "torus6": 0.004, "box_corner": 0.02}
+# The loft (a B-spline body; distance to the removed face's own surface by OCCT
+# projection) measured 0.105%.
+MAX_REL_DEVIATION = {"sphere5": 0.002, "torus6": 0.004, "box_corner": 0.02, "loft": 0.005}
 
 
 @pytest.fixture(scope="module")
@@ -581,3 +609,20 @@ def test_build123d_only_sphere_with_a_square_hole(bd, bd_shell):
     # measured 0.099% of the hole's 8.5-unit diagonal, the same on OCP 7.9 and 8; the
     # bound is four times that, as for MAX_REL_DEVIATION
     assert dev <= 0.004 * hole_diameter(shell), dev
+
+
+def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
+    """cross="own" takes a B-spline face's own parameter direction across the edge (the
+    paper's ribbons): still G1 within the tolerances, a different patch on the loft, and
+    the same patch as "perpendicular" where the faces are analytic (sphere)."""
+    loft = case_loft(cq)
+    own = cqb.fill_holes(loft.shell, cross="own")
+    assert_g1(boundary_figures(loft.shell, own), "loft, cross=own")
+    perp = cqb.fill_holes(loft.shell)
+    a = fill_points(topods(own.faces[0]))
+    b = fill_points(topods(perp.faces[0]))
+    assert np.max(loft.distance(a)) > 1.5 * np.max(loft.distance(b))
+    s5 = case_sphere5(cq)
+    f1 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell, cross="own").faces[0]))
+    f2 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell).faces[0]))
+    assert f1.NbUPoles() == f2.NbUPoles() and f1.Pole(3, 4).Distance(f2.Pole(3, 4)) == 0.0
