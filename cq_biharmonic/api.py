@@ -273,9 +273,21 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             isometric to its domain at the boundary, larger values make it bulge.
         tolerance: largest gap allowed between a hole edge and the fill (model units).
         angle_tolerance: largest normal angle allowed along G1 edges (degrees).
-        resolution: about how many vertices the domain mesh of each hole has.
+        resolution: about how many vertices the domain mesh of each hole has
+            (a whole number, 100 to :data:`MAX_RESOLUTION` = 200000).
         domain: "auto", "project" or "develop" (how loops are mapped to the plane).
-        strict: raise :class:`FillError` when a tolerance is missed.
+        strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
+            asked along a hole edge that borders no face (True or False).
+
+    A hole edge may border no face (a loose edge of the shape, e.g. between two
+    holes that are filled together): it is filled G0, and ``report.notes`` names
+    it; with ``strict=True`` and ``continuity="G1"`` that is an error instead.
+
+    The input is checked before anything is filled (:mod:`cq_biharmonic.validate`):
+    edges on three faces (non-manifold), inconsistently oriented faces, edges or
+    loops given twice, zero-length edges, and loops of one hole that are not
+    nested as given (outer loop first, inner loops inside it) raise FillError
+    naming the edge or loop.
         cross: the cross-boundary direction of the ribbons: "perpendicular" (the
             adjacent face's tangent perpendicular to the edge, for every face) or
             "own" (B-spline and Bezier faces: the direction their own parameter
