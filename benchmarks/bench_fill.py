@@ -238,7 +238,39 @@ def main(argv=None) -> int:
                 "shows as ~180 deg). Vol err compares with the intact solid the hole was cut from "
                 "(the fill is not meant to reproduce it exactly).\n\n" + table + "\n")
         ms.write_section("bench_fill", "Fill: project vs OCCT BRepOffsetAPI_MakeFilling", body)
+        write_readme_table(rows, started)
     return 0
+
+
+def write_readme_table(rows, started) -> None:
+    """The README's comparison: one line per case, the three methods side by side."""
+    by = {}
+    for r in rows:
+        c = table_row(r)
+        by.setdefault(c[0], {})[c[1]] = dict(zip(HEADER + ["note"], c))
+
+    def cell(d, *keys):
+        if d is None or d.get("success") in ("n/a", "", None):
+            return "n/a" if len(keys) == 1 else " / ".join(["n/a"] * len(keys))
+        return " / ".join(d.get(k, "") for k in keys)
+    hdr = ["case", "project: bars, time [s], gap, angle [deg], poles",
+           "OCCT default: bars, time [s], gap, angle [deg]", "OCCT tuned: bars, time [s], gap, angle [deg], poles"]
+    lines = []
+    for case, m in by.items():
+        lines.append([case, cell(m.get("project"), "bars", "time [s]", "max gap", "max angle [deg]", "poles"),
+                      cell(m.get("occt_default"), "bars", "time [s]", "max gap", "max angle [deg]"),
+                      cell(m.get("occt_tuned"), "bars", "time [s]", "max gap", "max angle [deg]", "poles")])
+    body = (f"Measured {started} by `python benchmarks/bench_fill.py` (all figures measured by the "
+            "benchmark itself, full table and method in benchmarks/RESULTS.md; bars: a valid closed "
+            "solid with gap <= 1e-6 and angle <= 0.01 deg; degree: 3,3 for the project, 8,8 (default) "
+            "and 10,10 (tuned) for OCCT; n/a: OCCT's filler takes one boundary loop).\n\n"
+            + ms.markdown_table(hdr, lines))
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    start, end = "<!-- bench_fill:start -->", "<!-- bench_fill:end -->"
+    text = readme.read_text()
+    if start in text and end in text:
+        a, b = text.index(start) + len(start), text.index(end)
+        readme.write_text(text[:a] + "\n" + body + "\n" + text[b:])
 
 
 if __name__ == "__main__":
