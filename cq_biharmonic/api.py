@@ -233,6 +233,21 @@ def _hole_loops(topo: Topology, original: Topology, holes, copier) -> list[list[
     return out
 
 
+def _g0_edges(items, topo: Topology, original: Topology, copier, groups) -> dict:
+    """{edge index in the copy: "G0"} for the caller's ``g0_edges``."""
+    edges = _loop_edges(items)
+    on_holes = {le.index for g in groups for lp in g for le in lp.edges}
+    out = {}
+    for e in edges:
+        if original.index(e) == 0:
+            raise FillError(f"g0_edges: the edge through {where(e)} is not an edge of the shape")
+        i = topo.index(copier.ModifiedShape(e))
+        if i not in on_holes:
+            raise FillError(f"g0_edges: the edge through {where(e)} does not bound a hole being filled")
+        out[i] = "G0"
+    return out
+
+
 def _all_loops(topo: Topology) -> list[Loop]:
     from .loops import chain
     return chain(topo, topo.free_edges())
@@ -258,7 +273,8 @@ def find_holes(shape) -> list[list]:
 
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
-               domain: str = "auto", strict: bool = False, cross: str = "perpendicular") -> FillResult:
+               domain: str = "auto", strict: bool = False, cross: str = "perpendicular",
+               g0_edges=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
     Args:
@@ -278,6 +294,14 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         domain: "auto", "project" or "develop" (how loops are mapped to the plane).
         strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
             asked along a hole edge that borders no face (True or False).
+        cross: the cross-boundary direction of the ribbons: "perpendicular" (the
+            adjacent face's tangent perpendicular to the edge, for every face) or
+            "own" (B-spline and Bezier faces: the direction their own parameter
+            lines leave the edge, as the paper's ribbons do; on holes trimmed across
+            a face's parameter lines this skews the patch, see the README).
+        g0_edges: edges of the shape (a list of edges, or a wire) along which the
+            fill is only G0 (meets the edge, not the face's tangent plane), whatever
+            ``continuity`` says; each must bound a hole being filled.
 
     A hole edge may border no face (a loose edge of the shape, e.g. between two
     holes that are filled together): it is filled G0, and ``report.notes`` names
@@ -288,11 +312,6 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     loops given twice, zero-length edges, and loops of one hole that are not
     nested as given (outer loop first, inner loops inside it) raise FillError
     naming the edge or loop.
-        cross: the cross-boundary direction of the ribbons: "perpendicular" (the
-            adjacent face's tangent perpendicular to the edge, for every face) or
-            "own" (B-spline and Bezier faces: the direction their own parameter
-            lines leave the edge, as the paper's ribbons do; on holes trimmed across
-            a face's parameter lines this skews the patch, see the README).
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
@@ -314,6 +333,8 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     if not groups:
         raise FillError("the shape has no holes: it has no free edges (every edge borders two faces)")
     check_holes(groups, _all_loops(topo) if any(len(g) == 1 for g in groups) else ())
+    if g0_edges is not None:
+        opts.per_edge.update(_g0_edges(g0_edges, topo, Topology(ts), copier, groups))
     pre_notes = []
     for hi, li, le in faceless_edges(groups):
         if strict and opts.continuity == "G1":

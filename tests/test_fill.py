@@ -626,3 +626,25 @@ def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
     f1 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell, cross="own").faces[0]))
     f2 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell).faces[0]))
     assert f1.NbUPoles() == f2.NbUPoles() and f1.Pole(3, 4).Distance(f2.Pole(3, 4)) == 0.0
+
+
+def test_g0_edges_drop_the_tangent_condition_there_only(cq):
+    """g0_edges: the named edge is G0 in the report and measured off tangent (the fill
+    meets it at an angle), the others stay G1; an edge not on the hole is refused."""
+    case = case_sphere5(cq)
+    wire = free_wires(case.shell)[0]
+    e0 = sub(wire, TopAbs_EDGE)[0]
+    res = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)])
+    conts = [e.continuity for e in res.report.edges]
+    assert conts.count("G0") == 1 and conts.count("G1") == len(conts) - 1
+    assert res.report.max_gap <= GAP_TOL
+    assert all(e.ok for e in res.report.edges)
+    # independently: the fill leaves the G0 edge at a visible angle, meets the others G1
+    fig = boundary_figures(case.shell, res)
+    assert fig.angle_deg > 0.1 and fig.gap <= GAP_TOL
+    g1_only = cqb.fill_holes(case.shell)
+    assert boundary_figures(case.shell, g1_only).angle_deg <= ANGLE_TOL_DEG
+    free = free_edges(case.shell)
+    inner = [e for e in sub(case.shell, TopAbs_EDGE) if not any(e.IsSame(f) for f in free)][0]
+    with pytest.raises(cqb.FillError, match="g0_edges"):
+        cqb.fill_holes(case.shell, g0_edges=[inner])
