@@ -10,9 +10,10 @@ squares solution of
 * the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices,
                               held loosely near the boundary where the boundary rows
                               decide and the discrete solution is least accurate
-* fairness:                   the Laplacian energy of S over the domain (the energy the
-                              biharmonic patch minimises, by quadrature on the mesh
-                              triangles) and a weak thin-plate energy over the whole
+* fairness:                   the thin-plate energy of S over the domain (by quadrature
+                              on the mesh triangles; the Laplacian energy, which the
+                              biharmonic patch itself minimises, would leave harmonic
+                              wiggles free) and a weak thin-plate energy over the whole
                               parameter box, which keeps control points off the domain tame.
 
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
@@ -39,9 +40,13 @@ TAPER = 2.0
 TAPER_FIXED = True
 #: Weight of the thin-plate energy over the whole parameter box (tames control points off the domain).
 FAIR = 0.1
+#: The fairness energy over the domain: "thin" (|S_uu|^2 + 2|S_uv|^2 + |S_vv|^2) or
+#: "laplacian" ((S_uu + S_vv)^2, the biharmonic patch's own energy, which lets harmonic
+#: wiggles go free: the fits then ripple at the knot spacing near the boundary).
+DOMAIN_ENERGY = "thin"
 #: Knot spans along the longer side of the domain at the start.
 CELLS = 18
-#: Weight of the Laplacian energy over the domain (the biharmonic patch's own fairness).
+#: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 1.0
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
 #: tangent planes), so the fit meets the real ones at the points between its samples.
@@ -422,7 +427,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         int_sigma: how closely (length) the interior is held to the solution;
             default 1e-2 of the domain size.
         quad_uv, quad_w: (#q,2) quadrature points and (#q,) weights over the domain
-            for its Laplacian energy (none: no such energy).
+            for its fairness energy (none: no such energy).
         breaks_uv: (#k,2) domain points where the boundary data are only G1 (two
             neighbouring faces of different curvature meet tangentially): the
             knots through them get multiplicity degree - 1, so the surface may
@@ -484,11 +489,15 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
         Gf = Bi.T @ Bi + (ws ** 2) * DtD
         if quad_uv is not None and ENERGY > 0:
-            # Laplacian energy over the domain, the biharmonic patch's own fairness
+            # fairness energy over the domain
             we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-            Suu, Svv = S.designs(quad_uv, [(2, 0), (0, 2)])
-            Lap = sp.diags(np.sqrt(quad_w) * we) @ (Suu + Svv)
-            Gf = Gf + Lap.T @ Lap
+            Suu, Suv, Svv = S.designs(quad_uv, [(2, 0), (1, 1), (0, 2)])
+            W = sp.diags(np.sqrt(quad_w) * we)
+            if DOMAIN_ENERGY == "laplacian":
+                Lap = W @ (Suu + Svv)
+                Gf = Gf + Lap.T @ Lap
+            else:   # thin plate: no harmonic wiggle goes free
+                Gf = Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
         # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
         C = [[None] * 3 for _ in range(3)]
         for ca in range(3):
