@@ -16,7 +16,7 @@ change the input (test_fill.fingerprint).
 
 The CI run is small and reproducible (``derandomize``); set
 ``CQB_HYPOTHESIS_EXAMPLES=300`` for a longer run (``CQB_HYPOTHESIS_SEED`` to draw a
-different, random sequence instead).  Needs CadQuery to build the bodies.
+different, random sequence instead, ``CQB_HYPOTHESIS_SIZE_SCALE=1.6`` for larger holes).  Needs CadQuery to build the bodies.
 """
 from __future__ import annotations
 
@@ -40,6 +40,8 @@ from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, fi
 
 EXAMPLES = int(os.environ.get("CQB_HYPOTHESIS_EXAMPLES", "25"))
 SEED = os.environ.get("CQB_HYPOTHESIS_SEED")
+#: Stretch the largest hole sizes (within each body's limits) for a harsher run.
+SIZE_SCALE = float(os.environ.get("CQB_HYPOTHESIS_SIZE_SCALE", "1"))
 EXAMPLE_TIME_LIMIT_S = 180      # a hang, not a slow fill: fills here take 0.2 to 10 s
 #: The fill replaces the removed region by a fair patch; for the sizes drawn here the
 #: volume stays within a few percent of the intact body's (a flipped or wild patch does not).
@@ -85,20 +87,20 @@ def holes(draw):
     concave = draw(st.booleans()) if n >= 4 else False
     phase = draw(st.floats(0, 2 * math.pi))
     if name == "sphere":
-        size = draw(st.floats(0.8, 5.0))
+        size = draw(st.floats(0.8, min(9.0, 5.0 * SIZE_SCALE)))
         theta = draw(st.floats(0, math.pi))          # polar angle: poles and the seam are fair game
         phi = draw(st.floats(0, 2 * math.pi))
         d = (math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), math.cos(theta))
         origin, length = (0.0, 0.0, 0.0), 30.0
     elif name == "torus":
-        size = draw(st.floats(0.6, 2.6))
+        size = draw(st.floats(0.6, min(3.7, 2.6 * SIZE_SCALE)))
         phi = draw(st.floats(0, 2 * math.pi))        # around the axis
         psi = draw(st.floats(0, 2 * math.pi))        # around the tube: outer, top, inner (saddle) side
         radial = (math.cos(phi), math.sin(phi), 0.0)
         d = (math.cos(psi) * radial[0], math.cos(psi) * radial[1], math.sin(psi))
         origin, length = (10 * radial[0], 10 * radial[1], 0.0), 7.0
     else:
-        size = draw(st.floats(0.6, 2.5))
+        size = draw(st.floats(0.6, min(3.8, 2.5 * SIZE_SCALE)))
         phi = draw(st.floats(0, 2 * math.pi))
         z = draw(st.floats(4.0, 11.0))
         d = (math.cos(phi), math.sin(phi), 0.0)
@@ -193,6 +195,10 @@ def test_random_hole_fills_or_fails_cleanly(h):
     check_closed_valid_solid(res, volume, VOLUME_RTOL)
     assert_g1(boundary_figures(shell, res), h["body"])
     OUTCOMES["filled"] += 1
+
+
+if SEED is not None:
+    test_random_hole_fills_or_fails_cleanly = hypothesis.seed(int(SEED))(test_random_hole_fills_or_fails_cleanly)
 
 
 def test_zz_outcomes():
