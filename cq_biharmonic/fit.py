@@ -47,7 +47,7 @@ DOMAIN_ENERGY = "thin"
 #: Knot spans along the longer side of the domain at the start.
 CELLS = 18
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
-ENERGY = 1.0
+ENERGY = 3.0
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
 #: tangent planes), so the fit meets the real ones at the points between its samples.
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
