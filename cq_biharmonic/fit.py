@@ -45,7 +45,7 @@ FAIR = 0.1
 #: wiggles go free: the fits then ripple at the knot spacing near the boundary).
 DOMAIN_ENERGY = "thin"
 #: Knot spans along the longer side of the domain at the start.
-CELLS = 18
+CELLS = 26
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 3.0
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
