@@ -337,10 +337,10 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         opts.per_edge.update(_g0_edges(g0_edges, topo, Topology(ts), copier, groups))
     pre_notes = []
     for hi, li, le in faceless_edges(groups):
-        if strict and opts.continuity == "G1":
+        if strict and opts.per_edge.get(le.index, opts.continuity) == "G1":
             raise FillError(f"edge {le.index} of loop {li} of hole {hi} ({where(le.edge)}) borders no face, "
                             "so G1 cannot be imposed along it (it would be filled G0); pass "
-                            "continuity='G0', or strict=False to accept G0 there")
+                            "continuity='G0' (or the edge in g0_edges), or strict=False to accept G0 there")
         pre_notes.append(f"hole {hi}: edge {le.index} of loop {li} ({where(le.edge)}) borders no face: "
                          "filled G0 (position only)")
     fills = [fill_hole_loops(g, opts) for g in groups]

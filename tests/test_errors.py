@@ -596,3 +596,10 @@ def test_input_unchanged_after_a_failure_deep_in_the_pipeline(pentagon):
     # and a later fill of the same shape is the same as a first one
     res = cqb.fill_holes(pentagon)
     assert res.report.ok
+
+
+def test_faceless_edges_named_in_g0_edges_pass_strict(split_hole):
+    shape, ha, hb, mid = split_hole
+    res = cqb.fill_holes(shape, [ha, hb], strict=True, g0_edges=mid)
+    assert res.report.ok
+    assert sum("borders no face" in n for n in res.report.notes) == 2 * len(mid)
