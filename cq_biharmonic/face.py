@@ -161,8 +161,9 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             ang = float("nan")
             if has:
                 nf = np.cross(np.array(Su), np.array(Sv))
-                c = np.abs((nf * N).sum(1)) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
-                ang = float(np.degrees(np.arccos(np.clip(c, 0.0, 1.0))).max())
+                # signed: a fill folded over against its neighbour shows as ~180 degrees
+                c = (nf * N).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
+                ang = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
             out.append(EdgeFigures(li, ei, gap, ang, continuity.get(le.index, "G1")))
     return out
 

@@ -160,7 +160,10 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     # fit samples of each loop (even positions; each edge's last one belongs to the next edge)
     X = [np.vstack([r.X[0:-1:2] for r in rl]) for rl in ribs]
     N = [np.vstack([r.N[0:-1:2] for r in rl]) for rl in ribs]
-    dom = _domain.flatten(X, N, opts.domain)
+    # the domain looks at the tangent planes only where the fill must meet them (G1)
+    Nd = [np.vstack([r.N[0:-1:2] if _continuity(le, opts) == "G1" else np.full_like(r.N[0:-1:2], np.nan)
+                     for le, r in zip(lp.edges, rl)]) for lp, rl in zip(loops, ribs)]
+    dom = _domain.flatten(X, Nd, opts.domain)
     if dom.method != "project":
         notes.append(f"domain by {dom.method}")
 

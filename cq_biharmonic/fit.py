@@ -531,7 +531,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             if good.any():
                 nrm = np.cross(A["Eu"] @ P, A["Ev"] @ P)
                 nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-                c = np.abs((nrm * allN[good]).sum(1))
+                c = (nrm * allN[good]).sum(1)            # signed: a fold is an error
                 angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
             rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
             score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)

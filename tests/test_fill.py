@@ -648,3 +648,15 @@ def test_g0_edges_drop_the_tangent_condition_there_only(cq):
     inner = [e for e in sub(case.shell, TopAbs_EDGE) if not any(e.IsSame(f) for f in free)][0]
     with pytest.raises(cqb.FillError, match="g0_edges"):
         cqb.fill_holes(case.shell, g0_edges=[inner])
+
+
+def test_g0_lid_on_a_box_is_the_plane(cq):
+    """A box without its top, filled G0: the neighbours are perpendicular to the hole,
+    which must not stop the projection (their tangent planes are not asked for); the
+    fill is the missing face to 1e-9 and the solid has the box's volume."""
+    box = cq.Solid.makeBox(10, 10, 10)
+    shell = cq.Shell.makeShell([f for f in box.Faces() if f.Center().z < 9.99])
+    res = cqb.fill_holes(shell, continuity="G0")
+    check_closed_valid_solid(res, 1000.0, 1e-9)
+    P = fill_points(topods(res.faces[0]))
+    assert np.abs(P[:, 2] - 10.0).max() <= 1e-9
