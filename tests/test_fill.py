@@ -657,6 +657,6 @@ def test_g0_lid_on_a_box_is_the_plane(cq):
     box = cq.Solid.makeBox(10, 10, 10)
     shell = cq.Shell.makeShell([f for f in box.Faces() if f.Center().z < 9.99])
     res = cqb.fill_holes(shell, continuity="G0")
-    check_closed_valid_solid(res, 1000.0, 1e-9)
+    check_closed_valid_solid(res, 1000.0, 1e-5)   # (GProp integrates the B-spline face approximately)
     P = fill_points(topods(res.faces[0]))
     assert np.abs(P[:, 2] - 10.0).max() <= 1e-9
