@@ -394,13 +394,21 @@ def _solve(G: sp.spmatrix, C: list[list[sp.spmatrix]], rhs: np.ndarray) -> np.nd
     bw = int((c - r).max())
     ab = np.zeros((bw + 1, 3 * n))
     np.add.at(ab, (bw + r - c, c), v)
-    ab[bw] += 1e-14 * ab[bw].max()   # a whisper of ridge keeps round-off from breaking definiteness
+    # a whisper of ridge, relative to each diagonal entry (a ridge relative to the largest
+    # one pulls the weakly held interior control points towards 0), keeps round-off from
+    # breaking definiteness
+    ab[bw] += 1e-12 * ab[bw] + 1e-300
     K = sp.csr_matrix((v, (r, c)), shape=(3 * n, 3 * n))
     K = K + sp.triu(K, 1).T
+    # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
+    d = 1.0 / np.sqrt(ab[bw])
+    for k in range(bw + 1):
+        off = bw - k                      # row ab[k] holds the diagonal shifted by off
+        ab[k, off:] *= d[off:] * d[:len(d) - off]
     cb = cholesky_banded(ab, lower=False)
     f = rhs.ravel()
-    x = cho_solve_banded((cb, False), f)
-    x += cho_solve_banded((cb, False), f - K @ x)
+    x = d * cho_solve_banded((cb, False), d * f)
+    x += d * cho_solve_banded((cb, False), d * (f - K @ x))
     return x.reshape(n, 3)
 
 
@@ -436,6 +444,10 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     Returns:
         (surface, report) of the best fit found.
     """
+    # fit about the boundary's centroid: a constant offset (a lid at z = 10) costs
+    # round-off in every coordinate otherwise
+    c0 = bnd_X.mean(axis=0)
+    bnd_X, int_X, chk_X = bnd_X - c0, int_X - c0, chk_X - c0
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
     size = float(np.max(hi - lo))
@@ -544,4 +556,6 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             # local refinement: halve the knot spans that hold bad points
             tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * A["h"])
             tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * A["h"])
-    return best[1], best[2]
+    S, rep = best[1], best[2]
+    S.P = S.P + c0                        # B-splines reproduce constants: shift the poles back
+    return S, rep

@@ -499,9 +499,9 @@ def test_planar_neighbours_give_a_planar_fill():
     assert _plane_deviation(res.faces[0], 10.0) <= 1e-6
 
 
-@pytest.mark.xfail(strict=False, reason="the fit (fit.py) leaves the annulus' fill up to 1.9e-6 off the "
-                   "plane (boundary within 1e-6, interior not): measured 1.87e-6 on OCP 7.9")
 def test_planar_ring():
+    """Planar neighbours: the fill of a ring in a box face is that plane to 1e-6 (it was
+    1.87e-6 off before the fit was centred on the boundary and its system scaled)."""
     ring = BRepAlgoAPI_Cut(cylinder(4, (5, 5, 5), height=10), cylinder(2, (5, 5, 5), height=10)).Shape()
     shell = open_shell(box(), ring)
     outer, inner = free_wires(shell)
