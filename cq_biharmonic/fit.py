@@ -464,7 +464,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
     # distance of each interior point to the boundary: the solution is held loosely
     # near the boundary, where the boundary rows decide and the discrete solution
     # is least accurate (corners)
-    dist = _nearest_distance(int_uv, bnd_uv[::4])   # a quarter of the samples is plenty for a taper
+    dist = _nearest_distance(int_uv, bnd_uv[::8])   # an eighth of the samples is plenty for a taper
     area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
     best = None
     cells = CELLS if cells is None else cells
