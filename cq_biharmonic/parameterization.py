@@ -111,30 +111,57 @@ def boundary_gradient(
     R2 = (A[B] @ A).tocsr()
     R3 = (R2 @ A).tocsr()
     rows, cols, wx, wy = [], [], [], []
-    for r, i in enumerate(B):
-        for R in (R2, R3):
-            S = np.unique(R.indices[R.indptr[r] : R.indptr[r + 1]])
-            S = S[S != i]
-            d = V[S] - V[i]
-            rho = np.abs(d).max()
-            d = d / rho
-            x, y = d[:, 0], d[:, 1]
-            X = np.column_stack([x, y, 0.5 * x * x, x * y, 0.5 * y * y])
-            U, sv, Vt = np.linalg.svd(X, full_matrices=False)
-            if S.size >= 8 and sv[-1] > 1e-3 * sv[0]:
-                break
-        else:
-            if sv[-1] <= 1e-10 * sv[0]:
-                raise FillError(
-                    f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
-                )
-        # the first two rows of the pseudo-inverse of X, from the same SVD
-        keep = sv > 1e-15 * sv[0]
-        W = (Vt[keep, :2].T / sv[keep]) @ U[:, keep].T / rho
+
+    def emit(r, i, S, W):
         rows.append(np.full(S.size + 1, r))
         cols.append(np.concatenate([S, [i]]))
         wx.append(np.concatenate([W[0], [-W[0].sum()]]))
         wy.append(np.concatenate([W[1], [-W[1].sum()]]))
+
+    # the 2-rings of all boundary vertices at once (zero-padded rows change no least
+    # squares solution); the few that are too small or one-sided go on to the 3-ring
+    sets = []
+    for r, i in enumerate(B):
+        S = R2.indices[R2.indptr[r]:R2.indptr[r + 1]]
+        sets.append(np.unique(S[S != i]))
+    sizes = np.array([S.size for S in sets])
+    m, smax = B.size, int(sizes.max())
+    idx = np.zeros((m, smax), dtype=np.intp)
+    valid = np.arange(smax)[None, :] < sizes[:, None]
+    for r, S in enumerate(sets):
+        idx[r, :S.size] = S
+    d = np.where(valid[:, :, None], V[idx] - V[B][:, None, :], 0.0)
+    rho = np.abs(d).reshape(m, -1).max(axis=1)
+    d = d / rho[:, None, None]
+    x, y = d[..., 0], d[..., 1]
+    X = np.stack([x, y, 0.5 * x * x, x * y, 0.5 * y * y], axis=-1)
+    U, sv, Vt = np.linalg.svd(X, full_matrices=False)
+    good = (sizes >= 8) & (sv[:, -1] > 1e-3 * sv[:, 0])
+    inv = np.where(sv > 1e-15 * sv[:, :1], 1.0 / np.where(sv > 0, sv, 1.0), 0.0)
+    W2 = np.einsum("mkj,mk,msk->mjs", Vt[:, :, :2], inv, U) / rho[:, None, None]   # (m, 2, smax)
+    for r, i in enumerate(B):
+        if good[r]:
+            emit(r, i, sets[r], W2[r, :, :sizes[r]])
+            continue
+        for R in (R2, R3):
+            S = np.unique(R.indices[R.indptr[r] : R.indptr[r + 1]])
+            S = S[S != i]
+            dd = V[S] - V[i]
+            rh = np.abs(dd).max()
+            dd = dd / rh
+            xx, yy = dd[:, 0], dd[:, 1]
+            XX = np.column_stack([xx, yy, 0.5 * xx * xx, xx * yy, 0.5 * yy * yy])
+            Ur, svr, Vtr = np.linalg.svd(XX, full_matrices=False)
+            if S.size >= 8 and svr[-1] > 1e-3 * svr[0]:
+                break
+        else:
+            if svr[-1] <= 1e-10 * svr[0]:
+                raise FillError(
+                    f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
+                )
+        # the first two rows of the pseudo-inverse of X, from the same SVD
+        keep = svr > 1e-15 * svr[0]
+        emit(r, i, S, (Vtr[keep, :2].T / svr[keep]) @ Ur[:, keep].T / rh)
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     shape = (B.size, n)
     Gx = sp.csr_matrix((np.concatenate(wx), (rows, cols)), shape=shape)
