@@ -64,6 +64,7 @@ def ancestors(shape, kind, parent_kind):
     return m
 
 
+@lru_cache(maxsize=None)
 def _array_class(old_module: str, old_name: str, new_name: str):
     """OCP 7.9 names NCollection arrays per module (``TColgp_Array1OfPnt2d``); OCP 8 has
     them in ``OCP.collections`` by element type (``Array1_gp_Pnt2d``)."""

@@ -35,6 +35,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import FillError
+from .mesh import signed_area
 
 #: auto keeps the projection when no adjacent tangent plane is steeper than this (degrees) to
 #: its plane: on the test holes it stays closer to the removed faces than the development
@@ -52,12 +53,6 @@ class Domain:
     loops: list[np.ndarray]
     method: str
     mirrored: bool
-
-
-def signed_area(P: np.ndarray) -> float:
-    """Shoelace area of a closed polygon P (#m,2), positive when CCW."""
-    x, y = P[:, 0], P[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool, block: int = 32) -> bool:

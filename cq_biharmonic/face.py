@@ -14,7 +14,6 @@
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +29,7 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
 from ._ocp import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
 from .fit import Surface
-from .loops import Loop, LoopEdge
+from .loops import Loop
 
 
 def _knots(t: np.ndarray):
@@ -120,8 +119,9 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     parameters (#m,), the edge's points there (#m,3) and the adjacent face's unit
     normals (#m,3, NaN without a face), as the fill sampled them between its fit
     samples, where the fit is least constrained, and for the gap also n points uniform
-    in the edge's parameter; without samples, those n points and the edge's ends.  The gap is |C(t) - S(p(t))| with p the edge's
-    pcurve on the fill, the angle is between S's normal there and N."""
+    in the edge's parameter; without samples, those n points and the edge's ends.
+    The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
+    between S's normal there and N (signed: a fold shows as ~180 degrees)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)

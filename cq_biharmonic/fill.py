@@ -159,7 +159,6 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
 
     # fit samples of each loop (even positions; each edge's last one belongs to the next edge)
     X = [np.vstack([r.X[0:-1:2] for r in rl]) for rl in ribs]
-    N = [np.vstack([r.N[0:-1:2] for r in rl]) for rl in ribs]
     # the domain looks at the tangent planes only where the fill must meet them (G1)
     Nd = [np.vstack([r.N[0:-1:2] if _continuity(le, opts) == "G1" else np.full_like(r.N[0:-1:2], np.nan)
                      for le, r in zip(lp.edges, rl)]) for lp, rl in zip(loops, ribs)]
@@ -167,7 +166,7 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     if dom.method != "project":
         notes.append(f"domain by {dom.method}")
 
-    # -- pcurves: per edge, a cubic spline in the edge's own parameter through its domain points
+    # -- pcurves: per edge, a spline in the edge's own parameter through its domain points
     pcurves, pc_splines = {}, []
     chk_uv, chk_X, chk_N, bnd_uv, bnd_X, bnd_N, chk_t = [], [], [], [], [], [], []
     for li, (lp, rl) in enumerate(zip(loops, ribs)):

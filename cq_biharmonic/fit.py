@@ -34,10 +34,9 @@ import numpy as np
 import scipy.sparse as sp
 
 
-#: The interior data are held with weight min(1, d / (TAPER h))^2 at distance d from the boundary.
+#: The interior data are held with weight min(1, d / (TAPER h0))^2 at distance d from the
+#: boundary, h0 the starting knot span (kept through the refinements).
 TAPER = 2.0
-#: The taper keeps the starting span through the refinements.
-TAPER_FIXED = True
 #: Weight of the thin-plate energy over the whole parameter box (tames control points off the domain).
 FAIR = 0.1
 #: The fairness energy over the domain: "thin" (|S_uu|^2 + 2|S_uv|^2 + |S_vv|^2) or
@@ -64,47 +63,14 @@ GOOD_ENOUGH = 0.8
 REFINE_AT = 0.8
 
 
-def clamped_knots(lo: float, hi: float, cells: int, k: int) -> np.ndarray:
-    """Clamped uniform knot vector with ``cells`` spans on [lo, hi], degree k."""
-    inner = np.linspace(lo, hi, cells + 1)
-    return np.concatenate((np.full(k, lo), inner, np.full(k, hi)))
-
-
-def _design(x: np.ndarray, t: np.ndarray, k: int) -> sp.csr_matrix:
-    """Values of the B-spline basis of degree k on knots t at x (Cox-de Boor), (#x, #t-k-1)."""
-    n = len(t) - k - 1
-    # span index: t[i] <= x < t[i+1], with k <= i <= n-1 (the last span is closed)
-    i = np.clip(np.searchsorted(t, x, side="right") - 1, k, n - 1)
-    N = np.zeros((len(x), k + 1))
-    N[:, 0] = 1.0
-    left = np.zeros((len(x), k + 1))
-    right = np.zeros((len(x), k + 1))
-    for j in range(1, k + 1):
-        left[:, j] = x - t[i + 1 - j]
-        right[:, j] = t[i + j] - x
-        saved = np.zeros(len(x))
-        for r in range(j):
-            den = right[:, r + 1] + left[:, j - r]
-            temp = np.where(den != 0, N[:, r] / np.where(den != 0, den, 1.0), 0.0)
-            N[:, r] = saved + right[:, r + 1] * temp
-            saved = left[:, j - r] * temp
-        N[:, j] = saved
-    cols = (i - k)[:, None] + np.arange(k + 1)[None, :]
-    rows = np.repeat(np.arange(len(x)), k + 1)
-    return sp.csr_matrix((N.ravel(), (rows, cols.ravel())), shape=(len(x), n))
-
-
 def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix:
-    """B-spline basis (or its derivative) at x: (#x, #t-k-1) sparse matrix."""
-    x = np.clip(np.asarray(x, float), t[k], t[-k - 1])
-    if deriv == 0:
-        return _design(x, t, k)
-    n = len(t) - k - 1
-    lower = basis(x, t[1:-1], k - 1, deriv - 1)          # (#x, n-1)
-    den = t[1 + k:n + k] - t[1:n]
-    c = np.where(den > 0, k / np.where(den > 0, den, 1.0), 0.0)
-    Dm = sp.diags([-c, c], [0, 1], shape=(n - 1, n))
-    return (lower @ Dm).tocsr()
+    """B-spline basis of degree k on knots t (or its deriv-th derivative) at x:
+    (#x, #t-k-1) sparse matrix (from :func:`ders`)."""
+    first, D = ders(x, t, k, deriv)
+    m = len(first)
+    cols = first[:, None] + np.arange(k + 1)[None, :]
+    indptr = np.arange(0, m * (k + 1) + 1, k + 1)
+    return sp.csr_matrix((D[deriv].ravel(), cols.ravel(), indptr), shape=(m, len(t) - k - 1))
 
 
 def ders(x: np.ndarray, t: np.ndarray, k: int, nd: int) -> tuple[np.ndarray, np.ndarray]:
@@ -494,7 +460,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
         B, Bu, Bv = S.designs(bnd_uv, [(0, 0), (1, 0), (0, 1)])
         Bu, Bv = Bu[g1], Bv[g1]
-        wi = np.minimum(1.0, dist / (TAPER * h * (2 ** r if TAPER_FIXED else 1))) ** 2 / sigma_i
+        wi = np.minimum(1.0, dist / (TAPER * h * 2 ** r)) ** 2 / sigma_i     # h * 2**r = h0
         Bi = sp.diags(wi) @ S.design(int_uv)
         DtD = _thin_plate_gram(S)
         # fairness weight: a curvature of 1/size over the box costs like sigma_i

@@ -357,7 +357,7 @@ class BiharmonicPatch:
         total = sum(map(sum, lengths))
         n_b = max(24, int(3.5 * math.sqrt(self.resolution)))
         hb = total / n_b
-        X, N, sides_s, order = [], [], [], []
+        X, N, sides_s = [], [], []
         for k, (lp, ls) in enumerate(zip(self.loops, lengths)):
             rev = self._reversed[k]
             idx = list(range(len(lp)))[::-1] if rev else list(range(len(lp)))
@@ -420,7 +420,7 @@ class BiharmonicPatch:
         nB = len(self.boundary)
         u0, d0, nrm = np.zeros((nB, 3)), np.zeros((nB, 3)), np.zeros((nB, 3))
         hits = np.zeros(nB)
-        rows, cols, v0, vd, vs, vh = [], [], [], [], [], []
+        v0, vd, vs, vh = [], [], [], []
         for sd, lp in zip(self._sides, self.params):
             r = self.loops[sd.loop][sd.rib]
             w = np.ones(len(sd.s))

@@ -213,14 +213,20 @@ def _check_loop(tk: _Tokens, ribs: list[RibbonNet], loop: int, line: int) -> Non
         tk.fail(f"loop {loop} has {len(ribs)} ribbon(s); a loop needs at least 2", line)
 
 
-def read_gbs(path: str) -> RibbonFile:
-    """A ``.gbs`` file: one loop of B-spline ribbons (see the module docstring)."""
-    tk = _Tokens(path)
+def _one_loop_header(tk: _Tokens):
+    """The header of the one-loop formats (.gbs, .cgb): four numbers, the number of
+    sides and the central control point.  Returns (header, its line, sides, centre)."""
     names = ("weight_type", "domain_type", "dilation", "tolerance")
     header = {k: tk.float(f"header number {j + 1} ({k})") for j, k in enumerate(names)}
     line = tk.line_of_next()
     n = tk.int("the number of sides", 2)
-    center = tk.point("the central control point")
+    return header, line, n, tk.point("the central control point")
+
+
+def read_gbs(path: str) -> RibbonFile:
+    """A ``.gbs`` file: one loop of B-spline ribbons (see the module docstring)."""
+    tk = _Tokens(path)
+    header, line, n, center = _one_loop_header(tk)
     ribs = []
     for i in range(n):
         what = f"side {i}"
@@ -291,11 +297,7 @@ def read_mlp(path: str) -> RibbonFile:
 def read_cgb(path: str) -> RibbonFile:
     """A ``.cgb`` file: one loop of Bezier ribbons; h-degree = the s-degree (GB patch)."""
     tk = _Tokens(path)
-    names = ("weight_type", "domain_type", "dilation", "tolerance")
-    header = {k: tk.float(f"header number {j + 1} ({k})") for j, k in enumerate(names)}
-    line = tk.line_of_next()
-    n = tk.int("the number of sides", 2)
-    center = tk.point("the central control point")
+    header, line, n, center = _one_loop_header(tk)
     ribs = []
     for i in range(n):
         what = f"side {i}"

@@ -78,8 +78,6 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
     (else R = T)."""
     t = np.asarray(t, dtype=float)
     m = len(t)
-    X = np.empty((m, 3))
-    D = np.empty((m, 3))
     N = np.full((m, 3), np.nan)
     crv = BRepAdaptor_Curve(le.edge)
     p, v = gp_Pnt(), gp_Vec()

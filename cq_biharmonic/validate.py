@@ -31,7 +31,9 @@ from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 
 from ._ocp import static
+from .domain import inside
 from .errors import FillError
+from .mesh import signed_area
 
 #: Nesting is only judged when every neighbour's normal is within this angle of the mean normal.
 NESTING_MAX_ANGLE_DEG = 80.0
@@ -159,8 +161,8 @@ def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
                 if n is None:
                     continue
                 P, Q = _project([X, Y], n)
-                a, b = _area(P), _area(Q)
-                if a < 0 < b and _inside(Q, P).all():
+                a, b = signed_area(P), signed_area(Q)
+                if a < 0 < b and inside(Q, P).all():
                     raise FillError(
                         f"hole {h} is an island's loop: it runs the way an inner loop does and lies inside "
                         f"the loop through {_fmt(Y[0])} (length {other.length():.4g}); the two bound one "
@@ -226,22 +228,6 @@ def _project(Xs, n):
     return [np.column_stack((X @ e1, X @ e2)) for X in Xs]
 
 
-def _area(P) -> float:
-    x, y = P[:, 0], P[:, 1]
-    return 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
-
-
-def _inside(poly, pts) -> np.ndarray:
-    """Even-odd point in polygon."""
-    x, y = pts[:, 0][:, None], pts[:, 1][:, None]
-    xa, ya = poly[:, 0][None, :], poly[:, 1][None, :]
-    xb, yb = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
-    cross = (ya > y) != (yb > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xi = xa + (y - ya) * (xb - xa) / (yb - ya)
-    return ((cross & (x < xi)).sum(axis=1) % 2) == 1
-
-
 def _check_nesting(h: int, loops, samples) -> None:
     if len(loops) < 2:
         return
@@ -250,7 +236,7 @@ def _check_nesting(h: int, loops, samples) -> None:
     if n is None:
         return
     P = _project([x for x, _ in XN], n)
-    A = [_area(p) for p in P]
+    A = [signed_area(p) for p in P]
     if A[0] < 0:
         outer = [k for k in range(1, len(A)) if A[k] > 0]
         hint = (f"loop {outer[0]} runs the way an outer loop does: give it first" if outer else
@@ -264,14 +250,14 @@ def _check_nesting(h: int, loops, samples) -> None:
                             f"{_fmt(XN[k][0][0])}) both run the way outer loops do: they bound two separate "
                             "holes, not one; give them as two holes ([[wire_a], [wire_b]]), or give only "
                             "inner loops after the outer one")
-        inside = _inside(P[0], P[k])
-        if not inside.all():
-            raise FillError(f"inner loop {k} of hole {h} (through {_fmt(XN[k][0][int(np.argmin(inside))])}) "
+        ins = inside(P[0], P[k])
+        if not ins.all():
+            raise FillError(f"inner loop {k} of hole {h} (through {_fmt(XN[k][0][int(np.argmin(ins))])}) "
                             "does not lie inside the hole's outer loop 0; give the loops that bound one "
                             "hole, outer loop first")
     for j in range(1, len(A)):
         for k in range(1, len(A)):
-            if j != k and _inside(P[j], P[k]).any():
+            if j != k and inside(P[j], P[k]).any():
                 raise FillError(f"inner loops {j} and {k} of hole {h} overlap (loop {k} reaches inside loop "
                                 f"{j}); an inner loop must lie in the hole, outside the other inner loops")
 
