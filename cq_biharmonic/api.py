@@ -124,7 +124,7 @@ MAX_RESOLUTION = 200_000
 
 
 def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False,
-             cross="perpendicular") -> Options:
+             cross="auto") -> Options:
     import numbers
 
     def number(name, v, lo, hi):
@@ -144,8 +144,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
                         "use a smaller resolution")
     if not isinstance(domain, str) or domain not in ("auto", "project", "develop"):
         raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
-    if not isinstance(cross, str) or cross not in ("perpendicular", "own"):
-        raise FillError(f"option cross={cross!r} must be 'perpendicular' or 'own'")
+    if not isinstance(cross, str) or cross not in ("auto", "perpendicular", "own"):
+        raise FillError(f"option cross={cross!r} must be 'auto', 'perpendicular' or 'own'")
     per_edge = {}
     if isinstance(continuity, str):
         cont = continuity.upper()
@@ -273,7 +273,7 @@ def find_holes(shape) -> list[list]:
 
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
-               domain: str = "auto", strict: bool = False, cross: str = "perpendicular",
+               domain: str = "auto", strict: bool = False, cross: str = "auto",
                g0_edges=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
@@ -294,11 +294,15 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         domain: "auto", "project" or "develop" (how loops are mapped to the plane).
         strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
             asked along a hole edge that borders no face (True or False).
-        cross: the cross-boundary direction of the ribbons: "perpendicular" (the
-            adjacent face's tangent perpendicular to the edge, for every face) or
-            "own" (B-spline and Bezier faces: the direction their own parameter
-            lines leave the edge, as the paper's ribbons do; on holes trimmed across
-            a face's parameter lines this skews the patch, see the README).
+        cross: the cross-boundary direction of the ribbons.  "auto" (default):
+            where the adjacent face is a real B-spline ribbon (a B-spline or Bezier
+            face whose edge along the hole is one of its parameter lines), the
+            direction the face's other parameter lines leave the edge, as the
+            paper's ribbons do; elsewhere the face's tangent perpendicular to the
+            edge.  "perpendicular": the perpendicular tangent on every edge.
+            "own": the face's own parameter direction on every B-spline or Bezier
+            edge, even one trimmed across the face's parameter lines (where it
+            skews the patch, see the README).
         g0_edges: edges of the shape (a list of edges, or a wire) along which the
             fill is only G0 (meets the edge, not the face's tangent plane), whatever
             ``continuity`` says; each must bound a hole being filled.

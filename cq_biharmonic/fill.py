@@ -20,7 +20,7 @@ from .loops import Loop
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import Side, harmonic, local_parameterizations, normal_derivative
-from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, sample_edge, smooth_speed
+from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, is_ribbon_edge, sample_edge, smooth_speed
 
 
 @dataclass
@@ -34,7 +34,7 @@ class Options:
         angle_tolerance: largest allowed normal angle along G1 edges (degrees).
         resolution: about how many vertices the domain mesh has.
         domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.domain`).
-        cross: "perpendicular" or "own" (see :func:`cq_biharmonic.api.fill_holes`).
+        cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
     """
     continuity: str = "G1"
@@ -44,7 +44,7 @@ class Options:
     angle_tolerance: float = 0.01
     resolution: int = 1500
     domain: str = "auto"
-    cross: str = "perpendicular"
+    cross: str = "auto"
     max_refinements: int = 2
     fit_density: int = 5
 
@@ -151,7 +151,8 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
             m = max(2 if len(lp.edges) > 1 else 3, int(round(L / hb)))
             fl.append(m)
             t, on = edge_parameters(le, 2 * sub * m, snap_every=2)
-            rl.append(sample_edge(le, t, own=opts.cross == "own"))
+            own = opts.cross == "own" or (opts.cross == "auto" and is_ribbon_edge(le))
+            rl.append(sample_edge(le, t, own=own))
             kl.append([j // 2 for j in on])
         ribs.append(rl)
         fem_segs.append(fl)

@@ -19,6 +19,17 @@ through the edge's own pcurve on the adjacent face and the face's surface
 derivatives (``BRepAdaptor_Surface``): plane, cylinder, cone, sphere, torus,
 B-spline, Bézier, offset, revolution, extrusion.  Where the pcurve is missing
 (an edge not on its face), the surface point is found by projection instead.
+
+Where the adjacent face is a real B-spline ribbon -- a B-spline or Bezier face
+whose edge along the hole is one of its own parameter lines (u or v constant
+along the pcurve, as on the boundary rows of a control net) -- the paper's
+ribbon is the surface itself: its cross derivative is the face's other
+parameter direction, which can leave the edge obliquely.  ``R`` carries that
+direction (scaled so that R . T = 1: the same normal component as T, plus the
+tangential skew of the face's parameter lines).  :func:`is_ribbon_edge` says
+which edges qualify; ``cross="auto"`` uses R there and T elsewhere.  On edges
+trimmed across a face's parameter lines the face's parameterisation has nothing
+to do with the hole, and T is used.
 """
 from __future__ import annotations
 
@@ -138,6 +149,25 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
         R[good] = Q[good] / c[good, None]
 
     return EdgeRibbon(t, X, D, N, T, R)
+
+
+#: A pcurve counts as a parameter line when its u (or v) varies by less than this
+#: fraction of its (u, v) extent along the edge.
+ISOLINE_TOLERANCE = 1e-7
+
+
+def is_ribbon_edge(le: LoopEdge, samples: int = 9) -> bool:
+    """True if the edge's face is a real B-spline ribbon along it: a B-spline or Bezier
+    face on which the edge's pcurve is a parameter line (u or v constant along it)."""
+    if le.face is None:
+        return False
+    c2d = _pcurve(le)
+    if c2d is None or not _own_parameterisation(BRepAdaptor_Surface(le.face)):
+        return False
+    ts = np.linspace(c2d.FirstParameter(), c2d.LastParameter(), samples)
+    uv = np.array([(lambda q: (q.X(), q.Y()))(c2d.Value(float(t))) for t in ts])
+    span = np.ptp(uv, axis=0)
+    return bool(span.max() > 0 and span.min() <= ISOLINE_TOLERANCE * span.max())
 
 
 def _own_parameterisation(surf) -> bool:

@@ -189,7 +189,78 @@ def torus_hexagon() -> Sample:
                "saddle region")
 
 
+def bspline_patchwork(skew: float = 0.5) -> Sample:
+    """The middle piece taken out of a 3 x 3 patchwork of bicubic B-spline faces (the
+    pieces of one surface whose parameter lines are sheared by ``skew``), on a box of
+    ruled walls and a planar bottom: every hole edge is a parameter line of its
+    neighbour, so the neighbours are real B-spline ribbons that leave the edges
+    obliquely (``cross="auto"`` follows them)."""
+    import cadquery as cq
+    from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace,
+                                    BRepBuilderAPI_MakePolygon, BRepBuilderAPI_Sewing)
+    from OCP.BRepFill import BRepFill
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.gp import gp_Pnt
+    from ._ocp import array1_int, array1_real, array2_pnt, static
+    n, size, depth, k = 7, 9.0, 3.0, 4
+    poles = array2_pnt(1, n, 1, n)
+    for i in range(n):
+        for j in range(n):
+            u, v = size * i / (n - 1), size * j / (n - 1)
+            x, y = u + skew * v, v + 0.3 * skew * math.sin(u)
+            z = 1.5 * math.sin(0.5 * x) * math.cos(0.4 * y) + 0.05 * x * y
+            poles.SetValue(i + 1, j + 1, gp_Pnt(x, y, z))
+    knots, mults = array1_real(1, k + 1), array1_int(1, k + 1)
+    for a in range(k + 1):
+        knots.SetValue(a + 1, 3.0 * a / k)
+        mults.SetValue(a + 1, 4 if a in (0, k) else 1)
+
+    def surface():
+        return Geom_BSplineSurface(poles, knots, knots, mults, mults, 3, 3)
+    surf = surface()
+    faces, middle = [], None
+    for i in range(3):
+        for j in range(3):
+            piece = surface()
+            piece.Segment(i, i + 1, j, j + 1)
+            f = BRepBuilderAPI_MakeFace(piece, 1e-7).Face()
+            if (i, j) == (1, 1):
+                middle = f
+            faces.append(f)
+            # walls: the sheet's border edges ruled down to straight segments at z = -depth
+            for a0, a1, b0, b1 in ((i, i + 1, j, j), (i, i + 1, j + 1, j + 1), (i, i, j, j + 1),
+                                   (i + 1, i + 1, j, j + 1)):
+                if not ((a0 == a1 and a0 in (0, 3)) or (b0 == b1 and b0 in (0, 3))):
+                    continue
+                iso = surf.UIso(float(a0)) if a0 == a1 else surf.VIso(float(b0))
+                lo, hi = (b0, b1) if a0 == a1 else (a0, a1)
+                top = BRepBuilderAPI_MakeEdge(iso, float(lo), float(hi)).Edge()
+                p0, p1 = iso.Value(float(lo)), iso.Value(float(hi))
+                bot = BRepBuilderAPI_MakeEdge(gp_Pnt(p0.X(), p0.Y(), -depth),
+                                              gp_Pnt(p1.X(), p1.Y(), -depth)).Edge()
+                faces.append(static(BRepFill, "Face")(top, bot))
+    poly = BRepBuilderAPI_MakePolygon()
+    rim = ((0, 0), (3, 0), (3, 3), (0, 3), (0, 0))
+    for (u0, v0), (u1, v1) in zip(rim[:-1], rim[1:]):
+        for a in range(3):
+            q = surf.Value(u0 + (u1 - u0) * a / 3, v0 + (v1 - v0) * a / 3)
+            poly.Add(gp_Pnt(q.X(), q.Y(), -depth))
+    poly.Close()
+    faces.append(BRepBuilderAPI_MakeFace(poly.Wire(), True).Face())
+
+    def sewn(fs):
+        sew = BRepBuilderAPI_Sewing(1e-7)
+        for f in fs:
+            sew.Add(f)
+        sew.Perform()
+        return cq.Shape.cast(sew.SewedShape())
+    intact = cq.Solid.makeSolid(sewn(faces))
+    shell = sewn([f for f in faces if not f.IsSame(middle)])
+    return Sample("bspline_patchwork", shell, [[w] for w in _free_wires(shell)], [cq.Face(middle)],
+                  abs(intact.Volume()), "B-spline neighbours whose parameter lines meet the edges obliquely")
+
+
 #: The samples, in the order the benchmark prints them.
 SAMPLES = [sphere_pentagon, sphere_seam, sphere_star, sphere_circle, sphere_near_equator, sphere_slot,
            sphere_lens, sphere_two_holes, sphere_annulus, box_corner, box_many_faces, cylinder_band,
-           torus_hexagon]
+           torus_hexagon, bspline_patchwork]

@@ -392,6 +392,7 @@ def test_faceless_edge_with_strict_g1_raises(split_hole):
     (dict(continuity=None), "continuity"),
     (dict(domain="plane"), "domain"), (dict(domain=None), "domain"), (dict(domain=1), "domain"),
     (dict(strict="no"), "strict"), (dict(strict=2), "strict"), (dict(strict=None), "strict"),
+    (dict(cross="normal"), "cross"), (dict(cross=None), "cross"), (dict(cross=1), "cross"),
 ])
 def test_bad_option(pentagon, opts, culprit):
     (name, value), = opts.items()

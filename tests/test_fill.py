@@ -612,20 +612,61 @@ def test_build123d_only_sphere_with_a_square_hole(bd, bd_shell):
 
 
 def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
-    """cross="own" takes a B-spline face's own parameter direction across the edge (the
-    paper's ribbons): still G1 within the tolerances, a different patch on the loft, and
-    the same patch as "perpendicular" where the faces are analytic (sphere)."""
+    """cross="own" takes a B-spline face's own parameter direction across every edge:
+    still G1 within the tolerances, a different (worse) patch on the loft, whose hole is
+    trimmed across the face's parameter lines, and the same patch as "perpendicular"
+    where the faces are analytic (sphere).  The default ("auto") uses it only on the
+    hexagon's two horizontal edges, which lie on the loft's sections z = const (its
+    parameter lines v = const), and is no worse there than "perpendicular" (measured
+    0.090% vs 0.097% of the hole's diameter from the removed face; "own" 0.28%)."""
+    from cq_biharmonic.ribbons import is_ribbon_edge
+    from cq_biharmonic.loops import find_loops
     loft = case_loft(cq)
     own = cqb.fill_holes(loft.shell, cross="own")
     assert_g1(boundary_figures(loft.shell, own), "loft, cross=own")
-    perp = cqb.fill_holes(loft.shell)
+    perp = cqb.fill_holes(loft.shell, cross="perpendicular")
     a = fill_points(topods(own.faces[0]))
     b = fill_points(topods(perp.faces[0]))
     assert np.max(loft.distance(a)) > 1.5 * np.max(loft.distance(b))
+    edges = [le for lp in find_loops(loft.shell.wrapped) for le in lp.edges]
+    flat = [np.ptp(np.array([pnt(p) for p in edge_points(le.edge, 8)])[:, 2]) < 1e-9 for le in edges]
+    assert sum(flat) == 2 and [is_ribbon_edge(le) for le in edges] == flat
+    auto = fill_points(topods(cqb.fill_holes(loft.shell).faces[0]))
+    assert np.max(loft.distance(auto)) <= 1.1 * np.max(loft.distance(b))
     s5 = case_sphere5(cq)
     f1 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell, cross="own").faces[0]))
-    f2 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell).faces[0]))
+    f2 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell, cross="perpendicular").faces[0]))
     assert f1.NbUPoles() == f2.NbUPoles() and f1.Pole(3, 4).Distance(f2.Pole(3, 4)) == 0.0
+
+
+def test_cross_auto_follows_real_b_spline_ribbons(cq):
+    """A hole whose neighbours are real B-spline ribbons (the middle piece of a 3 x 3
+    patchwork of one bicubic surface, parameter lines sheared 0.5 : 1): every hole edge
+    is a parameter line of its face, so "auto" takes the faces' own cross direction, as
+    the paper's ribbons do -- the same patch as "own" -- and the patch follows the
+    removed piece far better than with perpendicular cross directions.  Measured on OCP
+    7.9: largest distance to the removed piece 0.09% of the hole's diameter with "auto",
+    0.39% with "perpendicular"; the bounds leave room (0.2%, and at least twice better)."""
+    from cq_biharmonic import samples
+    from cq_biharmonic.ribbons import is_ribbon_edge
+    from cq_biharmonic.loops import find_loops
+    s = samples.bspline_patchwork()
+    hole = [le for lp in find_loops(s.shell.wrapped) for le in lp.edges]
+    assert len(hole) == 4 and all(is_ribbon_edge(le) for le in hole)
+    dist = surface_distance([f.wrapped for f in s.removed])
+    d = hole_diameter(s.shell)
+    auto = cqb.fill_holes(s.shell, s.holes)
+    assert_g1(boundary_figures(s.shell, auto), "patchwork, cross=auto")
+    check_closed_valid_solid(auto, s.volume, 1e-3)
+    own = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s.shell, s.holes, cross="own").faces[0]))
+    g = static(BRep_Tool, "Surface")(topods(auto.faces[0]))
+    assert g.NbUPoles() == own.NbUPoles() and g.Pole(3, 4).Distance(own.Pole(3, 4)) == 0.0
+    perp = cqb.fill_holes(s.shell, s.holes, cross="perpendicular")
+    assert_g1(boundary_figures(s.shell, perp), "patchwork, cross=perpendicular")
+    dev_auto = np.max(dist(fill_points(topods(auto.faces[0]))))
+    dev_perp = np.max(dist(fill_points(topods(perp.faces[0]))))
+    assert dev_auto <= 0.002 * d, dev_auto / d
+    assert dev_auto * 2 <= dev_perp, (dev_auto, dev_perp)
 
 
 def test_g0_edges_drop_the_tangent_condition_there_only(cq):
