@@ -209,21 +209,52 @@ def curve_breaks(le: LoopEdge) -> np.ndarray:
     return np.array(out, float)
 
 
+#: Arc-length table of :func:`_uniform_abscissa`: this many intervals at least, plus
+#: four per knot span of a B-spline curve.
+ARC_TABLE_INTERVALS = 64
+
+
+def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
+    """m+1 increasing parameters of the edge's 3D curve, uniform in arc length.
+
+    Lines and circles: uniform in t.  Other curves: the arc length s(t) is tabulated
+    with OCCT's integrator on a grid through the curve's knots and breaks, and t(s)
+    interpolated by a cubic spline (the samples are uniform to about 1e-8 of the
+    edge's parameter range; GCPnts_UniformAbscissa gives the same to 1e-8 but costs
+    ten times as much, one integration per sample)."""
+    from OCP.GeomAbs import GeomAbs_BSplineCurve, GeomAbs_Circle, GeomAbs_Line
+    from scipy.interpolate import CubicSpline
+    t0, t1 = crv.FirstParameter(), crv.LastParameter()
+    kind = crv.GetType()
+    if kind in (GeomAbs_Line, GeomAbs_Circle):
+        return np.linspace(t0, t1, m + 1)
+    nodes = [np.linspace(t0, t1, ARC_TABLE_INTERVALS + 1)]
+    if kind == GeomAbs_BSplineCurve:
+        b = crv.BSpline()
+        knots = np.array([b.Knot(i) for i in range(1, b.NbKnots() + 1)])
+        knots = knots[(knots > t0) & (knots < t1)]
+        if len(knots):
+            edges = np.concatenate(([t0], knots, [t1]))
+            nodes.append((edges[:-1, None] + np.diff(edges)[:, None] * np.linspace(0, 1, 5)[None, :-1]).ravel())
+    tk = np.unique(np.concatenate(nodes))
+    tk = tk[(tk >= t0) & (tk <= t1)]
+    sk = arc_lengths(le, tk)
+    if not (np.all(np.diff(sk) > 0) and sk[-1] > 0):
+        return np.linspace(t0, t1, m + 1)
+    t = CubicSpline(sk, tk)(np.linspace(0.0, sk[-1], m + 1))
+    t[0], t[-1] = t0, t1
+    return np.maximum.accumulate(np.clip(t, t0, t1))
+
+
 def edge_parameters(le: LoopEdge, m: int, snap_every: int = 2) -> tuple[np.ndarray, list[int]]:
     """m+1 parameters from the traversal start to its end, uniform in arc length, with
     the curve's breaks (:func:`curve_breaks`) moved onto samples whose index is a
     multiple of ``snap_every`` (the samples between are re-centred).
 
     Returns (t (m+1,), the indices of the samples that sit on breaks, increasing)."""
-    from OCP.GCPnts import GCPnts_UniformAbscissa
     crv = BRepAdaptor_Curve(le.edge)
     t0, t1 = crv.FirstParameter(), crv.LastParameter()
-    ua = GCPnts_UniformAbscissa(crv, m + 1, t0, t1, 1e-9)
-    if ua.IsDone() and ua.NbPoints() == m + 1:
-        t = np.array([ua.Parameter(i) for i in range(1, m + 2)])
-        t[0], t[-1] = t0, t1
-    else:
-        t = np.linspace(t0, t1, m + 1)
+    t = _uniform_abscissa(le, crv, m)
     snapped = []
     step = max(1, snap_every)
     for b in curve_breaks(le):
