@@ -128,8 +128,8 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
     BLAS runs single-threaded here: the systems are small and banded, and a
     threaded BLAS beside another busy process slows them down tenfold.
     """
-    from threadpoolctl import threadpool_limits
-    with threadpool_limits(limits=1, user_api="blas"):
+    from ._threads import one_blas_thread
+    with one_blas_thread():
         return _fill(loops, opts)
 
 

@@ -336,36 +336,39 @@ def _thin_plate_gram(S: "Surface") -> sp.csr_matrix:
             + sp.kron(g["u", 0], g["v", 2])).tocsr()
 
 
-def _solve(G: sp.spmatrix, C: list[list[sp.spmatrix]], rhs: np.ndarray) -> np.ndarray:
-    """Solve the normal equations  (I3 x G + [C_ab]) P = rhs  by banded Cholesky.
+def _tangent_rows(Bu: sp.spmatrix, Bv: sp.spmatrix, N: np.ndarray) -> sp.csr_matrix:
+    """The tangent-plane rows N . S_u = 0 and N . S_v = 0 of every G1 sample, on the
+    interleaved unknowns (3 * control point + coordinate): (2 #g, 3 n).
 
-    G (n, n) is the Gram matrix of the rows shared by x, y and z; C[a][b] (n, n)
-    the coupling of coordinates a and b by the tangent-plane rows; rhs (n, 3).
-    Unknowns are interleaved (3 * control point + coordinate), so the matrix is
-    banded for tensor-product B-spline columns and the factorisation is linear
-    in the number of unknowns.  One step of iterative refinement follows.
-    Returns P (n, 3)."""
+    Bu, Bv: (#g, n) designs of S_u and S_v at the samples; N: (#g, 3) their normals."""
+    parts = []
+    for k, D in enumerate((Bu, Bv)):
+        D = D.tocoo()
+        parts.append((np.repeat(2 * D.row + k, 3), (3 * D.col[:, None] + np.arange(3)).ravel(),
+                      (D.data[:, None] * N[D.row]).ravel()))
+    r, c, v = (np.concatenate(x) for x in zip(*parts))
+    return sp.csr_matrix((v, (r, c)), shape=(2 * Bu.shape[0], 3 * Bu.shape[1]))
+
+
+def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """Solve the normal equations  K P = rhs  by banded Cholesky.
+
+    K (3n, 3n) symmetric positive definite on the interleaved unknowns (3 * control
+    point + coordinate): I3 x G for the rows shared by x, y and z plus the coupling of
+    the tangent-plane rows, banded for tensor-product B-spline columns, so the
+    factorisation is linear in the number of unknowns; rhs (n, 3).  One step of
+    iterative refinement follows.  Returns P (n, 3)."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
-    n = G.shape[0]
-    rows, cols, vals = [], [], []
-    for a in range(3):
-        for b in range(3):
-            K = (C[a][b] + G if a == b else C[a][b]).tocoo()
-            rows.append(3 * K.row + a)
-            cols.append(3 * K.col + b)
-            vals.append(K.data)
-    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    up = r <= c
-    r, c, v = r[up], c[up], v[up]
+    n = K.shape[0] // 3
+    U = sp.triu(K).tocoo()
+    r, c, v = U.row, U.col, U.data
     bw = int((c - r).max())
     ab = np.zeros((bw + 1, 3 * n))
-    np.add.at(ab, (bw + r - c, c), v)
+    ab[bw + r - c, c] = v
     # a whisper of ridge, relative to each diagonal entry (a ridge relative to the largest
     # one pulls the weakly held interior control points towards 0), keeps round-off from
     # breaking definiteness
     ab[bw] += 1e-12 * ab[bw] + 1e-300
-    K = sp.csr_matrix((v, (r, c)), shape=(3 * n, 3 * n))
-    K = K + sp.triu(K, 1).T
     # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
     d = 1.0 / np.sqrt(ab[bw])
     for k in range(bw + 1):
@@ -477,13 +480,9 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             else:   # thin plate: no harmonic wiggle goes free
                 Gf = Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
         # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
-        C = [[None] * 3 for _ in range(3)]
-        for ca in range(3):
-            for cb in range(ca, 3):
-                W = sp.diags(Ng[:, ca] * Ng[:, cb])
-                C[ca][cb] = Bu.T @ W @ Bu + Bv.T @ W @ Bv
-                C[cb][ca] = C[ca][cb].T
-        out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ bnd_X, Gf=Gf, rhs_f=Bi.T @ (int_X * wi[:, None]), C=C,
+        T = _tangent_rows(Bu, Bv, Ng)
+        out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ bnd_X, Gf=Gf, rhs_f=Bi.T @ (int_X * wi[:, None]),
+                   C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
                    **dict(zip(("E0", "Eu", "Ev"), S.designs(pts, [(0, 0), (1, 0), (0, 1)]))))
         out["Eu"], out["Ev"] = out["Eu"][good], out["Ev"][good]
         cache[key] = out
@@ -499,8 +498,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             wp, wa = 1.0 / (pos_margin * w_gap) ** 2, 1.0 / (ang_margin * w_ang) ** 2
             G = A["BtB"] * wp + A["Gf"]
             rhs = A["BtX"] * wp + A["rhs_f"]
-            C = [[A["C"][ca][cb] * wa for cb in range(3)] for ca in range(3)]
-            x = _solve(G, C, rhs)
+            x = _solve(sp.kron(G, A["I3"], format="csr") + A["C"] * wa, rhs)
             S = Surface(tu, tv, degree, np.asarray(x).reshape(A["S"].P.shape))
             P = S.P.reshape(-1, 3)
             # errors at the check points and at the fitted samples themselves
