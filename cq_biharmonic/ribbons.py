@@ -223,7 +223,7 @@ def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     edge's parameter range; GCPnts_UniformAbscissa gives the same to 1e-8 but costs
     ten times as much, one integration per sample)."""
     from OCP.GeomAbs import GeomAbs_BSplineCurve, GeomAbs_Circle, GeomAbs_Line
-    from scipy.interpolate import CubicSpline
+    from .fit import interpolate_curve
     t0, t1 = crv.FirstParameter(), crv.LastParameter()
     kind = crv.GetType()
     if kind in (GeomAbs_Line, GeomAbs_Circle):
@@ -241,7 +241,7 @@ def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     sk = arc_lengths(le, tk)
     if not (np.all(np.diff(sk) > 0) and sk[-1] > 0):
         return np.linspace(t0, t1, m + 1)
-    t = CubicSpline(sk, tk)(np.linspace(0.0, sk[-1], m + 1))
+    t = interpolate_curve(sk, tk[:, None], k=3)(np.linspace(0.0, sk[-1], m + 1))[:, 0]
     t[0], t[-1] = t0, t1
     return np.maximum.accumulate(np.clip(t, t0, t1))
 
