@@ -50,6 +50,15 @@ from .ribbonfiles import RibbonFile, RibbonNet, read_ribbons
 
 __all__ = ["Ribbon", "BiharmonicPatch", "SideContinuity", "ribbons_from_file"]
 
+#: The product's bars for the face (DESIGN.md): a gap of 1e-6 on a model of about 10 units,
+#: i.e. GAP_TOL_REL of the model size, and a normal angle of ANGLE_TOL_DEG along every side.
+GAP_TOL_REL = 1e-7
+ANGLE_TOL_DEG = 0.01
+#: Rounds of local knot refinement of the fit.
+FIT_REFINEMENTS = 2
+#: Fit rows per knot span along the boundary after the refinements.
+ROWS_PER_SPAN = 5
+
 
 def _full_knots(knots: Sequence[float], mults: Sequence[int]) -> np.ndarray:
     return np.repeat(np.asarray(knots, float), np.asarray(mults, int))
@@ -379,6 +388,7 @@ class BiharmonicPatch:
             sides_s.append(sk)
         self.domain = _domain.flatten(X, N, method)
         P = self.domain.loops
+        self._affine = self._domain_map(X, P)
         self.mesh = triangulate(P, max_area=default_max_area(P, self.resolution))
         mesh = self.mesh
         offsets = np.cumsum([0] + [len(lp) for lp in mesh.loops])
@@ -532,54 +542,122 @@ class BiharmonicPatch:
         return np.flatnonzero(np.asarray(abs(self.U0map).sum(0) + abs(self.D0map).sum(0)).ravel() > 0)
 
     # -- B-spline face -----------------------------------------------------------------
-    def _pcurve_samples(self, sd: _SideData, sub: int):
-        """Fit samples along a side: ribbon parameters s (sub per mesh segment), their
-        domain points, 3D points and ribbon unit normals."""
+    @staticmethod
+    def _domain_map(X: list[np.ndarray], P: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray] | None:
+        """The affine map x -> x A + b (A (3,2), b (2,)) taking the 3D boundary samples X
+        (per loop (#m,3)) to their domain points P (per loop (#m,2)), when the domain is
+        one (a projection, mirrored or not; to round-off); None otherwise (a development)."""
+        Xs, Ps = np.vstack(X), np.vstack(P)
+        c = Xs.mean(axis=0)
+        M = np.column_stack((Xs - c, np.ones(len(Xs))))
+        sol = np.linalg.lstsq(M, Ps, rcond=None)[0]
+        size = float(np.ptp(Ps, axis=0).max())
+        if np.abs(M @ sol - Ps).max() > 1e-10 * size:
+            return None
+        A = sol[:3]
+        return A, sol[3] - c @ A
+
+    def _pcurve(self, sd: _SideData):
+        """The side's domain curve as a function of the ribbon parameter s: uv(s) (#s,2).
+
+        For a projected domain it is the projection of the ribbon's boundary itself
+        (exact); for a developed one, the quintic through the side's domain points at
+        their ribbon parameters."""
+        r = self.loops[sd.loop][sd.rib]
+        if self._affine is not None:
+            A, b = self._affine
+            return lambda s: r.evaluate(np.asarray(s, float))[0] @ A + b
         Vd = self.mesh.V[self.boundary[sd.pos]]
-        crv = interpolate_curve(sd.s, Vd, k=5 if len(sd.s) >= 6 else 3) if not sd.reversed else \
-            interpolate_curve(sd.s[::-1], Vd[::-1], k=5 if len(sd.s) >= 6 else 3)
+        k = 5 if len(sd.s) >= 6 else 3
+        return (interpolate_curve(sd.s, Vd, k=k) if not sd.reversed else
+                interpolate_curve(sd.s[::-1], Vd[::-1], k=k))
+
+    def _pcurve_samples(self, sd: _SideData, sub: int):
+        """Fit samples along a side: ribbon parameters s (#m,) (sub per mesh segment), their
+        domain points uv (#m,2), 3D points x (#m,3), ribbon unit normals n (#m,3), and the
+        side's domain curve uv(s)."""
+        Vd = self.mesh.V[self.boundary[sd.pos]]
+        crv = self._pcurve(sd)
         f = np.arange(sub) / sub
         s = np.concatenate(((sd.s[:-1, None] + f * np.diff(sd.s)[:, None]).ravel(), sd.s[-1:]))
         r = self.loops[sd.loop][sd.rib]
         x, Rs, Rh = r.evaluate(s)
         n = np.cross(-Rs if sd.reversed else Rs, Rh)
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-        uv = crv(s)
+        uv = x @ self._affine[0] + self._affine[1] if self._affine is not None else crv(s)
         uv[::sub] = Vd
         return s, uv, x, n, crv
 
     def fit(self, vertices: np.ndarray | None = None, tolerance: float | None = None,
-            angle_tolerance: float = 0.05, sub: int = 4, max_refinements: int = 2):
+            angle_tolerance: float = ANGLE_TOL_DEG, rows: int | None = None,
+            max_refinements: int = FIT_REFINEMENTS, cells: int | None = None):
         """The bicubic B-spline fit (:func:`cq_biharmonic.fit.fit_surface`) of the patch over
         the domain, with the ribbons' boundaries and tangent planes imposed.
 
-        Returns (fit.Surface, FitReport, per-side samples)."""
-        from .fit import fit_surface
+        Args:
+            vertices: #V by 3 patch points at the mesh vertices (default the patch's).
+            tolerance: gap to reach (model units); default GAP_TOL_REL of the boundary's size.
+            angle_tolerance: normal angle to reach (degrees).
+            rows: fit rows per boundary segment of the mesh (check points between them);
+                default enough for ROWS_PER_SPAN rows per knot span after
+                ``max_refinements`` halvings (a refined span with fewer rows leaves the
+                boundary curve of the surface free between them, and refining makes the
+                fit worse instead of better).
+            max_refinements: rounds of local knot refinement.
+            cells: knot spans along the longer side of the domain at the start (default
+                the fit's CELLS).
+
+        Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
+        """
+        from . import fit as _fit
         U = self.vertices if vertices is None else vertices
-        size = float(np.ptp(np.vstack([U[self.boundary]]), axis=0).max())
-        tol = 1e-5 * size if tolerance is None else tolerance
+        size = float(np.ptp(U[self.boundary], axis=0).max())
+        tol = GAP_TOL_REL * size if tolerance is None else tolerance
+        if rows is None:
+            V = self.mesh.V
+            ext = float(np.ptp(V, axis=0).max())
+            span = ext / ((cells or _fit.CELLS) * 2 ** max_refinements)
+            seg = float(np.mean([np.linalg.norm(np.diff(V[self.boundary[sd.pos]], axis=0), axis=1).mean()
+                                 for sd in self._sides]))
+            rows = max(2, int(math.ceil(ROWS_PER_SPAN * seg / span)))
         b_uv, b_X, b_N, c_uv, c_X, c_N, per_side = [], [], [], [], [], [], []
         for sd in self._sides:
-            s, uv, x, n, crv = self._pcurve_samples(sd, 2 * sub)
+            s, uv, x, n, crv = self._pcurve_samples(sd, 2 * rows)
             b_uv.append(uv[:-1:2]); b_X.append(x[:-1:2]); b_N.append(n[:-1:2])
             c_uv.append(uv[1::2]); c_X.append(x[1::2]); c_N.append(n[1::2])
             per_side.append((sd, s, crv))
         B = self.boundary
         interior = np.setdiff1d(np.arange(len(self.mesh.V)), B)
-        surf, rep = fit_surface(np.vstack(b_uv), np.vstack(b_X), np.vstack(b_N),
-                                self.mesh.V[interior], U[interior],
-                                np.vstack(c_uv), np.vstack(c_X), np.vstack(c_N),
-                                tol, angle_tolerance, max_refinements=max_refinements,
-                                quad_uv=self.mesh.V[self.mesh.F].mean(axis=1),
-                                quad_w=triangle_areas(self.mesh.V, self.mesh.F))
+        surf, rep = _fit.fit_surface(np.vstack(b_uv), np.vstack(b_X), np.vstack(b_N),
+                                     self.mesh.V[interior], U[interior],
+                                     np.vstack(c_uv), np.vstack(c_X), np.vstack(c_N),
+                                     tol, angle_tolerance, max_refinements=max_refinements, cells=cells,
+                                     quad_uv=self.mesh.V[self.mesh.F].mean(axis=1),
+                                     quad_w=triangle_areas(self.mesh.V, self.mesh.F))
         return surf, rep, per_side
 
-    def to_face(self, tolerance: float | None = None, angle_tolerance: float = 0.05):
+    def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG):
         """The patch as a trimmed B-spline face (TopoDS_Face), trimmed by edges built from
         the ribbons' boundary curves (shared vertices at the corners).
 
+        The fit imposes the ribbons' boundaries and tangent planes at the product's bars
+        by default (a gap of GAP_TOL_REL of the model size, ANGLE_TOL_DEG degrees).  On a
+        projected domain the pcurves are the projections of the boundary curves (exact);
+        on a developed one, quintics through the domain points.  Where neighbouring
+        ribbons are not twist compatible at a corner no C2 surface is G1 with both, and
+        the angle there exceeds the bar over about a knot span (see the tests).
+
         Returns (face, report) where report holds the fit's figures and, per ribbon, the
-        gap and normal angle measured on the face (``SideContinuity``)."""
+        gap and normal angle measured on the face (``SideContinuity``).
+
+        BLAS runs single-threaded here, as in the hole filler: the fit's banded systems
+        are small, and a threaded BLAS beside another busy process slows them down
+        several times."""
+        from threadpoolctl import threadpool_limits
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._to_face(tolerance, angle_tolerance)
+
+    def _to_face(self, tolerance: float | None, angle_tolerance: float):
         from OCP.BRep import BRep_Builder
         from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
         from OCP.BRepCheck import BRepCheck_Analyzer
@@ -614,11 +692,17 @@ class BiharmonicPatch:
                     raise FillError(f"loop {k}, ribbon {sd.rib}: OCCT cannot make an edge of its boundary")
                 index = 1000 * k + e
                 edges.append(SimpleNamespace(edge=mk.Edge(), index=index, reversed=sd.reversed))
-                # pcurve in the edge's own parameter u (s increasing)
-                s_inc = np.sort(s)
-                uu = r._uv(s_inc)
-                spl = interpolate_curve(uu, crv(s_inc), k=5 if len(uu) >= 6 else 3)
-                pcurves[index] = bspline_curve2d(spl.t, spl.c, spl.k)
+                # pcurve in the edge's own parameter u (s increasing): for a projected
+                # domain the projection of the boundary curve's poles (exact), else a
+                # quintic through the domain points at the samples
+                if self._affine is not None:
+                    A, b = self._affine
+                    pcurves[index] = bspline_curve2d(r.s_knots, r.poles[:, 0] @ A + b, r.s_degree)
+                else:
+                    s_inc = np.sort(s)
+                    uu = r._uv(s_inc)
+                    spl = interpolate_curve(uu, crv(s_inc), k=5 if len(uu) >= 6 else 3)
+                    pcurves[index] = bspline_curve2d(spl.t, spl.c, spl.k)
                 # measure on the fitted surface at the samples (gap and angle)
                 uv = crv(s)
                 x, Rs, Rh = r.evaluate(s)

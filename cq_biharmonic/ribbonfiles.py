@@ -363,12 +363,16 @@ def read_ribbons(path: str | os.PathLike) -> RibbonFile:
 
 def _quarter_circle(c: np.ndarray, e1: np.ndarray, e2: np.ndarray, r: float, spans: int) -> tuple:
     """A non-rational cubic B-spline through c + r (cos t e1 + sin t e2), t in [0, pi/2]:
-    (knots, (m, 3) control points), interpolating 3 * spans + 1 points."""
-    from .fit import interpolate_curve
+    (knots, (m, 3) control points), interpolating 3 * spans + 1 points and the circle's
+    tangents at both ends (clamped ends: the end tangents are exactly the circle's, so
+    the ribbons of :func:`box_corner_ribbons` share their tangent planes at the corners;
+    a not-a-knot end tilts them by some 0.03 degrees)."""
+    from scipy.interpolate import make_interp_spline
     t = np.linspace(0.0, 0.5 * np.pi, 3 * spans + 1)
     X = c + r * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
-    crv = interpolate_curve(t / t[-1], X, k=3)
-    return crv.t, crv.c
+    d0, d1 = 0.5 * np.pi * r * e2, -0.5 * np.pi * r * e1      # dX/du at u = t / (pi/2) = 0, 1
+    spl = make_interp_spline(t / t[-1], X, k=3, bc_type=([(1, d0)], [(1, d1)]))
+    return np.asarray(spl.t, float), np.asarray(spl.c, float)
 
 
 def box_corner_ribbons(radius: float = 1.0, spans: int = 4, width: float | None = None) -> list[RibbonNet]:

@@ -140,9 +140,11 @@ def test_multiply_connected_orientation(three):
         BiharmonicPatch(DATA / "threeloops.mlp", resolution=500, orient=[False, True])
 
 
-def _face_figures(face, ribbon, s, reversed_=False):
-    """Independent OCCT measurement: distance from R(s, 0) to the face's surface and the
-    angle between the surface normal there and the ribbon's R_s x R_h."""
+def _face_figures(face, ribbon, s):
+    """Independent OCCT measurement along one ribbon at parameters s (#s,): per sample the
+    distance from R(s, 0) to the face's surface (GeomAPI_ProjectPointOnSurf) and the angle
+    (degrees) between the surface normal at the foot point (GeomLProp_SLProps) and the
+    ribbon's R_s x R_h.  Returns (gaps (#s,), angles (#s,))."""
     from OCP.BRep import BRep_Tool
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
@@ -160,32 +162,109 @@ def _face_figures(face, ribbon, s, reversed_=False):
         pl = GeomLProp_SLProps(surf, u, v, 1, 1e-9)
         d = pl.Normal()
         angs.append(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()])))))
-    return max(gaps), max(angs)
+    return np.array(gaps), np.array(angs)
+
+
+def _model_size(loops) -> float:
+    """Largest extent of the ribbons' boundaries (OCCT evaluation)."""
+    X = np.vstack([r.evaluate(np.linspace(0, 1, 50))[0] for lp in loops for r in lp])
+    return float(np.ptp(X, axis=0).max())
+
+
+def _corner_mismatch(loops):
+    """Per corner (ribbon i's end, ribbon i+1's start): (gap, normal angle in degrees,
+    |II_i(t_i, t_i+1) - II_i+1(t_i+1, t_i)| times the model size), from the ribbons alone.
+
+    II_i(a, b) = -(dn_i/dl) . b is the normal curvature term a ribbon prescribes along its
+    side (n_i = unit R_s x R_h, l arc length; by finite differences).  A C2 surface has one
+    symmetric second fundamental form at the corner, so it can match the tangent planes of
+    both ribbons to first order there only if the two values agree (twist compatibility)."""
+    size = _model_size(loops)
+    out = []
+
+    def frame(r, s0, eps=1e-6):
+        s = np.clip([s0 - eps, s0, s0 + eps], 0.0, 1.0)
+        X, Rs, Rh = r.evaluate(np.array(s))
+        n = np.cross(Rs, Rh)
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        return X[1], n[1], (n[2] - n[0]) / np.linalg.norm(X[2] - X[0]), Rs[1] / np.linalg.norm(Rs[1])
+
+    for lp in loops:
+        for a, b in zip(lp, lp[1:] + lp[:1]):
+            xa, na, dna, ta = frame(a, 1.0)
+            xb, nb, dnb, tb = frame(b, 0.0)
+            ang = np.degrees(np.arccos(min(1.0, abs(na @ nb))))
+            out.append((float(np.linalg.norm(xa - xb)), float(ang), float(abs(dna @ tb - dnb @ ta) * size)))
+    return out
+
+
+#: The product's bars along every side (DESIGN.md): a gap of 1e-6 on a ~10-unit model
+#: (GAP_REL of the model size) and a normal angle of 0.01 degrees.
+GAP_REL, ANGLE_DEG = 1e-7, 0.01
+
+
+def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 41)):
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    assert BRepCheck_Analyzer(face).IsValid() and rep.valid
+    size = _model_size(loops)
+    for lp in loops:
+        for r in lp:
+            gap, ang = _face_figures(face, r, s)
+            assert gap.max() <= GAP_REL * size and ang.max() <= ANGLE_DEG
+    # the report's own figures (the pcurve's image, not the nearest point) are within them too
+    assert max(c.gap for c in rep.sides) <= GAP_REL * size
+    assert max(c.angle_deg for c in rep.sides) <= ANGLE_DEG
 
 
 def test_to_face_vertex_blend(corner):
-    from OCP.BRepCheck import BRepCheck_Analyzer
+    """The box corner's three ribbons share their corners and tangent planes exactly and
+    are twist compatible (cylinders meeting along generators), so the face meets the bars
+    along every side, corners included."""
+    for gap, ang, twist in _corner_mismatch(corner.loops):
+        assert gap < 1e-12 and ang < 1e-5 and twist < 1e-6
     face, rep = corner.to_face()
-    assert BRepCheck_Analyzer(face).IsValid() and rep.valid
-    s = np.linspace(0.02, 0.98, 25)
-    for c, r in zip(rep.sides, corner.loops[0]):
-        gap, ang = _face_figures(face, r, s)
-        assert gap < 2e-5 and ang < 0.05
-        assert c.gap < 2e-5 and c.angle_deg < 0.05
+    _assert_bars(face, rep, corner.loops)
+
+
+def test_to_face_double_vertex_blend(vb):
+    """DoubleVB.gbs: one corner is 2e-5 apart (5e-8 of the model size) and 1e-4 degrees off
+    between its two ribbons; the data permit the bars, and the face meets them."""
+    mism = _corner_mismatch(vb.loops)
+    assert max(m[0] for m in mism) < 0.5 * GAP_REL * _model_size(vb.loops)
+    assert max(m[1] for m in mism) < 1e-3 and max(m[2] for m in mism) < 1e-4
+    face, rep = vb.to_face()
+    _assert_bars(face, rep, vb.loops)
 
 
 def test_to_face_multiply_connected(three):
-    from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.TopAbs import TopAbs_WIRE
     from cq_biharmonic._ocp import shapes
     face, rep = three.to_face()
-    assert BRepCheck_Analyzer(face).IsValid()
     assert len(shapes(face, TopAbs_WIRE)) == 3
-    s = np.linspace(0.05, 0.95, 10)
-    for k, loop in enumerate(three.loops):
-        for r in loop:
-            gap, ang = _face_figures(face, r, s)
-            assert gap < 2e-3 and ang < 0.1     # 1e-5 of the model size, 0.05 deg asked
+    _assert_bars(face, rep, three.loops)
+
+
+def test_to_face_twist_incompatible_corners():
+    """patch-1.mgbs: its ribbons agree in position and tangent plane at every corner but not
+    in the twist: at two corners the normal curvature terms the two ribbons prescribe differ
+    by 0.5-0.9 over the model size.  No C2 surface (a B-spline face is C2 inside its
+    parameter box, and the corners are inside it) is G1 with both ribbons there: its normal
+    leaves one ribbon's or the other's linearly with the distance from the corner, until the
+    knot spans let it turn.  So the data permit the bars only away from those corners: the
+    gap bar holds everywhere, the angle bar from 1% of each side's parameter onward, and at
+    the corners the angle stays below 0.03 degrees (about 0.013-0.02 at the fit's spans)."""
+    p = BiharmonicPatch(DATA / "patch-1.mgbs", resolution=1500)
+    mism = _corner_mismatch(p.loops)
+    assert all(m[0] < 1e-12 and m[1] < 1e-5 for m in mism)      # 1e-5 deg: arccos round-off
+    assert sorted(m[2] for m in mism)[-2] > 0.5                   # two corners far from compatible
+    face, rep = p.to_face()
+    size = _model_size(p.loops)
+    s = np.linspace(0.0, 1.0, 101)
+    inner = (s >= 0.01) & (s <= 0.99)
+    for r in p.loops[0]:
+        gap, ang = _face_figures(face, r, s)
+        assert gap.max() <= GAP_REL * size
+        assert ang[inner].max() <= ANGLE_DEG and ang.max() < 0.03
 
 
 # -- blending functions ---------------------------------------------------------------------

@@ -93,7 +93,16 @@ def test_box_corner():
     assert _corners_close(ribs, 1e-12)
     s = np.linspace(0, 1, 101)
     for r in ribs:
-        assert np.abs(np.linalg.norm(r.boundary(s), axis=1) - 2.0).max() < 1e-4
+        assert np.abs(np.linalg.norm(r.boundary(s), axis=1) - 2.0).max() < 4e-6
+    # neighbouring ribbons share their tangent planes at the corners (clamped B-spline ends:
+    # the tangent is along the first/last control leg, the cross derivative row 1 - row 0)
+    def unit(v):
+        return v / np.linalg.norm(v)
+    for a, b in zip(ribs, ribs[1:] + ribs[:1]):
+        Pa, Pb = a.points, b.points
+        na = unit(np.cross(Pa[0, -1] - Pa[0, -2], Pa[1, -1] - Pa[0, -1]))
+        nb = unit(np.cross(Pb[0, 1] - Pb[0, 0], Pb[1, 0] - Pb[0, 0]))
+        assert np.linalg.norm(np.cross(na, nb)) < 1e-12 and na @ nb > 0
 
 
 @pytest.mark.parametrize("name, text, line, words", [
