@@ -27,7 +27,11 @@ without refactorising.
 Loops may come in either direction: the outer loop decides the patch's
 orientation, and an inner loop whose ribbons' normals R_s x R_h point against
 the outer loop's is traversed backwards (its sides in reverse order, each
-ribbon run from s = 1 to s = 0).
+ribbon run from s = 1 to s = 0).  What reversing cannot mend is refused with a
+FillError naming the loop: a ribbon pointing out of the patch (its normal opposes
+its neighbours' at a corner), ribbons that do not chain corner to corner, an
+outer loop turning clockwise or an inner loop counter-clockwise about its own
+ribbons' normals (ribbons pointing out of the patch, or into an inner loop's hole).
 """
 from __future__ import annotations
 
@@ -54,6 +58,8 @@ __all__ = ["Ribbon", "BiharmonicPatch", "SideContinuity", "ribbons_from_file"]
 #: i.e. GAP_TOL_REL of the model size, and a normal angle of ANGLE_TOL_DEG along every side.
 GAP_TOL_REL = 1e-7
 ANGLE_TOL_DEG = 0.01
+#: Consecutive ribbons of a loop must meet within this fraction of the model size.
+TOL_CORNER = 1e-4
 #: Rounds of local knot refinement of the fit.
 FIT_REFINEMENTS = 2
 #: Fit rows per knot span along the boundary after the refinements.
@@ -280,7 +286,10 @@ class BiharmonicPatch:
         domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.domain`).
         orient: "auto" (inner loops whose ribbon normals oppose the outer loop's are
             traversed backwards) or a list of booleans, one per loop, True to traverse
-            that loop backwards.
+            that loop backwards.  Either way the loops are then checked (see
+            ``_check_loops``): ribbons that do not chain corner to corner, a ribbon pointing
+            out of the patch, an inner loop whose ribbons point into its own hole, or
+            loops traversed against each other raise a FillError naming the loop.
 
     Attributes:
         loops: the ribbons as given.
@@ -292,7 +301,8 @@ class BiharmonicPatch:
         triangles: #F by 3 (= mesh.F).
 
     Raises:
-        FillError: bad ribbons, too few per loop, no valid domain.
+        FillError: bad ribbons, too few per loop, wrongly oriented loops or ribbons, no
+            valid domain.
     """
 
     def __init__(self, loops, resolution: int = 1500, domain: str = "auto", orient="auto"):
@@ -339,6 +349,65 @@ class BiharmonicPatch:
             means.append(acc)
         return [False] + [bool(np.dot(m, means[0]) < 0) for m in means[1:]]
 
+    def _check_loops(self, X: list[np.ndarray], N: list[np.ndarray], ends: list[list[tuple]]) -> None:
+        """Refuse loops the patch cannot be oriented over, naming the loop (and ribbon).
+
+        X, N: per loop (#m,3) boundary samples in traversal order and the ribbons' unit
+        normals R_s x R_h there (R_s along the traversal); ends: per loop, per side in
+        traversal order, (ribbon index, start point, start normal, end point, end normal).
+
+        * Consecutive sides must meet (within TOL_CORNER of the model size) and their
+          normals must not oppose at the shared corner: a ribbon whose row 1 lies on the
+          wrong side of row 0 (pointing out of the patch) or that runs backwards fails here.
+        * The patch lies to the left of every loop about the ribbons' normals, so the
+          outer loop turns counter-clockwise about them and an inner loop clockwise.  The
+          total turning of each loop in the ribbons' tangent planes (its geodesic
+          curvature plus corner angles) is 2 pi minus the Gaussian curvature it encloses
+          (Gauss-Bonnet): an inner loop turning by more than +pi, or an outer loop by less
+          than -pi, is traversed the wrong way for its ribbons (for an inner loop: run in
+          the outer loop's direction with ribbons pointing into its own hole).  Reversing
+          the traversal cannot fix that (it flips the normals against the other loops'),
+          so it is an error whatever ``orient`` says.
+        * Loops whose mean normals (length-weighted, each at least half the loop's length:
+          loops that do not wrap around) oppose the outer loop's are traversed against it;
+          ``orient="auto"`` never does that, explicit flags can."""
+        size = float(np.ptp(np.vstack(X), axis=0).max())
+        means = []
+        for Xk, Nk in zip(X, N):
+            seg = np.linalg.norm(np.roll(Xk, -1, axis=0) - Xk, axis=1)
+            means.append((Nk * seg[:, None]).sum(0) / seg.sum())
+        for k in range(1, len(X)):
+            if min(np.linalg.norm(means[0]), np.linalg.norm(means[k])) > 0.5 and means[0] @ means[k] < 0:
+                raise FillError(f"inner loop {k} is traversed against the outer loop: its ribbons' normals "
+                                "R_s x R_h face away from the outer loop's; flip its orient flag (or use "
+                                "orient='auto')")
+        for k, ek in enumerate(ends):
+            for (i, _, _, xe, ne), (j, xs, ns, _, _) in zip(ek, ek[1:] + ek[:1]):
+                gap = float(np.linalg.norm(xe - xs))
+                if gap > TOL_CORNER * size:
+                    raise FillError(f"loop {k}: ribbon {j} does not start where ribbon {i} ends "
+                                    f"(they are {gap:.3g} apart); consecutive ribbons must share "
+                                    "their corners, each running from its start corner to its end corner")
+                if float(ne @ ns) < 0.0:
+                    raise FillError(f"loop {k}: the tangent planes of ribbons {i} and {j} face opposite "
+                                    "ways at their shared corner (R_s x R_h); one of them points out "
+                                    "of the patch (row 1 on the wrong side of row 0)")
+        for k, (Xk, Nk) in enumerate(zip(X, N)):
+            a = Xk - np.roll(Xk, 1, axis=0)
+            b = np.roll(Xk, -1, axis=0) - Xk
+            a = a - (a * Nk).sum(1, keepdims=True) * Nk
+            b = b - (b * Nk).sum(1, keepdims=True) * Nk
+            turning = float(np.arctan2((Nk * np.cross(a, b)).sum(1), (a * b).sum(1)).sum())
+            if k == 0 and turning < -np.pi:
+                raise FillError(f"loop 0 (the outer loop) turns clockwise about its ribbons' normals "
+                                f"(total turning {np.degrees(turning):.0f} deg): its ribbons point out of "
+                                "the patch; flip their cross derivatives, or give the loops outer loop first")
+            if k > 0 and turning > np.pi:
+                raise FillError(f"inner loop {k} turns counter-clockwise about its ribbons' normals "
+                                f"(total turning {np.degrees(turning):.0f} deg), as an outer loop does: its "
+                                "ribbons point into its own hole instead of into the patch; flip their "
+                                "cross derivatives (row 1 to the other side of row 0)")
+
     def control_points(self) -> np.ndarray:
         """(#controls, 3) every ribbon's poles, in the patch's numbering (see ``control_index``)."""
         return np.vstack([r.poles.reshape(-1, 3) for lp in self.loops for r in lp])
@@ -366,11 +435,11 @@ class BiharmonicPatch:
         total = sum(map(sum, lengths))
         n_b = max(24, int(3.5 * math.sqrt(self.resolution)))
         hb = total / n_b
-        X, N, sides_s = [], [], []
+        X, N, sides_s, ends = [], [], [], []
         for k, (lp, ls) in enumerate(zip(self.loops, lengths)):
             rev = self._reversed[k]
             idx = list(range(len(lp)))[::-1] if rev else list(range(len(lp)))
-            Xk, Nk, sk = [], [], []
+            Xk, Nk, sk, ek = [], [], [], []
             for j in idx:
                 r = lp[j]
                 m = max(4, int(round(ls[j] / hb)))
@@ -383,9 +452,12 @@ class BiharmonicPatch:
                 Xk.append(x[:-1])
                 Nk.append(n[:-1])
                 sk.append((j, s))
+                ek.append((j, x[0], n[0], x[-1], n[-1]))
             X.append(np.vstack(Xk))
             N.append(np.vstack(Nk))
             sides_s.append(sk)
+            ends.append(ek)
+        self._check_loops(X, N, ends)
         self.domain = _domain.flatten(X, N, method)
         P = self.domain.loops
         self._affine = self._domain_map(X, P)

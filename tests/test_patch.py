@@ -140,6 +140,69 @@ def test_multiply_connected_orientation(three):
         BiharmonicPatch(DATA / "threeloops.mlp", resolution=500, orient=[False, True])
 
 
+def _flip(net):
+    """The ribbon with its cross derivative on the other side (row 1 mirrored through row 0)."""
+    from cq_biharmonic.ribbonfiles import RibbonNet
+    P = net.points.copy()
+    P[1] = 2 * P[0] - P[1]
+    return RibbonNet(P, net.knots, net.s_degree, net.h_degree)
+
+
+def _backwards(net):
+    """The same ribbon run from its end corner to its start corner (s -> 1 - s)."""
+    from cq_biharmonic.ribbonfiles import RibbonNet
+    return RibbonNet(net.points[:, ::-1].copy(), 1.0 - net.knots[::-1], net.s_degree, net.h_degree)
+
+
+def test_inner_loop_given_either_way_is_oriented():
+    """threeloops' inner loops run the outer loop's way with ribbons pointing into the patch;
+    given the other way round (sides in reverse order, each run backwards) they are the
+    same loops, and orient='auto' makes the same patch of either."""
+    lps = [list(lp) for lp in read_ribbons(DATA / "threeloops.mlp").loops]
+    a = BiharmonicPatch(lps, resolution=600)
+    b = BiharmonicPatch([lps[0], [_backwards(n) for n in lps[1][::-1]], lps[2]], resolution=600)
+    assert a._reversed == [False, True, True] and b._reversed == [False, False, True]
+    # the loop starts at another corner, so the meshes differ: compare what they discretise
+    for p in (a, b):
+        assert max(c.gap for c in p.continuity()) < 1e-9
+    mean_z = [float(p.M.diagonal() @ p.vertices[:, 2] / p.M.diagonal().sum()) for p in (a, b)]
+    assert abs(mean_z[0] - mean_z[1]) < 1e-3 * 35
+    ang = [np.array([c.angle_mean_deg for c in p.continuity()]) for p in (a, b)]
+    ang[1][4:8] = ang[1][4:8][::-1]                 # b's ribbon j of loop 1 is a's ribbon 3 - j
+    assert np.abs(ang[0] - ang[1]).max() < 1.0                   # degrees, at this coarse mesh
+
+
+@pytest.mark.parametrize("case, words", [
+    ("inner into its hole", "inner loop 1 turns counter-clockwise"),
+    ("inner reversed into its hole", "inner loop 1 turns counter-clockwise"),
+    ("outer pointing out", "loop 0 (the outer loop) turns clockwise"),
+    ("every ribbon pointing out", "loop 0 (the outer loop) turns clockwise"),
+    ("one inner ribbon pointing out", "loop 1: the tangent planes of ribbons"),
+    ("one outer ribbon pointing out", "loop 0: the tangent planes of ribbons 0 and 1"),
+    ("one ribbon backwards", "loop 1: ribbon 0 does not start where ribbon 1 ends"),
+    ("flags against the outer loop", "inner loop 1 is traversed against the outer loop"),
+])
+def test_wrongly_oriented_loops_are_refused(case, words):
+    """Orientation faults that reversing a loop cannot mend are FillErrors naming the loop
+    (unchecked, each made a patch: folded, or 70-180 degrees off its ribbons)."""
+    o, i1, i2 = [list(lp) for lp in read_ribbons(DATA / "threeloops.mlp").loops]
+    orient = "auto"
+    loops = {
+        "inner into its hole": [o, [_flip(n) for n in i1], i2],
+        "inner reversed into its hole": [o, [_flip(_backwards(n)) for n in i1[::-1]], i2],
+        "outer pointing out": [[_flip(n) for n in o], i1, i2],
+        "every ribbon pointing out": [[_flip(n) for n in lp] for lp in (o, i1, i2)],
+        "one inner ribbon pointing out": [o, [_flip(i1[0])] + i1[1:], i2],
+        "one outer ribbon pointing out": [[_flip(o[0])] + o[1:], i1, i2],
+        "one ribbon backwards": [o, [_backwards(i1[0])] + i1[1:], i2],
+        "flags against the outer loop": [o, i1, i2],
+    }[case]
+    if case == "flags against the outer loop":
+        orient = [False, False, True]
+    with pytest.raises(FillError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        BiharmonicPatch(loops, resolution=500, orient=orient)
+
+
 def _face_figures(face, ribbon, s):
     """Independent OCCT measurement along one ribbon at parameters s (#s,): per sample the
     distance from R(s, 0) to the face's surface (GeomAPI_ProjectPointOnSurf) and the angle
