@@ -7,14 +7,26 @@ and local parameterisations:
 * mean curvature spread (interior vertices, discrete mean curvature of the 3D mesh)
   and a fairness energy (discrete Laplacian energy u^T L M^-1 L u over the domain,
   interior rows, per coordinate, relative to the biharmonic patch's);
-* responsiveness: displacement of the patch per unit displacement of a control point,
-  max and area-mean over the domain, for the middle boundary (row 0) and tangent
-  (row 1) control point of every ribbon, averaged;
+* responsiveness (a table of its own): for every control point of row 0 (boundary)
+  and row 1 (tangent) of every ribbon, the displacement of the patch surface per unit
+  displacement of that control point -- |B_c(x)|, the patch being linear in its
+  control points -- as its maximum over the patch and its area-weighted RMS (lumped
+  domain areas, the same for both patch kinds), summarised by the mean and the maximum
+  over the control points of each kind.  Coincident poles of neighbouring ribbons (the
+  shared corners, and GBS's shared twist columns) are one control point: their blending
+  functions are summed.  A control point that is row 0 of any ribbon counts as a
+  boundary point.  The paper's claim is "biharmonic patches are less responsive to
+  control point movements than GBS patches"; the table says per model and figure
+  whether the biharmonic figure is the smaller;
 * blending functions: most negative value, share of the domain where some blending
   function is negative, where the most negative value sits (distance to the boundary
   over the domain size), partition-of-unity error.
 
-    python benchmarks/bench_paper.py [--resolution N] [--markdown]
+* to_face: the trimmed B-spline face of the biharmonic patch, its time and its gap
+  (over the model size) and normal angle to the ribbons, measured independently by
+  OCCT point projection onto the face's surface along every side.
+
+    python benchmarks/bench_paper.py [--resolution N] [--no-face]
 """
 from __future__ import annotations
 
@@ -92,23 +104,13 @@ def measure(name: str, resolution: int) -> dict:
     area = bp.M.diagonal()
     dist_b = np.min(np.linalg.norm(bp.mesh.V[:, None, :] - bp.mesh.V[bp.boundary][None, ::4], axis=2), axis=1)
     size = np.ptp(bp.mesh.V, axis=0).max()
-    idx = bp.control_index()
-    mids = {"boundary": [], "tangent": []}
-    for k, lp in enumerate(bp.loops):
-        for j, r in enumerate(lp):
-            nu = r.poles.shape[0]
-            mids["boundary"].append(idx.index((k, j, nu // 2, 0)))
-            mids["tangent"].append(idx.index((k, j, nu // 2, 1)))
     out = {"model": name, "vertices": len(bp.mesh.V), "seconds": t}
     e_b = laplacian_energy(bp, bp.vertices)
     for tag, U, B in (("biharmonic", bp.vertices, Bb), ("GBS", gb.vertices, Bg)):
         H = mean_curvature(U, bp.mesh.F)[inner]
         row = {"H_std": float(H.std()), "H_p5_p95": float(np.percentile(H, 95) - np.percentile(H, 5)),
                "energy_rel": laplacian_energy(bp, U) / e_b}
-        for kind, cs in mids.items():
-            a = np.abs(B[:, cs])
-            row[f"resp_{kind}_max"] = float(a.max(0).mean())
-            row[f"resp_{kind}_mean"] = float(((a * area[:, None]).sum(0) / area.sum()).mean())
+        row["resp"] = responsiveness(bp, B)
         act = bp.active_controls()
         Ba = B[:, act]
         neg = (Ba < -1e-12).any(1)
@@ -119,29 +121,150 @@ def measure(name: str, resolution: int) -> dict:
     return out
 
 
+def control_groups(bp: BiharmonicPatch, rel_tol: float = 1e-6) -> list[tuple[str, np.ndarray]]:
+    """The patch's control points as a designer moves them: the active poles (rows 0 and 1)
+    of all ribbons, poles within rel_tol of the model size of each other merged into one.
+
+    Returns per control point (kind, columns (#copies,) into the control numbering), kind
+    "boundary" if any copy is a row-0 pole, else "tangent"."""
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+    idx = bp.control_index()
+    act = np.array([c for c, (*_, r) in enumerate(idx) if r < 2])
+    P = bp.control_points()[act]
+    tol = rel_tol * float(np.ptp(P, axis=0).max())
+    pairs = np.array(sorted(cKDTree(P).query_pairs(tol)), int).reshape(-1, 2)
+    G = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (len(act), len(act)))
+    n, lab = connected_components(G, directed=False)
+    out = []
+    for g in range(n):
+        cols = act[lab == g]
+        kind = "boundary" if any(idx[c][3] == 0 for c in cols) else "tangent"
+        out.append((kind, cols))
+    return out
+
+
+def responsiveness(bp: BiharmonicPatch, B: np.ndarray) -> dict:
+    """Per kind of control point ("boundary", "tangent"): the surface displacement per unit
+    control point displacement, |sum of the copies' blending functions| at the mesh
+    vertices (B: #V by #controls), as (max over the patch, area-weighted RMS) per control
+    point, summarised: {kind: {"n", "max_mean", "max_max", "rms_mean", "rms_max"}}."""
+    area = bp.M.diagonal()
+    per: dict[str, list[tuple[float, float]]] = {"boundary": [], "tangent": []}
+    for kind, cols in control_groups(bp):
+        d = np.abs(B[:, cols].sum(axis=1))
+        per[kind].append((float(d.max()), float(np.sqrt((area * d ** 2).sum() / area.sum()))))
+    out = {}
+    for kind, v in per.items():
+        a = np.array(v)
+        out[kind] = dict(n=len(a), max_mean=float(a[:, 0].mean()), max_max=float(a[:, 0].max()),
+                         rms_mean=float(a[:, 1].mean()), rms_max=float(a[:, 1].max()))
+    return out
+
+
 def table(results: list[dict]) -> str:
-    head = ("| model | patch | H std | H p95-p5 | Laplacian energy (rel.) | boundary CP: max / mean "
-            "| tangent CP: max / mean | min blend | negative area | min at (dist/size) | PU error |")
-    lines = [head, "|" + " --- |" * 11]
+    head = ("| model | patch | H std | H p95-p5 | Laplacian energy (rel.) "
+            "| min blend | negative area | min at (dist/size) | PU error |")
+    lines = [head, "|" + " --- |" * 9]
     for r in results:
         for tag in ("biharmonic", "GBS"):
             x = r[tag]
             lines.append(
                 f"| {r['model']} ({r['vertices']} v) | {tag} | {x['H_std']:.4g} | {x['H_p5_p95']:.4g} | "
-                f"{x['energy_rel']:.3f} | {x['resp_boundary_max']:.3f} / {x['resp_boundary_mean']:.4f} | "
-                f"{x['resp_tangent_max']:.3f} / {x['resp_tangent_mean']:.4f} | {x['min']:.4f} | "
+                f"{x['energy_rel']:.3f} | {x['min']:.4f} | "
                 f"{100 * x['neg_area']:.1f}% | {x['min_at']:.3f} | {x['pu']:.1e} |")
+    return "\n".join(lines)
+
+
+def responsiveness_table(results: list[dict]) -> str:
+    """Per model, kind of control point and figure: biharmonic, GBS, their ratio, and
+    whether the paper's claim (biharmonic less responsive) holds for that figure."""
+    head = ("| model | control points | figure (over the control points) | biharmonic | GBS "
+            "| biharmonic / GBS | less responsive? |")
+    lines = [head, "|" + " --- |" * 7]
+    names = {"max_mean": "max over the patch, mean", "max_max": "max over the patch, max",
+             "rms_mean": "area RMS, mean", "rms_max": "area RMS, max"}
+    for r in results:
+        for kind in ("boundary", "tangent"):
+            b, g = r["biharmonic"]["resp"][kind], r["GBS"]["resp"][kind]
+            for key, label in names.items():
+                ratio = b[key] / g[key]
+                verdict = "yes" if ratio < 0.99 else ("no" if ratio > 1.01 else "equal (within 1%)")
+                lines.append(f"| {r['model']} | {kind} ({b['n']}) | {label} | {b[key]:.4f} | {g[key]:.4f} "
+                             f"| {ratio:.3f} | {verdict} |")
+    lines.append("")
+    for r in results:
+        said = []
+        for kind in ("boundary", "tangent"):
+            b, g = r["biharmonic"]["resp"][kind], r["GBS"]["resp"][kind]
+            less = sum(b[k] < 0.99 * g[k] for k in names)
+            more = sum(b[k] > 1.01 * g[k] for k in names)
+            said.append(f"{kind} points: less responsive in {less} of {len(names)} figures, "
+                        f"more in {more}")
+        lines.append(f"- {r['model']}: biharmonic vs GBS, " + "; ".join(said) + ".")
+    return "\n".join(lines)
+
+
+def face_figures(name: str, resolution: int) -> dict:
+    """to_face of the biharmonic patch: seconds, and the gap (over the model size) and normal
+    angle (degrees) to the ribbons at 101 points along every side, by OCCT projection."""
+    from OCP.BRep import BRep_Tool
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.GeomLProp import GeomLProp_SLProps
+    from OCP.gp import gp_Pnt
+    from cq_biharmonic._ocp import static
+    bp = BiharmonicPatch(source(name), resolution=resolution)
+    t = time.perf_counter()
+    face, rep = bp.to_face()
+    t = time.perf_counter() - t
+    surf = static(BRep_Tool, "Surface")(face)
+    s = np.linspace(0.0, 1.0, 101)
+    X = np.vstack([r.evaluate(s)[0] for lp in bp.loops for r in lp])
+    size = float(np.ptp(X, axis=0).max())
+    gap = ang = 0.0
+    for lp in bp.loops:
+        for r in lp:
+            Xs, Rs, Rh = r.evaluate(s)
+            nr = np.cross(Rs, Rh)
+            nr /= np.linalg.norm(nr, axis=1, keepdims=True)
+            for x, n in zip(Xs, nr):
+                pr = GeomAPI_ProjectPointOnSurf(gp_Pnt(*x), surf)
+                gap = max(gap, pr.LowerDistance())
+                d = GeomLProp_SLProps(surf, *pr.LowerDistanceParameters(), 1, 1e-9).Normal()
+                ang = max(ang, float(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()]))))))
+    return dict(model=name, seconds=t, gap_rel=gap / size, angle=ang, valid=rep.valid,
+                cells=rep.fit.cells)
+
+
+def face_table(rows: list[dict]) -> str:
+    lines = ["| model | to_face (s) | gap / model size | normal angle (deg) | BRepCheck | knot spans |",
+             "|" + " --- |" * 6]
+    for r in rows:
+        lines.append(f"| {r['model']} | {r['seconds']:.2f} | {r['gap_rel']:.1e} | {r['angle']:.4f} | "
+                     f"{'valid' if r['valid'] else 'INVALID'} | {r['cells'][0]} x {r['cells'][1]} |")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=3000)
+    ap.add_argument("--face-resolution", type=int, default=1500,
+                    help="mesh resolution of the patches turned into faces (to_face's default use)")
+    ap.add_argument("--no-face", action="store_true", help="skip the to_face table")
     args = ap.parse_args(argv)
     from threadpoolctl import threadpool_limits
     with threadpool_limits(limits=1, user_api="blas"):
         results = [measure(name, args.resolution) for name in MODELS]
     print(table(results))
+    print()
+    print("Responsiveness: surface displacement per unit control point displacement")
+    print()
+    print(responsiveness_table(results))
+    if not args.no_face:
+        print()
+        print(f"to_face (resolution {args.face_resolution}; bars: gap 1e-7 of the model size, 0.01 deg)")
+        print()
+        print(face_table([face_figures(name, args.face_resolution) for name in MODELS]))
     return 0
 
 
