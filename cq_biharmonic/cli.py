@@ -254,7 +254,8 @@ def cmd_fill(args, log: _Log) -> int:
     with _per_hole_progress(log, labels, timings):
         res = fill_holes(shape, holes, continuity=args.continuity, tension=args.tension,
                          tolerance=args.tolerance, angle_tolerance=args.angle_tolerance,
-                         resolution=args.resolution, domain=args.domain, strict=args.strict)
+                         resolution=args.resolution, domain=args.domain, strict=args.strict,
+                         cross=args.cross)
     total = time.perf_counter() - t0
     log(f"writing {args.output} ...")
     write_shape(res.shape, args.output, input_path=args.file)
@@ -297,7 +298,7 @@ def _write_report(args, res, groups, labels, timings, vol) -> None:
     doc = dict(input=str(args.file), output=str(args.output),
                options=dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
                             angle_tolerance=args.angle_tolerance, resolution=args.resolution,
-                            domain=args.domain, strict=args.strict),
+                            domain=args.domain, strict=args.strict, cross=args.cross),
                volume=vol, holes=holes, **rep)
     tmp = f"{args.report}.tmp{os.getpid()}"
     try:
@@ -455,6 +456,11 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--domain", choices=["auto", "project", "develop"], default="auto",
                    help="how the hole's loops are mapped to the plane: best-fit plane projection, "
                         "development of the loops, or chosen per hole (default: %(default)s)")
+    f.add_argument("--cross", choices=["auto", "perpendicular", "own"], default="auto",
+                   help="cross-boundary direction of the ribbons: the B-spline face's own parameter "
+                        "direction on edges that are its parameter lines and the perpendicular tangent "
+                        "elsewhere, the perpendicular tangent everywhere, or the face's own direction on "
+                        "every B-spline edge (default: %(default)s)")
     f.add_argument("--report", metavar="JSON",
                    help="write the continuity report (per edge: gap, normal angle, ok) and per-hole "
                         "figures as JSON")

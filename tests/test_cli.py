@@ -178,6 +178,7 @@ def test_fill_report_json(filled):
     assert doc["ok"] is True and doc["closed"] is True and doc["valid"] is True
     assert doc["output"].endswith("filled.step")
     assert doc["options"]["continuity"] == "G1" and doc["options"]["tolerance"] == 1e-6
+    assert doc["options"]["cross"] == "auto"
     assert len(doc["edges"]) == 3
     for e in doc["edges"]:
         assert e["continuity"] == "G1" and e["ok"] is True
@@ -205,7 +206,7 @@ def test_fill_to_brep_with_options(open_step, tmp_path, capsys):
     src, volume = open_step
     out = tmp_path / "filled.brep"
     rc = cli.main(["fill", str(src), "-o", str(out), "--hole", "0", "--continuity", "g0",
-                   "--resolution", "800", "--tension", "1.2", "-q"])
+                   "--resolution", "800", "--tension", "1.2", "--cross", "perpendicular", "-q"])
     assert rc == 0
     shape = files.read_shape(out)
     assert _count(shape, TopAbs_SOLID) == 1 and BRepCheck_Analyzer(shape).IsValid()
@@ -311,7 +312,7 @@ def test_help_explains_every_option(capsys):
     assert e.value.code == 0
     text = capsys.readouterr().out
     for opt in ("--output", "--hole", "--continuity", "--tension", "--tolerance", "--angle-tolerance",
-                "--resolution", "--domain", "--report", "--png", "--strict", "--quiet", "--debug"):
+                "--resolution", "--domain", "--cross", "--report", "--png", "--strict", "--quiet", "--debug"):
         assert opt in text, opt
     for cmd in ("holes", "demo"):
         with pytest.raises(SystemExit):
