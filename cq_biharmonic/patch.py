@@ -700,12 +700,26 @@ class BiharmonicPatch:
             per_side.append((sd, s, crv))
         B = self.boundary
         interior = np.setdiff1d(np.arange(len(self.mesh.V)), B)
-        surf, rep = _fit.fit_surface(np.vstack(b_uv), np.vstack(b_X), np.vstack(b_N),
-                                     self.mesh.V[interior], U[interior],
-                                     np.vstack(c_uv), np.vstack(c_X), np.vstack(c_N),
+        # the fit's banded solve orders the control points u-major, so its bandwidth grows
+        # with the number of poles in v: when v is the longer side, fit in the coordinates
+        # (a, b) = (v, -u) (a rotation: the normals keep their sign) and turn the surface
+        # back (the same fit: the knot rules treat both directions alike)
+        rot = bool(np.ptp(self.mesh.V[:, 1]) > np.ptp(self.mesh.V[:, 0]))
+
+        def to_fit(uv: np.ndarray) -> np.ndarray:
+            return np.column_stack((uv[:, 1], -uv[:, 0])) if rot else uv
+        surf, rep = _fit.fit_surface(to_fit(np.vstack(b_uv)), np.vstack(b_X), np.vstack(b_N),
+                                     to_fit(self.mesh.V[interior]), U[interior],
+                                     to_fit(np.vstack(c_uv)), np.vstack(c_X), np.vstack(c_N),
                                      tol, angle_tolerance, max_refinements=max_refinements, cells=cells,
-                                     quad_uv=self.mesh.V[self.mesh.F].mean(axis=1),
+                                     quad_uv=to_fit(self.mesh.V[self.mesh.F].mean(axis=1)),
                                      quad_w=triangle_areas(self.mesh.V, self.mesh.F))
+        if rot:
+            # S(u, v) = S'(v, -u): the b basis reflected is a basis in u on the knots -t_b
+            # reversed, its poles in reverse order
+            surf = _fit.Surface(-surf.tv[::-1].copy(), surf.tu, surf.k,
+                                np.ascontiguousarray(surf.P[:, ::-1, :].transpose(1, 0, 2)))
+            rep = _fit.FitReport(rep.gap, rep.angle_deg, rep.cells[::-1], rep.refinements)
         return surf, rep, per_side
 
     def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG):
