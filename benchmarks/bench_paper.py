@@ -222,13 +222,15 @@ def face_figures(name: str, resolution: int) -> dict:
     X = np.vstack([r.evaluate(s)[0] for lp in bp.loops for r in lp])
     size = float(np.ptp(X, axis=0).max())
     gap = ang = 0.0
+    pr = GeomAPI_ProjectPointOnSurf()
+    pr.Init(surf, *surf.Bounds())
     for lp in bp.loops:
         for r in lp:
             Xs, Rs, Rh = r.evaluate(s)
             nr = np.cross(Rs, Rh)
             nr /= np.linalg.norm(nr, axis=1, keepdims=True)
             for x, n in zip(Xs, nr):
-                pr = GeomAPI_ProjectPointOnSurf(gp_Pnt(*x), surf)
+                pr.Perform(gp_Pnt(*x))
                 gap = max(gap, pr.LowerDistance())
                 d = GeomLProp_SLProps(surf, *pr.LowerDistanceParameters(), 1, 1e-9).Normal()
                 ang = max(ang, float(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()]))))))

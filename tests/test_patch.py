@@ -218,8 +218,10 @@ def _face_figures(face, ribbon, s):
     nr = np.cross(Rs, Rh)
     nr /= np.linalg.norm(nr, axis=1, keepdims=True)
     gaps, angs = [], []
+    pr = GeomAPI_ProjectPointOnSurf()
+    pr.Init(surf, *surf.Bounds())          # the surface's extrema set up once
     for x, n in zip(X, nr):
-        pr = GeomAPI_ProjectPointOnSurf(gp_Pnt(*x), surf)
+        pr.Perform(gp_Pnt(*x))
         gaps.append(pr.LowerDistance())
         u, v = pr.LowerDistanceParameters()
         pl = GeomLProp_SLProps(surf, u, v, 1, 1e-9)
@@ -266,7 +268,23 @@ def _corner_mismatch(loops):
 GAP_REL, ANGLE_DEG = 1e-7, 0.01
 
 
-def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 41)):
+def _edge_pcurve_gap(face) -> float:
+    """Largest distance, over the face's edges at 50 parameters each, between the edge's 3D
+    curve and the face's surface at the edge's pcurve (what sewing and BRepCheck rely on)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.TopAbs import TopAbs_EDGE
+    from cq_biharmonic._ocp import shapes
+    fs = BRepAdaptor_Surface(face)
+    worst = 0.0
+    for e in shapes(face, TopAbs_EDGE):
+        c3, c2 = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, face)
+        for t in np.linspace(c3.FirstParameter(), c3.LastParameter(), 50):
+            p = c2.Value(float(t))
+            worst = max(worst, c3.Value(float(t)).Distance(fs.Value(p.X(), p.Y())))
+    return worst
+
+
+def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 81)):
     from OCP.BRepCheck import BRepCheck_Analyzer
     assert BRepCheck_Analyzer(face).IsValid() and rep.valid
     size = _model_size(loops)
@@ -274,6 +292,7 @@ def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 41)):
         for r in lp:
             gap, ang = _face_figures(face, r, s)
             assert gap.max() <= GAP_REL * size and ang.max() <= ANGLE_DEG
+    assert _edge_pcurve_gap(face) <= GAP_REL * size
     # the report's own figures (the pcurve's image, not the nearest point) are within them too
     assert max(c.gap for c in rep.sides) <= GAP_REL * size
     assert max(c.angle_deg for c in rep.sides) <= ANGLE_DEG
@@ -328,6 +347,7 @@ def test_to_face_twist_incompatible_corners():
         gap, ang = _face_figures(face, r, s)
         assert gap.max() <= GAP_REL * size
         assert ang[inner].max() <= ANGLE_DEG and ang.max() < 0.03
+    assert _edge_pcurve_gap(face) <= GAP_REL * size
 
 
 # -- blending functions ---------------------------------------------------------------------
