@@ -12,11 +12,15 @@ Per size (about 1k, 4k, 16k and 64k vertices by default):
 * re-solve: a solve through the kept factorisation with new boundary data (of
   x^4 - y^4, sin x sinh y, r^2 e^x cos y);
 * memory: peak RSS growth of the factorisation + first solve (ru_maxrss, each size
-  in a fresh process) and tracemalloc's peak over the same step (numpy and
-  Python allocations; SuperLU's own C allocations may not be traced);
+  in a fresh process), tracemalloc's peak over the same step (numpy and
+  Python allocations; SuperLU's own C allocations may not be traced), and the
+  factors' size, SuperLU's own count of stored L + U entries (``SuperLU.nnz``;
+  a little above L.nnz + U.nnz of the exported factors) at 12 bytes each, an
+  upper bound (an 8-byte value and at most one 4-byte row index per entry);
 * error: largest |u - f| at the vertices for both data sets (discretisation error);
 * ratio first/re-solve (the issue asks >= 20) and the log-log slope of each
-  stage's time against the vertex count (1 is linear).
+  stage's time, of the factors' size and of the peak RSS growth against the
+  vertex count (1 is linear).
 
 Times are medians over --repeat runs; BLAS is limited to one thread, as in the
 project's fill.  Each size runs in a subprocess.
@@ -142,7 +146,7 @@ def worker(target: int, repeat: int) -> dict:
         traced = tracemalloc.get_traced_memory()[1] / 2 ** 20
         tracemalloc.stop()
         lu = getattr(solver, "_lu", None)  # private: the SuperLU object, for its fill-in
-        lu_nnz = int(lu.L.nnz + lu.U.nnz) if lu is not None and hasattr(lu, "L") else None
+        lu_nnz = int(lu.nnz) if lu is not None and hasattr(lu, "nnz") else None  # stored L + U entries
     return dict(target=target, vertices=int(mesh.V.shape[0]), triangles=int(mesh.F.shape[0]),
                 boundary=int(B.size), interior=int(solver.interior.size),
                 mesh_s=ms.median(t_mesh), ops_s=ms.median(t_ops), first_s=ms.median(t_first),
@@ -155,7 +159,7 @@ def slope(xs, ys) -> float:
 
 
 HEADER = ["vertices", "triangles", "boundary", "mesh [s]", "operators [s]", "factor + 1st solve [s]",
-          "re-solve [s]", "1st / re-solve", "(ops + 1st) / re-solve", "LU nnz", "peak RSS growth [MB]",
+          "re-solve [s]", "1st / re-solve", "(ops + 1st) / re-solve", "LU nnz", "LU [MB]", "peak RSS growth [MB]",
           "tracemalloc peak [MB]", "max error (data 1 / 2)"]
 
 
@@ -164,6 +168,7 @@ def table_row(r) -> list[str]:
             f"{r['ops_s']:.3g}", f"{r['first_s']:.3g}", f"{r['resolve_s']:.3g}",
             f"{r['first_s'] / r['resolve_s']:.0f}", f"{(r['ops_s'] + r['first_s']) / r['resolve_s']:.0f}",
             f"{r['lu_nnz'] / 1e6:.2f}M" if r.get("lu_nnz") else "?",
+            f"{r['lu_nnz'] * 12 / 2 ** 20:.0f}" if r.get("lu_nnz") else "?",
             f"{r['rss_growth_mb']:.0f}", f"{r['traced_mb']:.0f}",
             f"{r['err_first']:.1e} / {r['err_second']:.1e}"]
 
@@ -204,10 +209,14 @@ def main(argv=None) -> int:
     slopes = ", ".join(f"{name} {slope(V, [r[k] for r in rows]):.2f}" for name, k in
                        (("mesh", "mesh_s"), ("operators", "ops_s"), ("factor + 1st solve", "first_s"),
                         ("re-solve", "resolve_s")))
+    mem = ", ".join(f"{name} {slope(V, [r[k] for r in rows]):.2f}" for name, k in
+                    (("LU nnz", "lu_nnz"), ("peak RSS growth", "rss_growth_mb"))
+                    if all(r.get(k) and math.isfinite(r[k]) for r in rows))
     ratio = min(r["first_s"] / r["resolve_s"] for r in rows)
     ratio_ops = min((r["ops_s"] + r["first_s"]) / r["resolve_s"] for r in rows)
     summary = (f"Log-log slope of time against vertices: {slopes}.\n"
-               f"Smallest ratio of first solve to re-solve: {ratio:.0f} counting the factorisation "
+               + (f"Log-log slope of memory against vertices: {mem}.\n" if mem else "")
+               + f"Smallest ratio of first solve to re-solve: {ratio:.0f} counting the factorisation "
                f"and first solve, {ratio_ops:.0f} counting the operators too (as `from_mesh` does); "
                "the issue asks >= 20.")
     print(table + "\n\n" + summary)
@@ -221,7 +230,8 @@ def main(argv=None) -> int:
                 "re-solve is one solve of 3 coordinates with new boundary data through the kept "
                 "factorisation. Peak RSS growth: ru_maxrss after the factorisation minus RSS before it, "
                 "in a fresh process per size; tracemalloc peak: the same step, traced allocations only. "
-                "LU nnz: non-zeros of SuperLU's L + U factors (the re-solve's cost). "
+                "LU nnz: SuperLU's stored L + U entries (the re-solve's cost); LU [MB]: those at "
+                "12 bytes each, an upper bound (8-byte value, at most one 4-byte row index). "
                 "Max error: against the analytic biharmonic functions whose boundary data were given.\n\n"
                 + table + "\n\n" + summary + "\n")
         ms.write_section("bench_core", "Core: mesh, operators, factorisation, re-solve", body)

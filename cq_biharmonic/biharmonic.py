@@ -66,6 +66,10 @@ class BiharmonicSolver:
         LI_Minv = L[I] @ sp.diags(1.0 / m)  # L_{I,:} M^{-1}, #I by #V
         self._A0 = (LI_Minv @ L[:, B]).tocsr()  # #I by #B, acts on u0
         self._A1 = (LI_Minv @ sp.csr_matrix(N)[:, B]).tocsr()  # #I by #B, acts on d0
+        # Row of each mesh vertex in [u0; u_I], the order the solve produces: the
+        # interpolant is one gather.
+        self._pos = np.empty(n, dtype=np.intp)
+        self._pos[np.concatenate([B, self.interior])] = np.arange(n)
         self._lu = None
         if I.size:
             K = (LI_Minv @ L[:, I]).tocsc()
@@ -112,11 +116,13 @@ class BiharmonicSolver:
         u0, d0 = self._check("u0", u0), self._check("d0", d0)
         if u0.shape != d0.shape:
             raise FillError(f"u0 and d0 must have the same shape, got {u0.shape} and {d0.shape}")
-        u = np.empty((self.mesh.V.shape[0],) + u0.shape[1:])
-        u[self.boundary] = u0
-        if self._lu is not None:
-            u[self.interior] = self._lu.solve(-(self._A0 @ u0 + self._A1 @ d0))
-        return u
+        if self._lu is None:
+            return u0[self._pos]  # no interior: every vertex is on the boundary
+        # b_I = -(A0 u0 + A1 d0), negated on the #B-row inputs (bit for bit the same)
+        b = self._A0 @ -u0
+        b += self._A1 @ -d0
+        x = self._lu.solve(b)
+        return np.concatenate([u0, x]).take(self._pos, axis=0)
 
     def apply_H0(self, u0: np.ndarray) -> np.ndarray:
         """H0 @ u0: the interpolant of boundary values u0 with zero normal derivatives."""

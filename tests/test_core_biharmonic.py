@@ -167,6 +167,43 @@ def test_solve_keeps_boundary_values_and_shapes():
         S.solve(u0[:-1], d0[:-1])
 
 
+def test_solve_is_the_reduced_system_in_mesh_order():
+    # An independent assembly and solve of K u_I = -L_{I,:} M^-1 (L_{:,B} u0 + N_{:,B} d0),
+    # scattered into mesh order: the solver's one-gather output must agree with it.
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    m, S = mesh_and_solver("annulus", 0.1)
+    L, M, N = cotmatrix(m.V, m.F), massmatrix(m.V, m.F), boundary_mass(m.V, m.loops)
+    B = np.concatenate(m.loops)
+    I = np.setdiff1d(np.arange(len(m.V)), B)
+    W = sp.csr_matrix(L)[I] @ sp.diags(1.0 / M.diagonal())
+    rng = np.random.default_rng(5)
+    u0, d0 = rng.normal(size=(len(B), 3)), rng.normal(size=(len(B), 3))
+    uI = spla.spsolve((W @ L[:, I]).tocsc(), -(W @ (L[:, B] @ u0 + N[:, B] @ d0)))
+    u = S.solve(u0, d0)
+    assert u.dtype == np.float64 and u.flags.c_contiguous
+    assert np.array_equal(u[B], u0)
+    assert np.abs(u[I] - uI).max() <= 1e-10 * np.abs(uI).max()
+    # Integer input is solved as float, and 1-d data give 1-d results.
+    u1 = S.solve(np.arange(len(B)), np.zeros(len(B), dtype=int))
+    assert u1.dtype == np.float64 and u1.shape == (len(m.V),)
+
+
+def test_mesh_without_interior_vertices():
+    # Two triangles, every vertex on the boundary: nothing to factorise, u = u0 in mesh order.
+    loop = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    m = triangulate([loop], max_area=10.0)
+    S = BiharmonicSolver.from_mesh(m)
+    assert S.interior.size == 0 and S._lu is None
+    B = np.concatenate(m.loops)
+    u0 = np.arange(2.0 * len(B)).reshape(-1, 2)
+    u = S.solve(u0, np.ones_like(u0))
+    assert u.shape == (len(m.V), 2)
+    assert np.array_equal(u[B], u0)
+    assert np.array_equal(S.solve(u0[:, 1], u0[:, 0])[B], u0[:, 1])
+
+
 def test_blending_functions():
     m, S = mesh_and_solver("pentagon", 0.2)
     nB = sum(len(loop) for loop in m.loops)
