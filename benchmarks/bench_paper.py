@@ -50,7 +50,13 @@ MODELS = {"DoubleVB.gbs": DATA / "DoubleVB.gbs", "threeloops.mlp": DATA / "three
           "box corner (CAD vertex blend)": None}
 
 
+#: to_face is also measured on patch-1.mgbs, whose corners are not twist compatible
+FACE_MODELS = [*MODELS, "patch-1.mgbs (twist-incompatible corners)"]
+
+
 def source(name):
+    if name.startswith("patch-1.mgbs"):
+        return DATA / "patch-1.mgbs"
     return MODELS[name] if MODELS[name] is not None else [box_corner_ribbons(10.0)]
 
 
@@ -209,6 +215,7 @@ def face_figures(name: str, resolution: int) -> dict:
     """to_face of the biharmonic patch: seconds, and the gap (over the model size) and normal
     angle (degrees) to the ribbons at 101 points along every side, by OCCT projection."""
     from OCP.BRep import BRep_Tool
+    from OCP.Extrema import Extrema_ExtAlgo
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
@@ -222,17 +229,27 @@ def face_figures(name: str, resolution: int) -> dict:
     X = np.vstack([r.evaluate(s)[0] for lp in bp.loops for r in lp])
     size = float(np.ptp(X, axis=0).max())
     gap = ang = 0.0
-    pr = GeomAPI_ProjectPointOnSurf()
-    pr.Init(surf, *surf.Bounds())
+    # both extrema algorithms (the gradient one now and then stops short of the foot point),
+    # the nearer foot point kept
+    projectors = []
+    for algo in (Extrema_ExtAlgo.Extrema_ExtAlgo_Grad, Extrema_ExtAlgo.Extrema_ExtAlgo_Tree):
+        pr = GeomAPI_ProjectPointOnSurf()
+        pr.Init(surf, *surf.Bounds(), algo)
+        projectors.append(pr)
     for lp in bp.loops:
         for r in lp:
             Xs, Rs, Rh = r.evaluate(s)
             nr = np.cross(Rs, Rh)
             nr /= np.linalg.norm(nr, axis=1, keepdims=True)
             for x, n in zip(Xs, nr):
-                pr.Perform(gp_Pnt(*x))
-                gap = max(gap, pr.LowerDistance())
-                d = GeomLProp_SLProps(surf, *pr.LowerDistanceParameters(), 1, 1e-9).Normal()
+                found = []
+                for pr in projectors:
+                    pr.Perform(gp_Pnt(*x))
+                    if pr.NbPoints():
+                        found.append((pr.LowerDistance(), pr.LowerDistanceParameters()))
+                dist, (u, v) = min(found, key=lambda f: f[0])
+                gap = max(gap, dist)
+                d = GeomLProp_SLProps(surf, u, v, 1, 1e-9).Normal()
                 ang = max(ang, float(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()]))))))
     return dict(model=name, seconds=t, gap_rel=gap / size, angle=ang, valid=rep.valid,
                 cells=rep.fit.cells)
@@ -266,7 +283,7 @@ def main(argv=None) -> int:
         print()
         print(f"to_face (resolution {args.face_resolution}; bars: gap 1e-7 of the model size, 0.01 deg)")
         print()
-        print(face_table([face_figures(name, args.face_resolution) for name in MODELS]))
+        print(face_table([face_figures(name, args.face_resolution) for name in FACE_MODELS]))
     return 0
 
 

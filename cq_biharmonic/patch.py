@@ -62,6 +62,9 @@ ANGLE_TOL_DEG = 0.01
 TOL_CORNER = 1e-4
 #: Rounds of local knot refinement of the fit.
 FIT_REFINEMENTS = 2
+#: Starting knot spans (along the domain's longer side) tried in turn when the fit from the
+#: fit module's CELLS misses a tolerance.
+RETRY_CELLS = (40, 80)
 #: Fit rows per knot span along the boundary after the refinements.
 ROWS_PER_SPAN = 5
 
@@ -676,19 +679,40 @@ class BiharmonicPatch:
                 boundary curve of the surface free between them, and refining makes the
                 fit worse instead of better).
             max_refinements: rounds of local knot refinement.
-            cells: knot spans along the longer side of the domain at the start (default
-                the fit's CELLS).
+            cells: knot spans along the longer side of the domain at the start.  Default:
+                the fit's CELLS, then, if that fit misses a tolerance, each of
+                RETRY_CELLS in turn until one meets both; the best fit is kept (near
+                twist-incompatible corners the refinement's outcome depends on where the
+                knots fall).
 
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
+        from threadpoolctl import threadpool_limits
         from . import fit as _fit
         U = self.vertices if vertices is None else vertices
         size = float(np.ptp(U[self.boundary], axis=0).max())
         tol = GAP_TOL_REL * size if tolerance is None else tolerance
+        best = None
+        # BLAS single-threaded, as in the hole filler: the banded systems are small, and a
+        # threaded BLAS beside another busy process slows them down several times
+        with threadpool_limits(limits=1, user_api="blas"):
+            for c in ([cells] if cells is not None else [_fit.CELLS, *RETRY_CELLS]):
+                surf, rep, per_side = self._fit_once(U, tol, angle_tolerance, rows, max_refinements, c)
+                score = max(rep.gap / tol, rep.angle_deg / angle_tolerance)
+                if best is None or score < best[0]:
+                    best = (score, surf, rep, per_side)
+                if score <= 1.0:
+                    break
+        return best[1:]
+
+    def _fit_once(self, U: np.ndarray, tol: float, angle_tolerance: float, rows: int | None,
+                  max_refinements: int, cells: int):
+        """One fit from ``cells`` starting spans (see :meth:`fit`)."""
+        from . import fit as _fit
         if rows is None:
             V = self.mesh.V
             ext = float(np.ptp(V, axis=0).max())
-            span = ext / ((cells or _fit.CELLS) * 2 ** max_refinements)
+            span = ext / (cells * 2 ** max_refinements)
             seg = float(np.mean([np.linalg.norm(np.diff(V[self.boundary[sd.pos]], axis=0), axis=1).mean()
                                  for sd in self._sides]))
             rows = max(2, int(math.ceil(ROWS_PER_SPAN * seg / span)))
@@ -730,20 +754,12 @@ class BiharmonicPatch:
         by default (a gap of GAP_TOL_REL of the model size, ANGLE_TOL_DEG degrees).  On a
         projected domain the pcurves are the projections of the boundary curves (exact);
         on a developed one, quintics through the domain points.  Where neighbouring
-        ribbons are not twist compatible at a corner no C2 surface is G1 with both, and
-        the angle there exceeds the bar over about a knot span (see the tests).
+        ribbons are not twist compatible at a corner no C2 surface is exactly G1 with
+        both, and the normal angle there grows with the local knot span; when the first
+        fit misses a bar, :meth:`fit` starts again from finer spans (RETRY_CELLS).
 
         Returns (face, report) where report holds the fit's figures and, per ribbon, the
-        gap and normal angle measured on the face (``SideContinuity``).
-
-        BLAS runs single-threaded here, as in the hole filler: the fit's banded systems
-        are small, and a threaded BLAS beside another busy process slows them down
-        several times."""
-        from threadpoolctl import threadpool_limits
-        with threadpool_limits(limits=1, user_api="blas"):
-            return self._to_face(tolerance, angle_tolerance)
-
-    def _to_face(self, tolerance: float | None, angle_tolerance: float):
+        gap and normal angle measured on the face (``SideContinuity``)."""
         from OCP.BRep import BRep_Builder
         from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
         from OCP.BRepCheck import BRepCheck_Analyzer

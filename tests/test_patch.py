@@ -209,6 +209,7 @@ def _face_figures(face, ribbon, s):
     (degrees) between the surface normal at the foot point (GeomLProp_SLProps) and the
     ribbon's R_s x R_h.  Returns (gaps (#s,), angles (#s,))."""
     from OCP.BRep import BRep_Tool
+    from OCP.Extrema import Extrema_ExtAlgo
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
@@ -218,12 +219,22 @@ def _face_figures(face, ribbon, s):
     nr = np.cross(Rs, Rh)
     nr /= np.linalg.norm(nr, axis=1, keepdims=True)
     gaps, angs = [], []
-    pr = GeomAPI_ProjectPointOnSurf()
-    pr.Init(surf, *surf.Bounds())          # the surface's extrema set up once
+    # both of OCCT's extrema algorithms, set up once per surface: the gradient one now and
+    # then stops short of the foot point (1e-3 off on a fine fit), the tree one is the
+    # check on it; the nearer foot point is the projection
+    projectors = []
+    for algo in (Extrema_ExtAlgo.Extrema_ExtAlgo_Grad, Extrema_ExtAlgo.Extrema_ExtAlgo_Tree):
+        pr = GeomAPI_ProjectPointOnSurf()
+        pr.Init(surf, *surf.Bounds(), algo)
+        projectors.append(pr)
     for x, n in zip(X, nr):
-        pr.Perform(gp_Pnt(*x))
-        gaps.append(pr.LowerDistance())
-        u, v = pr.LowerDistanceParameters()
+        found = []
+        for pr in projectors:
+            pr.Perform(gp_Pnt(*x))
+            if pr.NbPoints():
+                found.append((pr.LowerDistance(), pr.LowerDistanceParameters()))
+        dist, (u, v) = min(found, key=lambda f: f[0])
+        gaps.append(dist)
         pl = GeomLProp_SLProps(surf, u, v, 1, 1e-9)
         d = pl.Normal()
         angs.append(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()])))))
@@ -326,28 +337,23 @@ def test_to_face_multiply_connected(three):
     _assert_bars(face, rep, three.loops)
 
 
-def test_to_face_twist_incompatible_corners():
+@pytest.mark.parametrize("resolution", [800, 3000])
+def test_to_face_twist_incompatible_corners(resolution):
     """patch-1.mgbs: its ribbons agree in position and tangent plane at every corner but not
     in the twist: at two corners the normal curvature terms the two ribbons prescribe differ
     by 0.5-0.9 over the model size.  No C2 surface (a B-spline face is C2 inside its
-    parameter box, and the corners are inside it) is G1 with both ribbons there: its normal
-    leaves one ribbon's or the other's linearly with the distance from the corner, until the
-    knot spans let it turn.  So the data permit the bars only away from those corners: the
-    gap bar holds everywhere, the angle bar from 1% of each side's parameter onward, and at
-    the corners the angle stays below 0.03 degrees (about 0.013-0.02 at the fit's spans)."""
-    p = BiharmonicPatch(DATA / "patch-1.mgbs", resolution=1500)
+    parameter box, and the corners are inside it) is exactly G1 with both ribbons there: its
+    normal leaves one ribbon's or the other's linearly with the distance from the corner, up
+    to about a knot span.  So the angle near those corners scales with the knot spans: from
+    the fit's usual 26 starting spans it stays at 0.013-0.019 degrees, and the data permit
+    the bar only with finer spans, which to_face tries when the first fit misses.  The bars
+    then hold along every side, corners included."""
+    p = BiharmonicPatch(DATA / "patch-1.mgbs", resolution=resolution)
     mism = _corner_mismatch(p.loops)
     assert all(m[0] < 1e-12 and m[1] < 1e-5 for m in mism)      # 1e-5 deg: arccos round-off
     assert sorted(m[2] for m in mism)[-2] > 0.5                   # two corners far from compatible
     face, rep = p.to_face()
-    size = _model_size(p.loops)
-    s = np.linspace(0.0, 1.0, 101)
-    inner = (s >= 0.01) & (s <= 0.99)
-    for r in p.loops[0]:
-        gap, ang = _face_figures(face, r, s)
-        assert gap.max() <= GAP_REL * size
-        assert ang[inner].max() <= ANGLE_DEG and ang.max() < 0.03
-    assert _edge_pcurve_gap(face) <= GAP_REL * size
+    _assert_bars(face, rep, p.loops, np.linspace(0.0, 1.0, 101))
 
 
 # -- blending functions ---------------------------------------------------------------------
