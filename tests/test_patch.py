@@ -337,6 +337,25 @@ def test_to_face_multiply_connected(three):
     _assert_bars(face, rep, three.loops)
 
 
+def test_to_face_developed_domain():
+    """On a developed domain the pcurves are quintics through the domain points (no affine
+    map from the ribbons to the domain exists): the bars hold there too."""
+    p = BiharmonicPatch([box_corner_ribbons(1.0)], resolution=1200, domain="develop")
+    assert p.domain.method == "develop" and p._affine is None
+    face, rep = p.to_face()
+    _assert_bars(face, rep, p.loops)
+
+
+@pytest.mark.parametrize("name", ["Pocket.cgb", "Pocket6.gbp"])
+def test_to_face_other_files(name):
+    """The other ribbon files whose corners are compatible (positions, tangent planes and
+    twists agree to 2e-5 of the model size): the bars along every side."""
+    p = BiharmonicPatch(DATA / name, resolution=1500)
+    assert max(m[2] for m in _corner_mismatch(p.loops)) < 1e-4
+    face, rep = p.to_face()
+    _assert_bars(face, rep, p.loops)
+
+
 @pytest.mark.parametrize("resolution", [800, 3000])
 def test_to_face_twist_incompatible_corners(resolution):
     """patch-1.mgbs: its ribbons agree in position and tangent plane at every corner but not
