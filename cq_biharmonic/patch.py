@@ -371,9 +371,10 @@ class BiharmonicPatch:
           the outer loop's direction with ribbons pointing into its own hole).  Reversing
           the traversal cannot fix that (it flips the normals against the other loops'),
           so it is an error whatever ``orient`` says.
-        * Loops whose mean normals (length-weighted, each at least half the loop's length:
-          loops that do not wrap around) oppose the outer loop's are traversed against it;
-          ``orient="auto"`` never does that, explicit flags can."""
+        * An inner loop whose mean unit normal (length-weighted) opposes the outer loop's,
+          both means at least 0.5 long (loops that do not wrap around a tube, where the
+          normals cancel), is traversed against it; ``orient="auto"`` never does that,
+          explicit flags can."""
         size = float(np.ptp(np.vstack(X), axis=0).max())
         means = []
         for Xk, Nk in zip(X, N):
