@@ -388,7 +388,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
                 cells: int | None = None, max_refinements: int = 4,
                 int_sigma: float | None = None,
                 quad_uv: np.ndarray | None = None, quad_w: np.ndarray | None = None,
-                breaks_uv: np.ndarray | None = None,
+                breaks_uv: np.ndarray | None = None, fairness: float = 1.0,
                 ) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring).
 
@@ -409,6 +409,11 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
             neighbouring faces of different curvature meet tangentially): the
             knots through them get multiplicity degree - 1, so the surface may
             change curvature there as the data do.
+        fairness: factor on the fairness energy over the domain (ENERGY; the one
+            over the whole parameter box, FAIR, which keeps the control points outside
+            the domain tame, is kept).  1 for solutions of the FEM, whose vertex values
+            carry the discretisation's noise; less for points that are exact
+            evaluations of a smooth patch (a GBS patch), which it would only flatten.
 
     Returns:
         (surface, report) of the best fit found.
@@ -471,7 +476,7 @@ def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
         Gf = Bi.T @ Bi + (ws ** 2) * DtD
         if quad_uv is not None and ENERGY > 0:
             # fairness energy over the domain
-            we = ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
+            we = fairness * ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
             Suu, Suv, Svv = S.designs(quad_uv, [(2, 0), (1, 1), (0, 2)])
             W = sp.diags(np.sqrt(quad_w) * we)
             if DOMAIN_ENERGY == "laplacian":

@@ -41,6 +41,12 @@ __all__ = ["GBSPatch"]
 _EPS = 1e-10
 
 
+#: Fairness over the domain of :meth:`GBSPatch.to_face`'s fit, relative to the biharmonic
+#: patch's, and its starting knot spans along the domain's longer side.
+FIT_FAIRNESS = 0.1
+FIT_CELLS = 52
+
+
 class GBSPatch:
     """A GBS patch on the domain of a biharmonic patch.
 
@@ -141,3 +147,18 @@ class GBSPatch:
     def continuity(self, vertices: np.ndarray | None = None, control_points=None):
         """G0/G1 against the ribbons, measured as for the biharmonic patch."""
         return self.base.continuity(self.vertices if vertices is None else vertices, control_points)
+
+    def to_face(self, tolerance: float | None = None, angle_tolerance: float | None = None):
+        """The GBS patch as a trimmed B-spline face, fitted as the biharmonic patch's
+        :meth:`~cq_biharmonic.patch.BiharmonicPatch.to_face` is (the same domain,
+        pcurves, edges and bars, the ribbons' boundaries and tangent planes imposed), to
+        this patch's points, with the fairness energy over the domain at FIT_FAIRNESS of
+        the biharmonic fit's and FIT_CELLS starting knot spans (the GBS points are exact
+        evaluations, not a FEM solution with its noise, and the GBS patch bends more
+        sharply around inner loops: with the biharmonic fit's settings the face of
+        threeloops.mlp lies 2% of the model size from the GBS points, closer to the
+        biharmonic patch than to its own; with these, 0.02% (median)).  Returns (face, report)
+        as that method does."""
+        kw = {} if angle_tolerance is None else {"angle_tolerance": angle_tolerance}
+        return self.base.to_face(tolerance, vertices=self.vertices, fairness=FIT_FAIRNESS, cells=FIT_CELLS,
+                                 **kw)

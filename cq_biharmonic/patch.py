@@ -666,7 +666,8 @@ class BiharmonicPatch:
 
     def fit(self, vertices: np.ndarray | None = None, tolerance: float | None = None,
             angle_tolerance: float = ANGLE_TOL_DEG, rows: int | None = None,
-            max_refinements: int = FIT_REFINEMENTS, cells: int | None = None):
+            max_refinements: int = FIT_REFINEMENTS, cells: int | None = None,
+            fairness: float = 1.0):
         """The bicubic B-spline fit (:func:`cq_biharmonic.fit.fit_surface`) of the patch over
         the domain, with the ribbons' boundaries and tangent planes imposed.
 
@@ -685,6 +686,8 @@ class BiharmonicPatch:
                 RETRY_CELLS in turn until one meets both; the best fit is kept (near
                 twist-incompatible corners the refinement's outcome depends on where the
                 knots fall).
+            fairness: factor on the fit's fairness terms (see
+                :func:`cq_biharmonic.fit.fit_surface`).
 
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
@@ -698,7 +701,8 @@ class BiharmonicPatch:
         # threaded BLAS beside another busy process slows them down several times
         with threadpool_limits(limits=1, user_api="blas"):
             for c in ([cells] if cells is not None else [_fit.CELLS, *RETRY_CELLS]):
-                surf, rep, per_side = self._fit_once(U, tol, angle_tolerance, rows, max_refinements, c)
+                surf, rep, per_side = self._fit_once(U, tol, angle_tolerance, rows, max_refinements, c,
+                                                      fairness)
                 score = max(rep.gap / tol, rep.angle_deg / angle_tolerance)
                 if best is None or score < best[0]:
                     best = (score, surf, rep, per_side)
@@ -707,7 +711,7 @@ class BiharmonicPatch:
         return best[1:]
 
     def _fit_once(self, U: np.ndarray, tol: float, angle_tolerance: float, rows: int | None,
-                  max_refinements: int, cells: int):
+                  max_refinements: int, cells: int, fairness: float = 1.0):
         """One fit from ``cells`` starting spans (see :meth:`fit`)."""
         from . import fit as _fit
         if rows is None:
@@ -738,7 +742,8 @@ class BiharmonicPatch:
                                      to_fit(np.vstack(c_uv)), np.vstack(c_X), np.vstack(c_N),
                                      tol, angle_tolerance, max_refinements=max_refinements, cells=cells,
                                      quad_uv=to_fit(self.mesh.V[self.mesh.F].mean(axis=1)),
-                                     quad_w=triangle_areas(self.mesh.V, self.mesh.F))
+                                     quad_w=triangle_areas(self.mesh.V, self.mesh.F),
+                                     fairness=fairness)
         if rot:
             # S(u, v) = S'(v, -u): the b basis reflected is a basis in u on the knots -t_b
             # reversed, its poles in reverse order
@@ -747,7 +752,8 @@ class BiharmonicPatch:
             rep = _fit.FitReport(rep.gap, rep.angle_deg, rep.cells[::-1], rep.refinements)
         return surf, rep, per_side
 
-    def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG):
+    def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG,
+                vertices: np.ndarray | None = None, fairness: float = 1.0, cells: int | None = None):
         """The patch as a trimmed B-spline face (TopoDS_Face), trimmed by edges built from
         the ribbons' boundary curves (shared vertices at the corners).
 
@@ -759,6 +765,10 @@ class BiharmonicPatch:
         both, and the normal angle there grows with the local knot span; when the first
         fit misses a bar, :meth:`fit` starts again from finer spans (RETRY_CELLS).
 
+        ``vertices`` (#V by 3, default the patch's own) are other patch points on the same
+        mesh to fit instead (:meth:`cq_biharmonic.gbs.GBSPatch.to_face` passes its own,
+        with a lighter ``fairness`` and finer starting ``cells``, see :meth:`fit`).
+
         Returns (face, report) where report holds the fit's figures and, per ribbon, the
         gap and normal angle measured on the face (``SideContinuity``)."""
         from OCP.BRep import BRep_Builder
@@ -767,7 +777,8 @@ class BiharmonicPatch:
         from OCP.TopoDS import TopoDS_Vertex
         from OCP.gp import gp_Pnt
         from .face import bspline_curve2d, bspline_surface, make_face
-        surf, rep, per_side = self.fit(tolerance=tolerance, angle_tolerance=angle_tolerance)
+        surf, rep, per_side = self.fit(vertices, tolerance=tolerance, angle_tolerance=angle_tolerance,
+                                       fairness=fairness, cells=cells)
         gs = bspline_surface(surf)
         bld = BRep_Builder()
         # corner vertices: the mean of the two ribbons' corners, tolerance covering both

@@ -45,3 +45,36 @@ def test_g1_along_every_side(name, bound):
         means.append(np.array([c.angle_mean_deg for c in g.continuity()]))
     assert np.all(means[1] < 0.7 * means[0])
     assert means[1].max() < bound
+
+
+BOUND = {"DoubleVB.gbs": 1e-3, "threeloops.mlp": 1e-3}
+
+
+@pytest.mark.parametrize("name", ["DoubleVB.gbs", "threeloops.mlp"])
+def test_to_face_meets_the_bars_and_follows_the_gbs_points(name):
+    """GBSPatch.to_face: the same fit as the biharmonic patch's (ribbons' boundaries and
+    tangent planes imposed), to the GBS points: the face meets the product's bars along
+    every side, measured by OCCT projection (tests/test_patch.py's independent
+    measurement), and it follows the GBS points, not the biharmonic ones."""
+    from test_patch import _assert_bars, _model_size
+    bp = BiharmonicPatch(DATA / name, resolution=1500)
+    g = GBSPatch(bp)
+    face, rep = g.to_face()
+    _assert_bars(face, rep, g.base.loops)
+    # the face follows the GBS points in the interior, not the biharmonic ones (distances
+    # to the face's surface by OCCT projection, at 150 interior vertices)
+    from OCP.BRep import BRep_Tool
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.gp import gp_Pnt
+    from cq_biharmonic._ocp import static
+    S = static(BRep_Tool, "Surface")(face)
+    inner = np.setdiff1d(np.arange(len(bp.mesh.V)), bp.boundary)[::10][:150]
+
+    def dist(P):
+        return np.array([GeomAPI_ProjectPointOnSurf(gp_Pnt(*p), S).LowerDistance() for p in P])
+    to_gbs, to_bih = dist(g.vertices[inner]), dist(bp.vertices[inner])
+    size = _model_size(bp.loops)
+    # measured (OCP 7.9): median 1.3e-4 (DoubleVB) and 1.7e-4 (threeloops) of the model
+    # size from the GBS points, 4.7e-3 and 1.2e-2 from the biharmonic ones
+    assert np.median(to_gbs) < BOUND[name] * size and np.median(to_gbs) < 0.5 * np.median(to_bih), \
+        (np.median(to_gbs) / size, np.median(to_bih) / size)
