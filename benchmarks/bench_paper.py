@@ -211,9 +211,11 @@ def responsiveness_table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def face_figures(name: str, resolution: int) -> dict:
-    """to_face of the biharmonic patch: seconds, and the gap (over the model size) and normal
-    angle (degrees) to the ribbons at 101 points along every side, by OCCT projection."""
+def face_figures(name: str, resolution: int, kind: str = "biharmonic") -> dict:
+    """to_face of the biharmonic or the GBS patch: seconds, the gap (over the model size)
+    and normal angle (degrees) to the ribbons at 101 points along every side, and the
+    median and largest distance (over the model size) from the patch's own points at
+    the mesh's interior vertices to the face, all by OCCT projection."""
     from OCP.BRep import BRep_Tool
     from OCP.Extrema import Extrema_ExtAlgo
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
@@ -221,8 +223,9 @@ def face_figures(name: str, resolution: int) -> dict:
     from OCP.gp import gp_Pnt
     from cq_biharmonic._ocp import static
     bp = BiharmonicPatch(source(name), resolution=resolution)
+    patch = bp if kind == "biharmonic" else GBSPatch(bp)
     t = time.perf_counter()
-    face, rep = bp.to_face()
+    face, rep = patch.to_face()
     t = time.perf_counter() - t
     surf = static(BRep_Tool, "Surface")(face)
     s = np.linspace(0.0, 1.0, 101)
@@ -251,16 +254,24 @@ def face_figures(name: str, resolution: int) -> dict:
                 gap = max(gap, dist)
                 d = GeomLProp_SLProps(surf, u, v, 1, 1e-9).Normal()
                 ang = max(ang, float(np.degrees(np.arccos(min(1.0, abs(n @ [d.X(), d.Y(), d.Z()]))))))
-    return dict(model=name, seconds=t, gap_rel=gap / size, angle=ang, valid=rep.valid,
-                cells=rep.fit.cells)
+    inner = np.setdiff1d(np.arange(len(bp.mesh.V)), bp.boundary)
+    dev = []
+    for x in patch.vertices[inner]:
+        projectors[1].Perform(gp_Pnt(*x))
+        dev.append(projectors[1].LowerDistance() if projectors[1].NbPoints() else np.inf)
+    dev = np.array(dev) / size
+    return dict(model=name, kind=kind, seconds=t, gap_rel=gap / size, angle=ang, valid=rep.valid,
+                cells=rep.fit.cells, dev_median=float(np.median(dev)), dev_max=float(dev.max()))
 
 
 def face_table(rows: list[dict]) -> str:
-    lines = ["| model | to_face (s) | gap / model size | normal angle (deg) | BRepCheck | knot spans |",
-             "|" + " --- |" * 6]
+    lines = ["| model | patch | to_face (s) | gap / model size | normal angle (deg) | BRepCheck | knot spans "
+             "| face from the patch's points / model size: median, max |",
+             "|" + " --- |" * 8]
     for r in rows:
-        lines.append(f"| {r['model']} | {r['seconds']:.2f} | {r['gap_rel']:.1e} | {r['angle']:.4f} | "
-                     f"{'valid' if r['valid'] else 'INVALID'} | {r['cells'][0]} x {r['cells'][1]} |")
+        lines.append(f"| {r['model']} | {r['kind']} | {r['seconds']:.2f} | {r['gap_rel']:.1e} | {r['angle']:.4f} | "
+                     f"{'valid' if r['valid'] else 'INVALID'} | {r['cells'][0]} x {r['cells'][1]} | "
+                     f"{r['dev_median']:.1e}, {r['dev_max']:.1e} |")
     return "\n".join(lines)
 
 
@@ -283,7 +294,8 @@ def main(argv=None) -> int:
         print()
         print(f"to_face (resolution {args.face_resolution}; bars: gap 1e-7 of the model size, 0.01 deg)")
         print()
-        print(face_table([face_figures(name, args.face_resolution) for name in FACE_MODELS]))
+        print(face_table([face_figures(name, args.face_resolution, kind) for name in FACE_MODELS
+                          for kind in ("biharmonic", "GBS")]))
     return 0
 
 

@@ -42,9 +42,10 @@ _EPS = 1e-10
 
 
 #: Fairness over the domain of :meth:`GBSPatch.to_face`'s fit, relative to the biharmonic
-#: patch's, and its starting knot spans along the domain's longer side.
+#: patch's, and its starting knot spans along the domain's longer side (the second when
+#: the first fit misses a bar, as on patch-1.mgbs's twist-incompatible corners).
 FIT_FAIRNESS = 0.1
-FIT_CELLS = 52
+FIT_CELLS = (52, 80)
 
 
 class GBSPatch:

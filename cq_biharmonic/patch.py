@@ -681,7 +681,8 @@ class BiharmonicPatch:
                 boundary curve of the surface free between them, and refining makes the
                 fit worse instead of better).
             max_refinements: rounds of local knot refinement.
-            cells: knot spans along the longer side of the domain at the start.  Default:
+            cells: knot spans along the longer side of the domain at the start (a number,
+                or a sequence of them to try in turn as below).  Default:
                 the fit's CELLS, then, if that fit misses a tolerance, each of
                 RETRY_CELLS in turn until one meets both; the best fit is kept (near
                 twist-incompatible corners the refinement's outcome depends on where the
@@ -700,7 +701,9 @@ class BiharmonicPatch:
         # BLAS single-threaded, as in the hole filler: the banded systems are small, and a
         # threaded BLAS beside another busy process slows them down several times
         with threadpool_limits(limits=1, user_api="blas"):
-            for c in ([cells] if cells is not None else [_fit.CELLS, *RETRY_CELLS]):
+            tries = ([_fit.CELLS, *RETRY_CELLS] if cells is None else
+                     [cells] if np.isscalar(cells) else list(cells))
+            for c in tries:
                 surf, rep, per_side = self._fit_once(U, tol, angle_tolerance, rows, max_refinements, c,
                                                       fairness)
                 score = max(rep.gap / tol, rep.angle_deg / angle_tolerance)
@@ -753,7 +756,8 @@ class BiharmonicPatch:
         return surf, rep, per_side
 
     def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG,
-                vertices: np.ndarray | None = None, fairness: float = 1.0, cells: int | None = None):
+                vertices: np.ndarray | None = None, fairness: float = 1.0,
+                cells: int | Sequence[int] | None = None):
         """The patch as a trimmed B-spline face (TopoDS_Face), trimmed by edges built from
         the ribbons' boundary curves (shared vertices at the corners).
 

@@ -47,15 +47,17 @@ def test_g1_along_every_side(name, bound):
     assert means[1].max() < bound
 
 
-BOUND = {"DoubleVB.gbs": 1e-3, "threeloops.mlp": 1e-3}
+BOUND = {"DoubleVB.gbs": 1e-3, "threeloops.mlp": 1e-3, "patch-1.mgbs": 1e-3}
 
 
-@pytest.mark.parametrize("name", ["DoubleVB.gbs", "threeloops.mlp"])
+@pytest.mark.parametrize("name", ["DoubleVB.gbs", "threeloops.mlp", "patch-1.mgbs"])
 def test_to_face_meets_the_bars_and_follows_the_gbs_points(name):
     """GBSPatch.to_face: the same fit as the biharmonic patch's (ribbons' boundaries and
     tangent planes imposed), to the GBS points: the face meets the product's bars along
     every side, measured by OCCT projection (tests/test_patch.py's independent
-    measurement), and it follows the GBS points, not the biharmonic ones."""
+    measurement), and it follows the GBS points, not the biharmonic ones.  patch-1.mgbs'
+    corners are not twist compatible (tests/test_patch.py): the bars need the finer
+    second start there, as for the biharmonic face."""
     from test_patch import _assert_bars, _model_size
     bp = BiharmonicPatch(DATA / name, resolution=1500)
     g = GBSPatch(bp)
