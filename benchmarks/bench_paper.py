@@ -22,11 +22,15 @@ and local parameterisations:
   function is negative, where the most negative value sits (distance to the boundary
   over the domain size), partition-of-unity error.
 
-* to_face: the trimmed B-spline face of the biharmonic patch, its time and its gap
+* to_face: the trimmed B-spline faces of both patch kinds, their time, their gap
   (over the model size) and normal angle to the ribbons, measured independently by
-  OCCT point projection onto the face's surface along every side.
+  OCCT point projection onto the face's surface along every side, and their distance
+  from the patch's own mesh points.
 
-    python benchmarks/bench_paper.py [--resolution N] [--no-face]
+    python benchmarks/bench_paper.py [--resolution N] [--no-face] [--figures DIR]
+
+``--figures DIR`` also writes the paper's figures 1-3 into DIR
+(``examples/paper_figures.py``), so one command gives the tables and the figures.
 """
 from __future__ import annotations
 
@@ -281,6 +285,8 @@ def main(argv=None) -> int:
     ap.add_argument("--face-resolution", type=int, default=1500,
                     help="mesh resolution of the patches turned into faces (to_face's default use)")
     ap.add_argument("--no-face", action="store_true", help="skip the to_face table")
+    ap.add_argument("--figures", metavar="DIR",
+                    help="also write the paper's figures 1-3 (examples/paper_figures.py) into DIR")
     args = ap.parse_args(argv)
     from threadpoolctl import threadpool_limits
     with threadpool_limits(limits=1, user_api="blas"):
@@ -296,6 +302,15 @@ def main(argv=None) -> int:
         print()
         print(face_table([face_figures(name, args.face_resolution, kind) for name in FACE_MODELS
                           for kind in ("biharmonic", "GBS")]))
+    if args.figures:
+        import importlib.util
+        spec = importlib.util.spec_from_file_location(
+            "paper_figures", Path(__file__).resolve().parents[1] / "examples" / "paper_figures.py")
+        figures = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(figures)
+        print()
+        print("Figures:")
+        figures.main(["--out-dir", args.figures])
     return 0
 
 
