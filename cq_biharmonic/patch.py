@@ -687,12 +687,12 @@ class BiharmonicPatch:
                 RETRY_CELLS in turn until one meets both; the best fit is kept (near
                 twist-incompatible corners the refinement's outcome depends on where the
                 knots fall).
-            fairness: factor on the fit's fairness terms (see
+            fairness: factor on the fit's fairness energy over the domain (see
                 :func:`cq_biharmonic.fit.fit_surface`).
 
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
-        from threadpoolctl import threadpool_limits
+        from ._threads import one_blas_thread
         from . import fit as _fit
         U = self.vertices if vertices is None else vertices
         size = float(np.ptp(U[self.boundary], axis=0).max())
@@ -700,7 +700,7 @@ class BiharmonicPatch:
         best = None
         # BLAS single-threaded, as in the hole filler: the banded systems are small, and a
         # threaded BLAS beside another busy process slows them down several times
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             tries = ([_fit.CELLS, *RETRY_CELLS] if cells is None else
                      [cells] if np.isscalar(cells) else list(cells))
             for c in tries:
