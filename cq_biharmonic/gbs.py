@@ -34,7 +34,7 @@ import numpy as np
 from scipy.special import comb
 
 from .fit import basis
-from .patch import BiharmonicPatch
+from .patch import ANGLE_TOL_DEG, BiharmonicPatch
 
 __all__ = ["GBSPatch"]
 
@@ -149,7 +149,7 @@ class GBSPatch:
         """G0/G1 against the ribbons, measured as for the biharmonic patch."""
         return self.base.continuity(self.vertices if vertices is None else vertices, control_points)
 
-    def to_face(self, tolerance: float | None = None, angle_tolerance: float | None = None):
+    def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG):
         """The GBS patch as a trimmed B-spline face, fitted as the biharmonic patch's
         :meth:`~cq_biharmonic.patch.BiharmonicPatch.to_face` is (the same domain,
         pcurves, edges and bars, the ribbons' boundaries and tangent planes imposed), to
@@ -160,6 +160,5 @@ class GBSPatch:
         threeloops.mlp lies 2% of the model size from the GBS points, closer to the
         biharmonic patch than to its own; with these, 0.02% (median)).  Returns (face, report)
         as that method does."""
-        kw = {} if angle_tolerance is None else {"angle_tolerance": angle_tolerance}
-        return self.base.to_face(tolerance, vertices=self.vertices, fairness=FIT_FAIRNESS, cells=FIT_CELLS,
-                                 **kw)
+        return self.base.to_face(tolerance, angle_tolerance, vertices=self.vertices, fairness=FIT_FAIRNESS,
+                                 cells=FIT_CELLS)

@@ -47,7 +47,7 @@ from . import domain as _domain
 from .biharmonic import BiharmonicSolver
 from .errors import FillError
 from .fit import basis, interpolate_curve, tensor
-from .mesh import Mesh, default_max_area, triangulate
+from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import LocalParam, Side, boundary_gradient, local_parameterizations
 from .ribbonfiles import RibbonFile, RibbonNet, read_ribbons

@@ -252,9 +252,7 @@ def edge_parameters(le: LoopEdge, m: int, snap_every: int = 2) -> tuple[np.ndarr
     multiple of ``snap_every`` (the samples between are re-centred).
 
     Returns (t (m+1,), the indices of the samples that sit on breaks, increasing)."""
-    crv = BRepAdaptor_Curve(le.edge)
-    t0, t1 = crv.FirstParameter(), crv.LastParameter()
-    t = _uniform_abscissa(le, crv, m)
+    t = _uniform_abscissa(le, BRepAdaptor_Curve(le.edge), m)
     snapped = []
     step = max(1, snap_every)
     for b in curve_breaks(le):
