@@ -15,7 +15,9 @@ OCCT's translators print statistics on stdout; both functions silence them.
 from __future__ import annotations
 
 import contextlib
+import mmap
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Optional, Union
@@ -101,6 +103,28 @@ def _step_tail_ok(path: Path) -> bool:
     return tail.rstrip().upper().endswith(b"END-ISO-10303-21;")
 
 
+# ISO 10303-21 text is the basic alphabet (bytes 32-126) with line breaks between
+# tokens (tabs are tolerated); bytes above 126 may appear inside strings written by
+# other systems.  Any other control byte means a damaged or binary file, and OCCT's
+# STEP lexer is not safe on them: seen here, such files crash or hang the reader at
+# random (a segmentation fault in a few runs of forty).
+_STEP_CONTROL_BYTE = re.compile(rb"[\x00-\x08\x0b-\x0c\x0e-\x1f\x7f]")
+
+
+def _check_step_text(path: Path) -> None:
+    """Refuse a STEP file containing a control byte, naming its line and column."""
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        m = _STEP_CONTROL_BYTE.search(mm)
+        if m is None:
+            return
+        pos = m.start()
+        line = mm[:pos].count(b"\n") + 1
+        col = pos - (mm.rfind(b"\n", 0, pos) + 1) + 1
+        byte = mm[pos]
+    raise FillError(f"{path}: the STEP file is damaged: control byte 0x{byte:02x} at line {line}, "
+                    f"column {col} (STEP files are plain text); re-export it from its source")
+
+
 def _read_step(path: Path):
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPControl import STEPControl_Reader
@@ -109,6 +133,7 @@ def _read_step(path: Path):
             raise FillError(f"{path}: not a STEP file (it does not begin with 'ISO-10303-21;')")
     if not _step_tail_ok(path):
         raise FillError(f"{path}: the STEP file is truncated (no 'END-ISO-10303-21;' at its end)")
+    _check_step_text(path)
     reader = STEPControl_Reader()
     with _quiet():
         status = reader.ReadFile(str(path))

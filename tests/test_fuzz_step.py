@@ -137,6 +137,33 @@ def test_random_byte_flips(step, tmp_path, capsys, seed):
         assert not out.exists()
 
 
+@pytest.mark.parametrize("byte", [0x00, 0x01, 0x0c, 0x1e, 0x7f])
+def test_control_bytes_are_refused_with_their_line_and_column(step, tmp_path, capsys, byte):
+    """A control byte is never STEP text, and OCCT's lexer crashes or hangs on some at
+    random, so the reader refuses the file before OCCT sees it, naming where the byte is."""
+    lines = step.split(b"\n")
+    row = next(i for i, ln in enumerate(lines) if ln.startswith(b"#7 ="))   # a data line
+    col = len(lines[row]) // 2
+    lines[row] = lines[row][:col] + bytes([byte]) + lines[row][col + 1:]
+    bad = tmp_path / "ctl.step"
+    bad.write_bytes(b"\n".join(lines))
+    out = tmp_path / "o.step"
+    for argv in (["holes", bad, "-q"], ["fill", bad, "-o", out, "-q"]):
+        rc, _, err = run(argv, capsys)
+        assert_clean_failure(rc, err, bad.name)
+        assert f"control byte 0x{byte:02x} at line {row + 1}, column {col + 1}" in err, err
+    assert not out.exists()
+
+
+def test_tabs_and_crlf_line_ends_are_still_step_text(step, tmp_path, capsys):
+    """What the text check lets through: Windows line ends and tabs between tokens."""
+    src = tmp_path / "crlf.step"
+    src.write_bytes(step.replace(b"\n", b"\r\n").replace(b"#7 = ", b"#7 =\t"))
+    rc, out, err = run(["holes", src], capsys)
+    assert rc == 0, err
+    assert "1 hole" in out, out
+
+
 @pytest.mark.parametrize("kind", ["random bytes", "random text", "header then garbage", "nul bytes",
                                   "unbalanced parentheses", "binary after data", "huge line",
                                   "entity loop", "wrong types"])
