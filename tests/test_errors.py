@@ -3,8 +3,8 @@ geometry fills or gets a clear answer; the input is never changed.
 
 Every bad input is checked for: the exception type (``cq_biharmonic.FillError``, a
 ``ValueError``), that the message names the edge / loop / option at fault (a regular
-expression), that it came fast (< 10 s: a generous bound, the checks run before
-any fill), and that the input shape is unchanged (``fingerprint`` of test_fill:
+expression), that it came fast (the refusal happens before the hole filling
+starts: the pipeline's first stage is replaced by one that fails the test), and that the input shape is unchanged (``fingerprint`` of test_fill:
 topology, vertex points, tolerances, edge ranges, curve representations).
 
 The shapes are built here with plain OCP (a sphere, a box, prisms and cylinders,
@@ -13,8 +13,9 @@ CadQuery 2.8 / OCP 7.9 and the build123d 0.13 / OCP 8 environments.
 """
 from __future__ import annotations
 
+import contextlib
 import math
-import time
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -30,11 +31,11 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
 from OCP.TopoDS import TopoDS_Compound, TopoDS_Shape, TopoDS_Shell
 
 import cq_biharmonic as cqb
+from cq_biharmonic import fill as fill_module
 from cq_biharmonic.api import MAX_RESOLUTION
 from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, cut_region, fingerprint,
                        free_edges, free_wires, inside, split, static, sub, topods)
 
-FAST_S = 10.0     # generous: every check runs before the first fill
 
 
 # --------------------------------------------------------------------------- shapes (plain OCP)
@@ -110,15 +111,17 @@ def two_holes():
     return shell, a, b
 
 
-def fails(shape, *args, match, **kw):
-    """Call fill_holes and check: FillError, message matching ``match``, fast, input unchanged."""
+def fails(shape, *args, match, before_fill=True, **kw):
+    """Call fill_holes and check: FillError, message matching ``match``, input unchanged, and
+    (with ``before_fill``, for bad input) raised before the hole filling starts."""
     before = fingerprint(shape) if isinstance(topods(shape), TopoDS_Shape) and \
         not topods(shape).IsNull() else None
-    t0 = time.perf_counter()
-    with pytest.raises(cqb.FillError, match=match) as ei:
+
+    def no_fill(*a, **k):
+        raise AssertionError("the hole filling started before the bad input was refused")
+    with mock.patch.object(fill_module, "_fill", no_fill) if before_fill else contextlib.nullcontext(), \
+            pytest.raises(cqb.FillError, match=match) as ei:
         cqb.fill_holes(shape, *args, **kw)
-    dt = time.perf_counter() - t0
-    assert dt < FAST_S, f"the error took {dt:.1f} s"
     assert isinstance(ei.value, ValueError)
     if before is not None:
         assert fingerprint(shape) == before, "the input shape changed"
@@ -529,7 +532,7 @@ def test_g1_across_a_sharp_crease_is_never_a_silent_success():
     else:
         assert not res.report.ok, str(res.report)
     assert fingerprint(shell) == before
-    fails(shell, strict=True, match=".")
+    fails(shell, strict=True, match=".", before_fill=False)
 
 
 @pytest.mark.xfail(strict=False, reason="the fill pipeline (fill.py/fit.py) raises 'the fitted patch is "
@@ -543,7 +546,8 @@ def test_g1_across_a_sharp_crease_reports_the_edges_that_miss():
     bad = [e for e in res.report.edges if not e.ok]
     assert bad and all(e.continuity == "G1" and e.gap <= 1e-6 for e in bad), str(res.report)
     assert boundary_figures(shell, res).gap <= 1e-6
-    msg = fails(shell, strict=True, match=r"edge\(s\) miss the tolerances: hole 0 loop 0 edge \d+")
+    msg = fails(shell, strict=True, match=r"edge\(s\) miss the tolerances: hole 0 loop 0 edge \d+",
+                before_fill=False)
     for e in bad[:5]:
         assert f"edge {e.edge} " in msg
 
