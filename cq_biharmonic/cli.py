@@ -192,7 +192,7 @@ def cmd_holes(args, log: _Log) -> int:
     from ._ocp import shapes
     from OCP.TopAbs import TopAbs_FACE
     log(f"reading {args.file} ...")
-    shape = read_shape(args.file)
+    shape = read_shape(args.file, timeout=args.read_timeout)
     loops = find_loops(shape)
     rows = _hole_rows(loops)
     if args.json:
@@ -239,7 +239,7 @@ def cmd_fill(args, log: _Log) -> int:
         from .plot import require_matplotlib
         require_matplotlib()
     log(f"reading {args.file} ...")
-    shape = read_shape(args.file)
+    shape = read_shape(args.file, timeout=args.read_timeout)
     loops = find_loops(shape)
     if not loops:
         raise FillError(f"{args.file}: the shape has no holes (every edge borders two faces)")
@@ -398,6 +398,20 @@ def cmd_demo(args, log: _Log) -> int:
 
 # --------------------------------------------------------------------------- parser
 
+READ_TIMEOUT_S = 600.0
+
+
+def _seconds(text: str) -> float:
+    """argparse type: a positive number of seconds (inf allowed: no limit)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, not {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
     p = argparse.ArgumentParser(
@@ -410,6 +424,9 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
     common.add_argument("--debug", action="store_true",
                         help="show the Python traceback of a failure (for bug reports)")
+    common.add_argument("--read-timeout", type=_seconds, default=READ_TIMEOUT_S, metavar="S",
+                        help="stop reading FILE after S seconds (OCCT's readers can loop forever on "
+                             f"damaged files; default {READ_TIMEOUT_S:g})")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     h = sub.add_parser("holes", parents=[common], help="list the holes of a STEP/BREP file",

@@ -18,6 +18,7 @@ import contextlib
 import mmap
 import os
 import re
+import sys
 import tempfile
 from pathlib import Path
 from typing import Optional, Union
@@ -62,7 +63,6 @@ def file_format(path: PathLike, *, sniff: bool = False) -> str:
 def _quiet():
     """Silence OCCT's translator messages (they go to the C++ stdout, fd 1)."""
     try:
-        import sys
         sys.stdout.flush()
         fd = os.dup(1)
     except (OSError, ValueError):  # no real stdout (embedded interpreters, pytest capture...)
@@ -210,25 +210,142 @@ def _status_name(status) -> str:
     return getattr(status, "name", str(status))
 
 
-def read_shape(path: PathLike):
+def read_shape(path: PathLike, *, isolated: Optional[bool] = None, timeout: Optional[float] = None):
     """Read a STEP or BREP file into one ``TopoDS_Shape`` (a compound if the file holds several).
 
     The format comes from the extension (``.step``, ``.stp``, ``.brep``,
     ``.brp``, any case) or, for other names, from the file's first bytes.
 
+    OCCT's readers are not memory-safe on damaged files: seen here, some files
+    with a few changed bytes crash the STEP reader (a segmentation fault) or
+    make it loop forever, at random from run to run.  With ``isolated`` the
+    file is read in a forked child process, which hands the shape back as a
+    binary BREP file, so that a crash or a hang becomes a :class:`FillError`
+    rather than taking the caller's process down.
+
+    Args:
+        path: the file.
+        isolated: read in a child process.  Default: where ``os.fork`` is
+            cheap and safe for this (Linux); elsewhere in this process.
+        timeout: with isolated reading, seconds before the reader is stopped
+            and a :class:`FillError` raised; None waits for it.
+
     Raises:
         FillError: the file is missing, empty, truncated, corrupted, of an
-            unknown type, or holds no faces.
+            unknown type, or holds no faces; or the reader crashed or timed out.
     """
     p = Path(path)
     _check_readable(p)
     fmt = file_format(p, sniff=True)
-    shape = _read_step(p) if fmt == "step" else _read_brep(p)
+    if isolated is None:
+        isolated = _CAN_FORK
+    if timeout is not None and not (timeout > 0):
+        raise FillError(f"timeout must be a positive number of seconds or None, not {timeout!r}")
+    if isolated:
+        shape = _read_isolated(p, fmt, timeout)
+    else:
+        shape = _read_step(p) if fmt == "step" else _read_brep(p)
     if shape is None or shape.IsNull():
         raise FillError(f"{p}: the file holds no shape (OCCT returned a null shape)")
     if not shapes(shape, TopAbs_FACE):
         raise FillError(f"{p}: the shape in the file has no faces (nothing to fill)")
     return shape
+
+
+_CAN_FORK = hasattr(os, "fork") and sys.platform.startswith("linux")
+_MESSAGE_BYTES = 4000
+
+
+def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
+    """Read in a forked child, which writes the shape as a binary BREP file for this process."""
+    import signal
+    import time
+    import warnings
+    from OCP.BinTools import BinTools
+    from OCP.TopoDS import TopoDS_Shape
+    fd, tmp = tempfile.mkstemp(prefix="cq_biharmonic-read-", suffix=".bin")
+    os.close(fd)
+    r, w = os.pipe()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        with warnings.catch_warnings():   # the child only reads and writes with OCCT: no locks shared
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+        if pid == 0:   # the child: never returns into the caller's code
+            code = 1
+            try:
+                os.close(r)
+                import faulthandler
+                faulthandler.disable()   # a crash here is the parent's to report, in one line
+                try:
+                    shape = _read_step(path) if fmt == "step" else _read_brep(path)
+                    if shape is None or shape.IsNull():
+                        code = 3
+                    else:
+                        code = 0 if static(BinTools, "Write")(shape, tmp) else 4
+                except FillError as e:
+                    os.write(w, str(e).encode("utf-8", "replace")[:_MESSAGE_BYTES])
+                except BaseException as e:  # OCCT's Standard_Failure and the like
+                    os.write(w, f"{path}: OCCT's reader failed ({type(e).__name__}: {e})"
+                             .encode("utf-8", "replace")[:_MESSAGE_BYTES])
+            finally:
+                os._exit(code)
+        os.close(w)
+        w = -1
+        status = _wait(pid, timeout, time.monotonic())
+        message = b""
+        while chunk := os.read(r, 65536):
+            message += chunk
+        if status is None:
+            raise FillError(f"{path}: OCCT's reader did not finish within {timeout:g} s and was stopped; "
+                            "the file is damaged, or allow more time")
+        if os.WIFSIGNALED(status):
+            sig = os.WTERMSIG(status)
+            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+            raise FillError(f"{path}: OCCT's reader crashed on this file ({name}); the file is damaged "
+                            "or holds entities OCCT cannot read; re-export it from its source")
+        code = os.WEXITSTATUS(status)
+        if code == 1:
+            raise FillError(message.decode("utf-8", "replace") or f"{path}: OCCT's reader failed")
+        if code == 3:
+            raise FillError(f"{path}: the file holds no shape (OCCT returned a null shape)")
+        if code != 0:
+            raise FillError(f"{path}: the shape read from the file could not be handed back "
+                            f"(binary BREP write failed, exit {code}); is {tempfile.gettempdir()} full?")
+        shape = TopoDS_Shape()
+        static(BinTools, "Read")(shape, tmp)
+        return shape
+    finally:
+        for f in (r, w):
+            if f >= 0:
+                os.close(f)
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+
+
+def _wait(pid: int, timeout: Optional[float], t0: float):
+    """The child's wait status, or None after killing it when ``timeout`` ran out.
+
+    A signal handler in the caller that raises (a test's alarm) stops the child too."""
+    import time
+    done = False
+    try:
+        delay = 0.001
+        while True:
+            got, status = os.waitpid(pid, os.WNOHANG)
+            if got == pid:
+                done = True
+                return status
+            if timeout is not None and time.monotonic() - t0 > timeout:
+                return None
+            time.sleep(delay)
+            delay = min(2 * delay, 0.05)
+    finally:
+        if not done:
+            with contextlib.suppress(OSError):
+                os.kill(pid, 9)
+                os.waitpid(pid, 0)
 
 
 def same_file(a: PathLike, b: PathLike) -> bool:

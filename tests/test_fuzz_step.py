@@ -24,6 +24,7 @@ import random
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -216,6 +217,70 @@ def test_subprocess_corrupted_step_exits_1_without_traceback(step, tmp_path):
     assert p.stderr.strip().splitlines()[-1].startswith("cq-biharmonic: error: ")
     assert "bad.step" in p.stderr
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- an unsafe reader
+
+def test_a_crash_of_occts_reader_is_a_clean_failure(step, tmp_path, capsys, monkeypatch):
+    """On Linux the file is read in a forked child: when OCCT's reader dies (here made to,
+    since the damaged files that crash it do so only in a few runs of forty), the CLI
+    answers exit 1 with one line, and this process lives on."""
+    if not files._CAN_FORK:
+        pytest.skip("the isolated read needs os.fork (Linux)")
+    src = tmp_path / "part.step"
+    src.write_bytes(step)
+    monkeypatch.setattr(files, "_read_step", lambda path: os.kill(os.getpid(), signal.SIGSEGV))
+    out = tmp_path / "o.step"
+    rc, _, err = run(["fill", src, "-o", out, "-q"], capsys)
+    assert_clean_failure(rc, err, src.name)
+    assert "OCCT's reader crashed on this file (SIGSEGV)" in err, err
+    assert not out.exists()
+
+
+def test_a_hang_of_occts_reader_is_stopped(step, tmp_path, capsys, monkeypatch):
+    if not files._CAN_FORK:
+        pytest.skip("the isolated read needs os.fork (Linux)")
+    src = tmp_path / "part.step"
+    src.write_bytes(step)
+    monkeypatch.setattr(files, "_read_step", lambda path: time.sleep(600))
+    rc, _, err = run(["holes", src, "-q", "--read-timeout", "0.5"], capsys)
+    assert_clean_failure(rc, err, src.name)
+    assert "did not finish within 0.5 s" in err, err
+
+
+@pytest.mark.parametrize("bad", ["0", "-1", "nan", "soon"])
+def test_read_timeout_must_be_positive_seconds(step, tmp_path, capsys, bad):
+    src = tmp_path / "part.step"
+    src.write_bytes(step)
+    with pytest.raises(SystemExit) as ei:
+        cli.main(["holes", str(src), "--read-timeout", bad])
+    assert ei.value.code == 2
+    assert "--read-timeout" in capsys.readouterr().err
+
+
+def test_isolated_and_in_process_reads_give_the_same_shape(step, tmp_path):
+    """The child hands the shape back as a binary BREP file: nothing of it is lost."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+
+    from cq_biharmonic._ocp import shapes, static
+
+    src = tmp_path / "part.step"
+    src.write_bytes(step)
+    a = files.read_shape(src, isolated=False)
+    b = files.read_shape(src, isolated=True) if files._CAN_FORK else a
+
+    def figures(s):
+        g = GProp_GProps()
+        static(BRepGProp, "SurfaceProperties")(s, g)
+        return len(shapes(s, TopAbs_FACE)), len(shapes(s, TopAbs_EDGE)), g.Mass()
+    na, ea, aa = figures(a)
+    nb, eb, ab = figures(b)
+    assert (na, ea) == (nb, eb)
+    assert ab == pytest.approx(aa, rel=1e-12)
+    with pytest.raises(files.FillError, match="timeout must be a positive"):
+        files.read_shape(src, timeout=float("nan"))
 
 
 # --------------------------------------------------------------------------- nothing lost
