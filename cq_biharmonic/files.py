@@ -4,7 +4,8 @@
   file into one ``TopoDS_Shape``.  A missing, empty, truncated or corrupted
   file, a file OCCT cannot translate, or one with no faces raises
   :class:`FillError` naming the file and what is wrong, never a bare OCCT
-  status or a null shape.
+  status or a null shape.  On Linux the file is read in a forked child
+  process, since OCCT's readers crash or loop forever on some damaged files.
 * :func:`write_shape` writes STEP or BREP (chosen by the output's extension)
   atomically: into a temporary file beside the target, then ``os.replace``, so
   a failed write never leaves half a file, and it refuses to write over the
