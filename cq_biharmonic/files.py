@@ -19,8 +19,10 @@ import contextlib
 import mmap
 import os
 import re
+import signal
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Optional, Union
 
@@ -258,9 +260,8 @@ _MESSAGE_BYTES = 4000
 
 
 def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
-    """Read in a forked child, which writes the shape as a binary BREP file for this process."""
-    import signal
-    import time
+    """Read in a forked child, which writes the shape as a binary BREP file for this process.
+    A null shape comes back null, for :func:`read_shape` to refuse."""
     import warnings
     from OCP.BinTools import BinTools
     from OCP.TopoDS import TopoDS_Shape
@@ -294,7 +295,7 @@ def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
                 os._exit(code)
         os.close(w)
         w = -1
-        status = _wait(pid, timeout, time.monotonic())
+        status = _wait(pid, timeout)
         message = b""
         while chunk := os.read(r, 65536):
             message += chunk
@@ -303,14 +304,17 @@ def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
                             "the file is damaged, or allow more time")
         if os.WIFSIGNALED(status):
             sig = os.WTERMSIG(status)
-            name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+            try:
+                name = signal.Signals(sig).name
+            except ValueError:
+                name = str(sig)
             raise FillError(f"{path}: OCCT's reader crashed on this file ({name}); the file is damaged "
                             "or holds entities OCCT cannot read; re-export it from its source")
         code = os.WEXITSTATUS(status)
         if code == 1:
             raise FillError(message.decode("utf-8", "replace") or f"{path}: OCCT's reader failed")
         if code == 3:
-            raise FillError(f"{path}: the file holds no shape (OCCT returned a null shape)")
+            return TopoDS_Shape()
         if code != 0:
             raise FillError(f"{path}: the shape read from the file could not be handed back "
                             f"(binary BREP write failed, exit {code}); is {tempfile.gettempdir()} full?")
@@ -325,11 +329,11 @@ def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
             os.unlink(tmp)
 
 
-def _wait(pid: int, timeout: Optional[float], t0: float):
+def _wait(pid: int, timeout: Optional[float]):
     """The child's wait status, or None after killing it when ``timeout`` ran out.
 
     A signal handler in the caller that raises (a test's alarm) stops the child too."""
-    import time
+    t0 = time.monotonic()
     done = False
     try:
         delay = 0.001

@@ -4,8 +4,9 @@ geometry fills or gets a clear answer; the input is never changed.
 Every bad input is checked for: the exception type (``cq_biharmonic.FillError``, a
 ``ValueError``), that the message names the edge / loop / option at fault (a regular
 expression), that it came fast (the refusal happens before the hole filling
-starts: the pipeline's first stage is replaced by one that fails the test), and that the input shape is unchanged (``fingerprint`` of test_fill:
-topology, vertex points, tolerances, edge ranges, curve representations).
+starts: the pipeline's first stage is replaced by one that fails the test), and
+that the input shape is unchanged (``fingerprint`` of test_fill: topology,
+vertex points, tolerances, edge ranges, curve representations).
 
 The shapes are built here with plain OCP (a sphere, a box, prisms and cylinders,
 General Fuse splitting from test_fill), so the whole file runs in both the
@@ -35,7 +36,6 @@ from cq_biharmonic import fill as fill_module
 from cq_biharmonic.api import MAX_RESOLUTION
 from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, cut_region, fingerprint,
                        free_edges, free_wires, inside, split, static, sub, topods)
-
 
 
 # --------------------------------------------------------------------------- shapes (plain OCP)
