@@ -2,7 +2,7 @@
 
 Per size (about 1k, 4k, 16k and 64k vertices by default):
 
-* mesh: ``cq_biharmonic.mesh.triangulate`` of the unit disc, the boundary sampled
+* mesh: ``cq_biharmonic.core.mesh.triangulate`` of the unit disc, the boundary sampled
   at about the interior spacing, ``max_area`` from ``mesh.default_max_area``;
 * operators: ``operators.cotmatrix``, ``massmatrix`` and ``boundary_mass``;
 * factor + solve: ``BiharmonicSolver(mesh, L, M, N)`` (what ``from_mesh`` does after
@@ -83,7 +83,7 @@ def boundary_data(data, P):
 
 def disc(target: int) -> tuple[np.ndarray, float]:
     """Unit circle samples at about the spacing of a mesh of ``target`` vertices, and max_area."""
-    from cq_biharmonic.mesh import default_max_area
+    from cq_biharmonic.core.mesh import default_max_area
     n0 = 64
     P0 = np.column_stack([np.cos(2 * np.pi * np.arange(n0) / n0), np.sin(2 * np.pi * np.arange(n0) / n0)])
     max_area = default_max_area([P0], target)
@@ -105,9 +105,9 @@ def _maxrss_mb() -> float:
 
 def worker(target: int, repeat: int) -> dict:
     from threadpoolctl import threadpool_limits
-    from cq_biharmonic.biharmonic import BiharmonicSolver
-    from cq_biharmonic.mesh import triangulate
-    from cq_biharmonic.operators import boundary_mass, cotmatrix, massmatrix
+    from cq_biharmonic.core.biharmonic import BiharmonicSolver
+    from cq_biharmonic.core.mesh import triangulate
+    from cq_biharmonic.core.operators import boundary_mass, cotmatrix, massmatrix
     P, max_area = disc(target)
     t_mesh, t_ops, t_first, t_re = [], [], [], []
     rss_growth = float("nan")

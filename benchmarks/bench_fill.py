@@ -1,6 +1,6 @@
 """Fill benchmark: the project against OCCT's plate filler on the sample holes.
 
-For every sample of ``cq_biharmonic.samples.SAMPLES`` the hole(s) are filled by
+For every sample of ``cq_biharmonic.app.samples.SAMPLES`` the hole(s) are filled by
 
 * ``project``: ``cq_biharmonic.fill_holes(sample.shell, sample.holes)`` (fill and sew);
 * ``occt_default``: ``BRepOffsetAPI_MakeFilling()`` with its default parameters, every
@@ -101,7 +101,7 @@ FILLERS = {"project": fill_project, "occt_default": fill_occt_default, "occt_tun
 def worker(case: str, method: str, repeat: int, timeout: float, points: int, order_name: str) -> dict:
     """Fill one case with one method (warm-up + repeat timed runs) and measure the last result."""
     from OCP import GeomAbs
-    from cq_biharmonic.samples import SAMPLES
+    from cq_biharmonic.app.samples import SAMPLES
     make = {m.__name__: m for m in SAMPLES}[case]
     fill = FILLERS[method]
     order = getattr(GeomAbs, "GeomAbs_" + order_name)
@@ -184,7 +184,7 @@ HEADER = ["case", "method", "success", "bars", "time [s]", "max gap", "max angle
 
 
 def main(argv=None) -> int:
-    from cq_biharmonic.samples import SAMPLES
+    from cq_biharmonic.app.samples import SAMPLES
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  epilog="Cases: " + ", ".join(m.__name__ for m in SAMPLES))
     ap.add_argument("--cases", help="comma-separated case names (default: all samples)")

@@ -45,9 +45,9 @@ import scipy.sparse as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cq_biharmonic.gbs import GBSPatch  # noqa: E402
-from cq_biharmonic.patch import BiharmonicPatch  # noqa: E402
-from cq_biharmonic.ribbonfiles import box_corner_ribbons  # noqa: E402
+from cq_biharmonic.patches.gbs import GBSPatch  # noqa: E402
+from cq_biharmonic.patches.patch import BiharmonicPatch  # noqa: E402
+from cq_biharmonic.patches.ribbonfiles import box_corner_ribbons  # noqa: E402
 
 DATA = ROOT / "tests" / "data"
 MODELS = {"DoubleVB.gbs": DATA / "DoubleVB.gbs", "threeloops.mlp": DATA / "threeloops.mlp",
@@ -225,7 +225,7 @@ def face_figures(name: str, resolution: int, kind: str = "biharmonic") -> dict:
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
-    from cq_biharmonic._ocp import static
+    from cq_biharmonic.occt.compat import static
     bp = BiharmonicPatch(source(name), resolution=resolution)
     patch = bp if kind == "biharmonic" else GBSPatch(bp)
     t = time.perf_counter()

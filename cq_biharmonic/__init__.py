@@ -7,30 +7,67 @@
 Patches from ribbons given directly (B-spline ribbon files of the curved-domain GBS
 library), their blending functions and GBS patches beside them::
 
-    net = cqb.read_ribbons("DoubleVB.gbs")
-    patch = cqb.BiharmonicPatch(...)       # see cq_biharmonic.patch
+    patch = cqb.BiharmonicPatch("DoubleVB.gbs")
+    face, report = patch.to_face()
 
-See README.md and the docstrings of each pipeline module.
+The package's layers (see README.md, "The pipeline"):
+
+* :mod:`cq_biharmonic.core` -- the numeric core (numpy, scipy, Triangle; never OCP):
+  domain, mesh, operators, local parameterisations, the biharmonic solve, the fit, and
+  the patch that runs them from a boundary description;
+* :mod:`cq_biharmonic.occt` -- the OCCT layer: loops of a shape, ribbons from the faces
+  around a hole, the trimmed face and the solid;
+* :mod:`cq_biharmonic.patches` -- the paper's ribbon files, ribbon-based biharmonic
+  patches and GBS patches;
+* :mod:`cq_biharmonic.app` -- the product: the public API, the command line, files,
+  pictures, samples and the CadQuery/build123d adapters.
+
+Importing the package loads none of them: each public name is imported on first use,
+so ``import cq_biharmonic.core`` loads no OCP.  ``Workplane.fillHoles`` is added to
+CadQuery when CadQuery is imported (at once if it already is).
 """
+from __future__ import annotations
+
+import importlib
+import sys
+from typing import Any
+
 from .errors import FillError
-from .api import EdgeReport, FillResult, Report, fill_hole, fill_holes, find_holes
-from .adapters import register_cadquery
 
 __version__ = "0.1.0"
 __all__ = ["FillError", "FillResult", "Report", "EdgeReport", "find_holes", "fill_holes", "fill_hole",
            "Ribbon", "BiharmonicPatch", "SideContinuity", "ribbons_from_file", "GBSPatch",
            "read_ribbons", "RibbonFile", "RibbonNet"]
 
-# patches from ribbons given directly (the paper's own system), imported on first use
-_LAZY = {"Ribbon": "patch", "BiharmonicPatch": "patch", "SideContinuity": "patch",
-         "ribbons_from_file": "patch", "GBSPatch": "gbs", "read_ribbons": "ribbonfiles",
-         "RibbonFile": "ribbonfiles", "RibbonNet": "ribbonfiles"}
+# public name -> the module that holds it, imported on first use
+_LAZY = {"FillResult": "app.api", "Report": "app.api", "EdgeReport": "app.api",
+         "find_holes": "app.api", "fill_holes": "app.api", "fill_hole": "app.api",
+         "Ribbon": "patches.patch", "BiharmonicPatch": "patches.patch",
+         "SideContinuity": "patches.patch", "ribbons_from_file": "patches.patch",
+         "GBSPatch": "patches.gbs", "read_ribbons": "patches.ribbonfiles",
+         "RibbonFile": "patches.ribbonfiles", "RibbonNet": "patches.ribbonfiles"}
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-register_cadquery()
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+def _install_cadquery_hook() -> None:
+    """Register ``Workplane.fillHoles`` now if CadQuery is loaded, else when it is."""
+    if "cadquery" in sys.modules:
+        from .app.adapters import register_cadquery
+        register_cadquery()
+        return
+    from .app.hook import install
+    install()
+
+
+_install_cadquery_hook()

@@ -1,6 +1,6 @@
 """``python -m cq_biharmonic`` runs the command line (see :mod:`cq_biharmonic.cli`)."""
 import sys
 
-from .cli import main
+from .app.cli import main
 
 sys.exit(main())

@@ -26,8 +26,8 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from bench_paper import interior_mask, mean_curvature  # noqa: E402
-from cq_biharmonic.gbs import GBSPatch  # noqa: E402
-from cq_biharmonic.patch import BiharmonicPatch  # noqa: E402
+from cq_biharmonic.patches.gbs import GBSPatch  # noqa: E402
+from cq_biharmonic.patches.patch import BiharmonicPatch  # noqa: E402
 
 DATA = ROOT / "tests" / "data"
 

@@ -1,7 +1,7 @@
 """The ``cq-biharmonic`` command line: holes, fill, demo, and its failures.
 
 Most tests call ``cli.main(argv)`` in-process; a few run the real entry point
-in a subprocess (``python -m cq_biharmonic.cli`` and the installed console
+in a subprocess (``python -m cq_biharmonic.app.cli`` and the installed console
 script) to check exit statuses and that no Python traceback reaches the user.
 Results are checked with OCCT calls of their own (STEPControl_Reader,
 BRepCheck, ShapeAnalysis_FreeBounds, BRepGProp), not with the package's reader.
@@ -31,8 +31,10 @@ from OCP.STEPControl import STEPControl_Reader
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID
 from OCP.TopExp import TopExp_Explorer
 
-from cq_biharmonic import cli, files
-from cq_biharmonic._ocp import static
+from cq_biharmonic import files
+
+from cq_biharmonic.app import cli
+from cq_biharmonic.occt.compat import static
 
 VOLUME_RTOL = 0.01
 
@@ -335,7 +337,7 @@ def test_demo(tmp_path, capsys):
 def test_demo_shape_without_cadquery_matches_the_sample():
     """The OCP-only demo shape (used where CadQuery is absent) is the CadQuery sample's twin."""
     shell, volume, _ = cli._demo_shape_ocp()
-    from cq_biharmonic.loops import find_loops
+    from cq_biharmonic.occt.loops import find_loops
     (loop,) = find_loops(shell)
     assert len(loop.edges) == 3
     assert volume == pytest.approx(859.9742, rel=1e-5)   # rounded box: (a-2r)^3 + ... with a=10, r=2.5
@@ -344,7 +346,7 @@ def test_demo_shape_without_cadquery_matches_the_sample():
 # --------------------------------------------------------------------------- the real entry point
 
 def _run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "cq_biharmonic.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "cq_biharmonic.app.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=300)
 
 

@@ -1,4 +1,4 @@
-"""Tests of cq_biharmonic.biharmonic against analytic biharmonic functions.
+"""Tests of cq_biharmonic.core.biharmonic against analytic biharmonic functions.
 
 Sign convention under test: d0 is the derivative along the INWARD normal, and
 b = -L_{:,B} u0 - N d0 with L the positive semi-definite P1 stiffness matrix.
@@ -7,11 +7,11 @@ b = -L_{:,B} u0 - N d0 with L the positive semi-definite P1 stiffness matrix.
 import numpy as np
 import pytest
 
-import cq_biharmonic.biharmonic as bh
-from cq_biharmonic.biharmonic import BiharmonicSolver
+import cq_biharmonic.core.biharmonic as bh
+from cq_biharmonic.core.biharmonic import BiharmonicSolver
 from cq_biharmonic.errors import FillError
-from cq_biharmonic.mesh import triangulate
-from cq_biharmonic.operators import boundary_mass, cotmatrix, inward_normals, massmatrix
+from cq_biharmonic.core.mesh import triangulate
+from cq_biharmonic.core.operators import boundary_mass, cotmatrix, inward_normals, massmatrix
 
 # -- domains -----------------------------------------------------------------
 

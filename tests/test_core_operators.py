@@ -1,10 +1,10 @@
-"""Tests of cq_biharmonic.operators against independent formulas."""
+"""Tests of cq_biharmonic.core.operators against independent formulas."""
 
 import numpy as np
 import pytest
 
-from cq_biharmonic.mesh import Mesh, signed_area, triangulate
-from cq_biharmonic.operators import (
+from cq_biharmonic.core.mesh import Mesh, signed_area, triangulate
+from cq_biharmonic.core.operators import (
     boundary_mass,
     cotmatrix,
     inward_normals,

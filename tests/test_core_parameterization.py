@@ -1,13 +1,13 @@
-"""Tests of cq_biharmonic.parameterization: harmonic solves, normal derivatives, (s_i, h_i)."""
+"""Tests of cq_biharmonic.core.parameterization: harmonic solves, normal derivatives, (s_i, h_i)."""
 
 import numpy as np
 import pytest
 
-import cq_biharmonic.parameterization as par
+import cq_biharmonic.core.parameterization as par
 from cq_biharmonic.errors import FillError
-from cq_biharmonic.mesh import triangulate
-from cq_biharmonic.operators import cotmatrix, inward_normals
-from cq_biharmonic.parameterization import (
+from cq_biharmonic.core.mesh import triangulate
+from cq_biharmonic.core.operators import cotmatrix, inward_normals
+from cq_biharmonic.core.parameterization import (
     Side,
     harmonic,
     local_parameterizations,

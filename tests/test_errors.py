@@ -32,8 +32,8 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
 from OCP.TopoDS import TopoDS_Compound, TopoDS_Shape, TopoDS_Shell
 
 import cq_biharmonic as cqb
-from cq_biharmonic import fill as fill_module
-from cq_biharmonic.api import MAX_RESOLUTION
+from cq_biharmonic.occt import hole as fill_module
+from cq_biharmonic.app.api import MAX_RESOLUTION
 from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, cut_region, fingerprint,
                        free_edges, free_wires, inside, split, static, sub, topods)
 
@@ -410,7 +410,7 @@ def test_good_option_spellings(pentagon):
 
 
 def test_resolution_cap_is_documented():
-    import cq_biharmonic.api as api
+    import cq_biharmonic.app.api as api
     assert MAX_RESOLUTION == 200_000
     assert "200k" in api.__doc__ or "MAX_RESOLUTION" in open(api.__file__).read()
 

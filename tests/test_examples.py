@@ -22,7 +22,7 @@ from OCP.STEPControl import STEPControl_Reader
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID
 from OCP.TopExp import TopExp_Explorer
 
-from cq_biharmonic._ocp import static
+from cq_biharmonic.occt.compat import static
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 VOLUME_RTOL = 0.01

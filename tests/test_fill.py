@@ -619,8 +619,8 @@ def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
     hexagon's two horizontal edges, which lie on the loft's sections z = const (its
     parameter lines v = const), and is no worse there than "perpendicular" (measured
     0.090% vs 0.097% of the hole's diameter from the removed face; "own" 0.28%)."""
-    from cq_biharmonic.ribbons import is_ribbon_edge
-    from cq_biharmonic.loops import find_loops
+    from cq_biharmonic.occt.ribbons import is_ribbon_edge
+    from cq_biharmonic.occt.loops import find_loops
     loft = case_loft(cq)
     own = cqb.fill_holes(loft.shell, cross="own")
     assert_g1(boundary_figures(loft.shell, own), "loft, cross=own")
@@ -647,9 +647,9 @@ def test_cross_auto_follows_real_b_spline_ribbons(cq):
     removed piece far better than with perpendicular cross directions.  Measured on OCP
     7.9: largest distance to the removed piece 0.09% of the hole's diameter with "auto",
     0.39% with "perpendicular"; the bounds leave room (0.2%, and at least twice better)."""
-    from cq_biharmonic import samples
-    from cq_biharmonic.ribbons import is_ribbon_edge
-    from cq_biharmonic.loops import find_loops
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.occt.ribbons import is_ribbon_edge
+    from cq_biharmonic.occt.loops import find_loops
     s = samples.bspline_patchwork()
     hole = [le for lp in find_loops(s.shell.wrapped) for le in lp.edges]
     assert len(hole) == 4 and all(is_ribbon_edge(le) for le in hole)

@@ -29,7 +29,9 @@ from pathlib import Path
 
 import pytest
 
-from cq_biharmonic import cli, files
+from cq_biharmonic import files
+
+from cq_biharmonic.app import cli
 
 CALL_TIME_LIMIT_S = 120
 
@@ -264,7 +266,7 @@ def test_isolated_and_in_process_reads_give_the_same_shape(step, tmp_path):
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
 
-    from cq_biharmonic._ocp import shapes, static
+    from cq_biharmonic.occt.compat import shapes, static
 
     src = tmp_path / "part.step"
     src.write_bytes(step)

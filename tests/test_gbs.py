@@ -4,8 +4,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cq_biharmonic.gbs import GBSPatch
-from cq_biharmonic.patch import BiharmonicPatch
+from cq_biharmonic.patches.gbs import GBSPatch
+from cq_biharmonic.patches.patch import BiharmonicPatch
 
 DATA = Path(__file__).parent / "data"
 
@@ -68,7 +68,7 @@ def test_to_face_meets_the_bars_and_follows_the_gbs_points(name):
     from OCP.BRep import BRep_Tool
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Pnt
-    from cq_biharmonic._ocp import static
+    from cq_biharmonic.occt.compat import static
     S = static(BRep_Tool, "Surface")(face)
     inner = np.setdiff1d(np.arange(len(bp.mesh.V)), bp.boundary)[::10][:150]
 

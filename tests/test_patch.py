@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from cq_biharmonic.errors import FillError
-from cq_biharmonic.patch import BiharmonicPatch, Ribbon, ribbons_from_file
-from cq_biharmonic.ribbonfiles import box_corner_ribbons, read_ribbons
+from cq_biharmonic.patches.patch import BiharmonicPatch, Ribbon, ribbons_from_file
+from cq_biharmonic.patches.ribbonfiles import box_corner_ribbons, read_ribbons
 
 DATA = Path(__file__).parent / "data"
 
@@ -56,14 +56,14 @@ class RibbonNetRows:
         self.net = net
 
     def __call__(self, row, s):
-        from cq_biharmonic.fit import basis
+        from cq_biharmonic.core.fit import basis
         return basis(s, self.net.knots, self.net.s_degree) @ self.net.points[row]
 
 
 def test_ribbon_from_occt_surfaces_rescales_parameters():
     from OCP.Geom import Geom_BezierSurface, Geom_BSplineSurface
     from OCP.gp import gp_Pnt
-    from cq_biharmonic._ocp import array2_pnt, array1_real, array1_int
+    from cq_biharmonic.occt.compat import array2_pnt, array1_real, array1_int
     poles = array2_pnt(1, 4, 1, 3)
     for i in range(4):
         for j in range(3):
@@ -142,7 +142,7 @@ def test_multiply_connected_orientation(three):
 
 def _flip(net):
     """The ribbon with its cross derivative on the other side (row 1 mirrored through row 0)."""
-    from cq_biharmonic.ribbonfiles import RibbonNet
+    from cq_biharmonic.patches.ribbonfiles import RibbonNet
     P = net.points.copy()
     P[1] = 2 * P[0] - P[1]
     return RibbonNet(P, net.knots, net.s_degree, net.h_degree)
@@ -150,7 +150,7 @@ def _flip(net):
 
 def _backwards(net):
     """The same ribbon run from its end corner to its start corner (s -> 1 - s)."""
-    from cq_biharmonic.ribbonfiles import RibbonNet
+    from cq_biharmonic.patches.ribbonfiles import RibbonNet
     return RibbonNet(net.points[:, ::-1].copy(), 1.0 - net.knots[::-1], net.s_degree, net.h_degree)
 
 
@@ -213,7 +213,7 @@ def _face_figures(face, ribbon, s):
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
-    from cq_biharmonic._ocp import static
+    from cq_biharmonic.occt.compat import static
     surf = static(BRep_Tool, "Surface")(face)
     X, Rs, Rh = ribbon.evaluate(s)
     nr = np.cross(Rs, Rh)
@@ -284,7 +284,7 @@ def _edge_pcurve_gap(face) -> float:
     curve and the face's surface at the edge's pcurve (what sewing and BRepCheck rely on)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.TopAbs import TopAbs_EDGE
-    from cq_biharmonic._ocp import shapes
+    from cq_biharmonic.occt.compat import shapes
     fs = BRepAdaptor_Surface(face)
     worst = 0.0
     for e in shapes(face, TopAbs_EDGE):
@@ -331,7 +331,7 @@ def test_to_face_double_vertex_blend(vb):
 
 def test_to_face_multiply_connected(three):
     from OCP.TopAbs import TopAbs_WIRE
-    from cq_biharmonic._ocp import shapes
+    from cq_biharmonic.occt.compat import shapes
     face, rep = three.to_face()
     assert len(shapes(face, TopAbs_WIRE)) == 3
     _assert_bars(face, rep, three.loops)

@@ -34,7 +34,7 @@ from hypothesis import HealthCheck, assume, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import cq_biharmonic as cqb  # noqa: E402
-from cq_biharmonic import samples  # noqa: E402
+from cq_biharmonic.app import samples  # noqa: E402
 from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, fingerprint,  # noqa: E402
                        free_edges)
 

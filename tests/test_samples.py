@@ -1,4 +1,4 @@
-"""The fill on the package's own sample holes (cq_biharmonic.samples), beyond the
+"""The fill on the package's own sample holes (cq_biharmonic.app.samples), beyond the
 referee's cases: across a seam, concave, near the equator, a slot, one circular
 edge, a two-edge lens, two holes, an annulus, a vertex blend, six neighbours of
 two surface types, a band around a tube, a saddle.
@@ -13,7 +13,8 @@ from test_fill import (TopAbs_FACE, assert_g1, boundary_figures, check_closed_va
                        sub, topods)
 
 cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
-from cq_biharmonic import fill_holes, samples  # noqa: E402
+from cq_biharmonic import fill_holes  # noqa: E402
+from cq_biharmonic.app import samples
 
 #: Volume of the filled solid against the intact one.  The biharmonic patch is not
 #: the removed face: where a hole removes a large curved region the patch is

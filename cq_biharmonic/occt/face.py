@@ -27,8 +27,8 @@ from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
-from ._ocp import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
-from .fit import Surface
+from .compat import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
+from ..core.fit import Surface
 from .loops import Loop
 
 

@@ -24,8 +24,8 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.gp import gp_Pnt, gp_Vec
 
-from ._ocp import ancestors, downcast, indexed_shape_map, shapes, static, unique
-from .errors import FillError
+from .compat import ancestors, downcast, indexed_shape_map, shapes, static, unique
+from ..errors import FillError
 
 #: Junctions whose tangents turn by less than this (degrees) are not corners.
 CORNER_ANGLE_DEG = 5.0

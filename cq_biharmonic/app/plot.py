@@ -27,7 +27,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .errors import FillError
+from ..errors import FillError
 
 #: Points per hole edge in the angle profile.
 PROFILE_SAMPLES = 120
@@ -90,7 +90,7 @@ def _topods(x):
 def _oriented_like(face, shape):
     """The face as it sits in ``shape`` (orientation included), or the face itself."""
     from OCP.TopAbs import TopAbs_FACE
-    from ._ocp import shapes
+    from ..occt.compat import shapes
     for f in shapes(shape, TopAbs_FACE):
         if f.IsSame(face):
             return f
@@ -120,7 +120,7 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
     from OCP.BRepMesh import BRepMesh_IncrementalMesh
     from OCP.TopAbs import TopAbs_REVERSED
     from OCP.TopLoc import TopLoc_Location
-    from ._ocp import downcast, static
+    from ..occt.compat import downcast, static
     cp = downcast(BRepBuilderAPI_Copy(face, True, False).Shape())
     BRepMesh_IncrementalMesh(cp, deflection, False, angular_deflection, True)
     loc = TopLoc_Location()
@@ -258,7 +258,7 @@ def angle_profiles(result, samples: int = PROFILE_SAMPLES) -> list[EdgeProfile]:
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.GCPnts import GCPnts_AbscissaPoint
     from OCP.gp import gp_Pnt
-    from ._ocp import static
+    from ..occt.compat import static
     length = static(GCPnts_AbscissaPoint, "Length")
     out = []
     for hi, h in enumerate(result.holes):

@@ -52,7 +52,7 @@ def cut(name: str, solid, tool, notes: str = "", one_hole: bool = False) -> Samp
     one_hole: all boundary loops bound one multiply connected hole (else one hole per loop)."""
     import cadquery as cq
     from OCP.BOPAlgo import BOPAlgo_Splitter
-    from ._ocp import shape_list
+    from ..occt.compat import shape_list
     faces = []
     for sh in solid.Shells():
         sp = BOPAlgo_Splitter()
@@ -201,7 +201,7 @@ def bspline_patchwork(skew: float = 0.5) -> Sample:
     from OCP.BRepFill import BRepFill
     from OCP.Geom import Geom_BSplineSurface
     from OCP.gp import gp_Pnt
-    from ._ocp import array1_int, array1_real, array2_pnt, static
+    from ..occt.compat import array1_int, array1_real, array2_pnt, static
     n, size, depth, k = 7, 9.0, 3.0, 4
     poles = array2_pnt(1, n, 1, n)
     for i in range(n):

@@ -34,7 +34,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import FillError
+from ..errors import FillError
 from .mesh import signed_area
 
 #: auto keeps the projection when no adjacent tangent plane is steeper than this (degrees) to

@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .errors import FillError
+from ..errors import FillError
 from .mesh import Mesh
 from .operators import boundary_mass, cotmatrix, massmatrix
 

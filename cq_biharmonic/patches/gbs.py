@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import comb
 
-from .fit import basis
+from ..core.fit import basis
 from .patch import ANGLE_TOL_DEG, BiharmonicPatch
 
 __all__ = ["GBSPatch"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-from .errors import FillError
+from ..errors import FillError
 
 
 def _module_of(obj: Any) -> str:
@@ -39,7 +39,7 @@ def unwrap(obj: Any, what: str = "shape") -> tuple[Any, Callable[[Any], Any]]:
     if lib == "OCP" and hasattr(obj, "ShapeType"):
         if obj.IsNull():
             raise FillError(f"the {what} is a null TopoDS_Shape")
-        from ._ocp import downcast
+        from ..occt.compat import downcast
         return obj, downcast
     raise FillError(f"expected a CadQuery or build123d shape, or an OCP TopoDS_Shape, as the {what}; "
                     f"got {type(obj).__name__}: {obj!r:.60}")

@@ -18,7 +18,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
-from .errors import FillError
+from ..errors import FillError
 from .mesh import Mesh
 from .operators import inward_normals
 

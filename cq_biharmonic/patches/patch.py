@@ -43,13 +43,13 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from . import domain as _domain
-from .biharmonic import BiharmonicSolver
-from .errors import FillError
-from .fit import basis, interpolate_curve, tensor
-from .mesh import default_max_area, triangulate
-from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
-from .parameterization import LocalParam, Side, boundary_gradient, local_parameterizations
+from ..core import domain as _domain
+from ..core.biharmonic import BiharmonicSolver
+from ..errors import FillError
+from ..core.fit import basis, interpolate_curve, tensor
+from ..core.mesh import default_max_area, triangulate
+from ..core.operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
+from ..core.parameterization import LocalParam, Side, boundary_gradient, local_parameterizations
 from .ribbonfiles import RibbonFile, RibbonNet, read_ribbons
 
 __all__ = ["Ribbon", "BiharmonicPatch", "SideContinuity", "ribbons_from_file"]
@@ -74,7 +74,7 @@ def _full_knots(knots: Sequence[float], mults: Sequence[int]) -> np.ndarray:
 
 
 def _occt_knots(t: np.ndarray):
-    from ._ocp import array1_int, array1_real
+    from ..occt.compat import array1_int, array1_real
     vals, mults = [], []
     for x in np.asarray(t, float):
         if vals and abs(x - vals[-1]) <= 1e-14 * max(1.0, abs(x)):
@@ -168,7 +168,7 @@ class Ribbon:
         """
         from OCP.Geom import Geom_BSplineSurface
         from OCP.gp import gp_Pnt
-        from ._ocp import array2_pnt
+        from ..occt.compat import array2_pnt
         P = np.asarray(points, float)
         if P.ndim != 3 or P.shape[2] != 3 or P.shape[0] < 2 or P.shape[1] < 2:
             raise FillError(f"Ribbon: points must be (layers >= 2, m >= 2, 3), got shape {P.shape}")
@@ -692,8 +692,8 @@ class BiharmonicPatch:
 
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
-        from ._threads import one_blas_thread
-        from . import fit as _fit
+        from ..core.threads import one_blas_thread
+        from ..core import fit as _fit
         U = self.vertices if vertices is None else vertices
         size = float(np.ptp(U[self.boundary], axis=0).max())
         tol = GAP_TOL_REL * size if tolerance is None else tolerance
@@ -716,7 +716,7 @@ class BiharmonicPatch:
     def _fit_once(self, U: np.ndarray, tol: float, angle_tolerance: float, rows: int | None,
                   max_refinements: int, cells: int, fairness: float = 1.0):
         """One fit from ``cells`` starting spans (see :meth:`fit`)."""
-        from . import fit as _fit
+        from ..core import fit as _fit
         if rows is None:
             V = self.mesh.V
             ext = float(np.ptp(V, axis=0).max())
@@ -780,7 +780,7 @@ class BiharmonicPatch:
         from OCP.BRepCheck import BRepCheck_Analyzer
         from OCP.TopoDS import TopoDS_Vertex
         from OCP.gp import gp_Pnt
-        from .face import bspline_curve2d, bspline_surface, make_face
+        from ..occt.face import bspline_curve2d, bspline_surface, make_face
         surf, rep, per_side = self.fit(vertices, tolerance=tolerance, angle_tolerance=angle_tolerance,
                                        fairness=fairness, cells=cells)
         gs = bspline_surface(surf)

@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 import triangle as tr
 
-from .errors import FillError
+from ..errors import FillError
 
 # Triangle is known to terminate for angle bounds up to about 34 degrees.
 _MAX_MIN_ANGLE = 34.0

@@ -15,13 +15,13 @@ from OCP.TopAbs import TopAbs_FACE
 
 from OCP.BRep import BRep_Tool
 
-from ._ocp import downcast, shapes, static
+from ..occt.compat import downcast, shapes, static
 from .adapters import unwrap
-from .errors import FillError
-from .face import assemble
-from .fill import HoleFill, Options, fill_hole_loops
-from .loops import Loop, Topology, find_loops, loop_wire, loops_of
-from .validate import check_holes, check_topology, faceless_edges, where
+from ..errors import FillError
+from ..occt.face import assemble
+from ..occt.hole import HoleFill, Options, fill_hole_loops
+from ..occt.loops import Loop, Topology, find_loops, loop_wire, loops_of
+from ..occt.validate import check_holes, check_topology, faceless_edges, where
 
 
 @dataclass
@@ -187,7 +187,7 @@ def _kind(x):
 def _loop_edges(item) -> list:
     """The TopoDS edges of one loop given as a wire, an edge or a list of edges."""
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_WIRE
-    from ._ocp import unique
+    from ..occt.compat import unique
     if isinstance(item, (list, tuple)):
         edges = [_topods(e) for e in item]
     elif _kind(item) == TopAbs_WIRE:
@@ -249,7 +249,7 @@ def _g0_edges(items, topo: Topology, original: Topology, copier, groups) -> dict
 
 
 def _all_loops(topo: Topology) -> list[Loop]:
-    from .loops import chain
+    from ..occt.loops import chain
     return chain(topo, topo.free_edges())
 
 

@@ -122,7 +122,7 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
                 if proj is None:
                     from OCP.BRep import BRep_Tool
                     from OCP.ShapeAnalysis import ShapeAnalysis_Surface
-                    from ._ocp import static
+                    from .compat import static
                     proj = ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(le.face))
                 uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
                 u, w = uvp.X(), uvp.Y()
@@ -179,7 +179,7 @@ def _own_parameterisation(surf) -> bool:
 def arc_lengths(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     """Arc length of the edge's 3D curve from t[0] to each of the increasing parameters t: (#t,)."""
     from OCP.GCPnts import GCPnts_AbscissaPoint
-    from ._ocp import static
+    from .compat import static
     length = static(GCPnts_AbscissaPoint, "Length")
     crv = BRepAdaptor_Curve(le.edge)
     d = [length(crv, float(a), float(b)) for a, b in zip(t[:-1], t[1:])]
@@ -223,7 +223,7 @@ def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     edge's parameter range; GCPnts_UniformAbscissa gives the same to 1e-8 but costs
     ten times as much, one integration per sample)."""
     from OCP.GeomAbs import GeomAbs_BSplineCurve, GeomAbs_Circle, GeomAbs_Line
-    from .fit import interpolate_curve
+    from ..core.fit import interpolate_curve
     t0, t1 = crv.FirstParameter(), crv.LastParameter()
     kind = crv.GetType()
     if kind in (GeomAbs_Line, GeomAbs_Circle):

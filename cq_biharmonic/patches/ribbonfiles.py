@@ -36,7 +36,7 @@ from typing import Iterator
 
 import numpy as np
 
-from .errors import FillError
+from ..errors import FillError
 
 __all__ = ["RibbonNet", "RibbonFile", "read_ribbons", "read_gbs", "read_mgbs", "read_mlp",
            "read_cgb", "read_gbp", "bezier_knots", "box_corner_ribbons"]
@@ -71,7 +71,7 @@ class RibbonNet:
 
     def boundary(self, s: np.ndarray) -> np.ndarray:
         """Points R(s, 0) at parameters s in the knot range, (#s, 3)."""
-        from .fit import basis
+        from ..core.fit import basis
         return basis(np.asarray(s, float), self.knots, self.s_degree) @ self.points[0]
 
 

@@ -30,10 +30,10 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_
 from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 
-from ._ocp import static
-from .domain import inside
-from .errors import FillError
-from .mesh import signed_area
+from .compat import static
+from ..core.domain import inside
+from ..errors import FillError
+from ..core.mesh import signed_area
 
 #: Nesting is only judged when every neighbour's normal is within this angle of the mean normal.
 NESTING_MAX_ANGLE_DEG = 80.0
@@ -48,7 +48,7 @@ def _fmt(p) -> str:
 
 def edge_point(edge) -> tuple:
     """A point in the middle of an edge (to name it in a message)."""
-    from ._ocp import downcast
+    from .compat import downcast
     c = BRepAdaptor_Curve(downcast(edge))
     p = c.Value(0.5 * (c.FirstParameter() + c.LastParameter()))
     return p.X(), p.Y(), p.Z()
@@ -96,7 +96,7 @@ def check_topology(topo) -> None:
 
 def _vertex_tol(edge) -> float:
     from OCP.TopAbs import TopAbs_VERTEX
-    from ._ocp import shapes
+    from .compat import shapes
     tol = static(BRep_Tool, "Tolerance")
     return max([tol(v) for v in shapes(edge, TopAbs_VERTEX)] + [tol(edge)])
 

@@ -57,7 +57,7 @@ def _volume(shape, any_type: bool = False) -> Optional[float]:
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_SOLID
-    from ._ocp import static
+    from ..occt.compat import static
     if shape.ShapeType() != TopAbs_SOLID and not any_type:
         return None
     props = GProp_GProps()
@@ -68,7 +68,7 @@ def _volume(shape, any_type: bool = False) -> Optional[float]:
 def _bbox(shapes_) -> tuple[float, float, float]:
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
-    from ._ocp import static
+    from ..occt.compat import static
     box = Bnd_Box()
     for s in shapes_:
         static(BRepBndLib, "Add")(s, box, False)
@@ -143,7 +143,7 @@ def _per_hole_progress(log: _Log, labels: list[str], timings: list[float]):
 
 def _parse_hole_specs(specs: Optional[list[str]], count: int, src: str) -> Optional[list[list[int]]]:
     """``--hole`` values -> groups of loop indices (``"2"`` or ``"0,1"``: outer loop first)."""
-    from .errors import FillError
+    from ..errors import FillError
     if not specs:
         return None
     groups, seen = [], set()
@@ -188,8 +188,8 @@ def _summary(res, labels: list[str], timings: list[float]) -> str:
 
 def cmd_holes(args, log: _Log) -> int:
     from .files import read_shape
-    from .loops import find_loops
-    from ._ocp import shapes
+    from ..occt.loops import find_loops
+    from ..occt.compat import shapes
     from OCP.TopAbs import TopAbs_FACE
     log(f"reading {args.file} ...")
     shape = read_shape(args.file, timeout=args.read_timeout)
@@ -216,7 +216,7 @@ def cmd_holes(args, log: _Log) -> int:
 
 
 def _check_output(out: str, inp: Optional[str]) -> None:
-    from .errors import FillError
+    from ..errors import FillError
     from .files import file_format, same_file
     file_format(out)
     if inp is not None and same_file(out, inp):
@@ -228,9 +228,9 @@ def _check_output(out: str, inp: Optional[str]) -> None:
 
 def cmd_fill(args, log: _Log) -> int:
     from .api import fill_holes
-    from .errors import FillError
+    from ..errors import FillError
     from .files import read_shape, same_file, write_shape
-    from .loops import find_loops
+    from ..occt.loops import find_loops
     _check_output(args.output, args.file)
     for extra, what in ((args.report, "--report"), (args.png, "--png")):
         if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
@@ -283,7 +283,7 @@ def cmd_fill(args, log: _Log) -> int:
 
 
 def _write_report(args, res, groups, labels, timings, vol) -> None:
-    from .errors import FillError
+    from ..errors import FillError
     rep = res.report.to_dict()
     holes = []
     for hi, (g, label) in enumerate(zip(groups, labels)):
@@ -337,7 +337,7 @@ def _demo_shape_ocp():
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
     from OCP.TopoDS import TopoDS_Shell
     from OCP.gp import gp_Pnt
-    from ._ocp import shapes, static, unique
+    from ..occt.compat import shapes, static, unique
     box = BRepPrimAPI_MakeBox(gp_Pnt(-5, -5, -5), 10.0, 10.0, 10.0).Shape()
     mk = BRepFilletAPI_MakeFillet(box)
     for e in unique(box, TopAbs_EDGE):
@@ -358,9 +358,9 @@ def _demo_shape_ocp():
 
 def cmd_demo(args, log: _Log) -> int:
     from .api import fill_holes
-    from .errors import FillError
+    from ..errors import FillError
     from .files import write_shape
-    from .loops import find_loops
+    from ..occt.loops import find_loops
     out_dir = Path(args.out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -413,7 +413,7 @@ def _seconds(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .. import __version__
     p = argparse.ArgumentParser(
         prog=PROG, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Fill holes in B-rep shells (STEP or BREP files) with ribbon-based biharmonic "
@@ -508,7 +508,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     log = _Log(args.quiet)
-    from .errors import FillError
+    from ..errors import FillError
     try:
         return args.func(args, log)
     except KeyboardInterrupt:

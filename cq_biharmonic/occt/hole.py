@@ -11,15 +11,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import domain as _domain
-from .biharmonic import BiharmonicSolver
-from .errors import FillError
+from ..core import domain as _domain
+from ..core.biharmonic import BiharmonicSolver
+from ..errors import FillError
 from .face import EdgeFigures, bspline_curve2d, bspline_surface, make_face, measure_edges, settle_tolerances
-from .fit import FitReport, fit_surface, interpolate_curve
+from ..core.fit import FitReport, fit_surface, interpolate_curve
 from .loops import Loop
-from .mesh import default_max_area, triangulate
-from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
-from .parameterization import Side, harmonic, local_parameterizations, normal_derivative
+from ..core.mesh import default_max_area, triangulate
+from ..core.operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
+from ..core.parameterization import Side, harmonic, local_parameterizations, normal_derivative
 from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, is_ribbon_edge, sample_edge, smooth_speed
 
 
@@ -128,7 +128,7 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
     BLAS runs single-threaded here: the systems are small and banded, and a
     threaded BLAS beside another busy process slows them down tenfold.
     """
-    from ._threads import one_blas_thread
+    from ..core.threads import one_blas_thread
     with one_blas_thread():
         return _fill(loops, opts)
 
