@@ -381,150 +381,231 @@ def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
     return x.reshape(n, 3)
 
 
-def fit_surface(bnd_uv: np.ndarray, bnd_X: np.ndarray, bnd_N: np.ndarray,
-                int_uv: np.ndarray, int_X: np.ndarray,
-                chk_uv: np.ndarray, chk_X: np.ndarray, chk_N: np.ndarray,
-                gap_tol: float, angle_tol_deg: float, *, degree: int = 3,
-                cells: int | None = None, max_refinements: int = 4,
-                int_sigma: float | None = None,
-                quad_uv: np.ndarray | None = None, quad_w: np.ndarray | None = None,
-                breaks_uv: np.ndarray | None = None, fairness: float = 1.0,
-                ) -> tuple[Surface, FitReport]:
-    """Fit the patch surface (see the module docstring).
+@dataclass
+class FitData:
+    """What the fit is fitted to, all in domain coordinates (u, v) and model units.
 
-    Args:
-        bnd_uv: (#b,2) domain points of the boundary samples; bnd_X (#b,3) their
-            3D points; bnd_N (#b,3) adjacent unit normals, NaN rows for G0 samples.
-        int_uv: (#i,2) interior domain points; int_X (#i,3) the solution there.
-        chk_uv, chk_X, chk_N: check points between the boundary samples, same layout.
-        gap_tol: target gap (length); angle_tol_deg: target normal angle (degrees).
-        cells: spans along the longer side of the domain's bounding box at the start.
-        max_refinements: how many rounds of local knot refinement (the spans around
-            the points that miss the tolerances are halved) the fit may take.
-        int_sigma: how closely (length) the interior is held to the solution;
-            default 1e-2 of the domain size.
-        quad_uv, quad_w: (#q,2) quadrature points and (#q,) weights over the domain
-            for its fairness energy (none: no such energy).
+    Attributes:
+        bnd_uv: (#b,2) domain points of the boundary samples; bnd_X (#b,3) their 3D
+            points; bnd_N (#b,3) the adjacent faces' unit normals, NaN rows where only
+            the position is imposed (G0).
+        int_uv: (#i,2) interior domain points (mesh vertices); int_X (#i,3) the
+            biharmonic solution there.
+        chk_uv, chk_X, chk_N: check points between the boundary samples, same layout;
+            the fit is judged there and at the samples themselves.
+        quad_uv, quad_w: (#q,2) quadrature points and (#q,) weights over the domain for
+            its fairness energy (None: no such energy).
         breaks_uv: (#k,2) domain points where the boundary data are only G1 (two
-            neighbouring faces of different curvature meet tangentially): the
-            knots through them get multiplicity degree - 1, so the surface may
-            change curvature there as the data do.
-        fairness: factor on the fairness energy over the domain (ENERGY; the one
-            over the whole parameter box, FAIR, which keeps the control points outside
-            the domain tame, is kept).  1 for solutions of the FEM, whose vertex values
+            neighbouring faces of different curvature meet tangentially): the knots
+            through them get multiplicity degree - 1, so the surface may change
+            curvature there as the data do (None: no breaks).
+    """
+    bnd_uv: np.ndarray
+    bnd_X: np.ndarray
+    bnd_N: np.ndarray
+    int_uv: np.ndarray
+    int_X: np.ndarray
+    chk_uv: np.ndarray
+    chk_X: np.ndarray
+    chk_N: np.ndarray
+    quad_uv: np.ndarray | None = None
+    quad_w: np.ndarray | None = None
+    breaks_uv: np.ndarray | None = None
+
+
+@dataclass
+class FitOptions:
+    """How the fit is set up.
+
+    Attributes:
+        gap_tol: target gap (model units); angle_tol_deg: target normal angle (degrees).
+        degree: degree in u and v.
+        cells: knot spans along the longer side of the domain's bounding box at the
+            start (None: CELLS).
+        max_refinements: rounds of local knot refinement (the spans around the points
+            that miss the tolerances are halved) the fit may take.
+        int_sigma: how closely (length) the interior is held to the solution; None:
+            1e-2 of the domain size.
+        fairness: factor on the fairness energy over the domain (ENERGY; the one over
+            the whole parameter box, FAIR, which keeps the control points outside the
+            domain tame, is kept).  1 for solutions of the FEM, whose vertex values
             carry the discretisation's noise; less for points that are exact
             evaluations of a smooth patch (a GBS patch), which it would only flatten.
-
-    Returns:
-        (surface, report) of the best fit found.
     """
-    # fit about the boundary's centroid: a constant offset (a lid at z = 10) costs
-    # round-off in every coordinate otherwise
-    c0 = bnd_X.mean(axis=0)
-    bnd_X, int_X, chk_X = bnd_X - c0, int_X - c0, chk_X - c0
+    gap_tol: float
+    angle_tol_deg: float
+    degree: int = 3
+    cells: int | None = None
+    max_refinements: int = 4
+    int_sigma: float | None = None
+    fairness: float = 1.0
+
+
+@dataclass
+class _Setup:
+    """The fixed part of one fit: data about the boundary's centroid c0 (a constant
+    offset, a lid at z = 10, costs round-off in every coordinate otherwise), the padded
+    parameter box (lo, ext), weights' tolerances, breaks, the starting knot vectors, the
+    points the fit is judged at (pts, ptX, allN, good) and the interior's distance to
+    the boundary."""
+    data: FitData
+    opts: FitOptions
+    c0: np.ndarray
+    ext: np.ndarray
+    sigma_i: float
+    w_gap: float
+    w_ang: float
+    g1: np.ndarray
+    dist: np.ndarray
+    area: float
+    cells0: np.ndarray
+    bu: np.ndarray
+    bv: np.ndarray
+    t_start: tuple[np.ndarray, np.ndarray]
+    pts: np.ndarray
+    ptX: np.ndarray
+    allN: np.ndarray
+    good: np.ndarray
+
+
+def _setup(data: FitData, opts: FitOptions) -> _Setup:
+    """Centre the data, pad the parameter box, and place the starting knots."""
+    c0 = data.bnd_X.mean(axis=0)
+    d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv)
+    bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
     size = float(np.max(hi - lo))
     pad = 0.02 * size
     lo, hi = lo - pad, hi + pad
     ext = hi - lo
-    sigma_i = int_sigma if int_sigma is not None else 1e-2 * size
-    ang = np.radians(angle_tol_deg)
+    sigma_i = opts.int_sigma if opts.int_sigma is not None else 1e-2 * size
     # the weights stop growing below these tolerances: tighter ones only make the
     # normal equations ill-conditioned (the fit gets worse, not better)
-    w_gap = max(gap_tol, WEIGHT_FLOOR_GAP * size)
-    w_ang = max(ang, np.radians(WEIGHT_FLOOR_ANGLE_DEG))
-    g1 = np.isfinite(bnd_N).all(1)
+    w_gap = max(opts.gap_tol, WEIGHT_FLOOR_GAP * size)
+    w_ang = max(np.radians(opts.angle_tol_deg), np.radians(WEIGHT_FLOOR_ANGLE_DEG))
     # distance of each interior point to the boundary: the solution is held loosely
     # near the boundary, where the boundary rows decide and the discrete solution
     # is least accurate (corners)
     dist = _nearest_distance(int_uv, bnd_uv[::8])   # an eighth of the samples is plenty for a taper
-    area = float(quad_w.sum()) if quad_w is not None else float(np.prod(ext))
-    best = None
-    cells = CELLS if cells is None else cells
+    area = float(d.quad_w.sum()) if d.quad_w is not None else float(np.prod(ext))
+    cells = CELLS if opts.cells is None else opts.cells
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
-    brk = np.zeros((0, 2)) if breaks_uv is None else np.asarray(breaks_uv, float).reshape(-1, 2)
+    brk = np.zeros((0, 2)) if d.breaks_uv is None else np.asarray(d.breaks_uv, float).reshape(-1, 2)
     bu = _merge_close(brk[:, 0], 1e-6 * size)
     bv = _merge_close(brk[:, 1], 1e-6 * size)
-    t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), degree, bu),
-               knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), degree, bv))
-    pts = np.vstack((chk_uv, bnd_uv))
-    ptX = np.vstack((chk_X, bnd_X))
-    allN = np.vstack((chk_N, bnd_N))
-    good = np.isfinite(allN).all(1)
-    Ng = bnd_N[g1]
-    cache: dict = {}
+    k = opts.degree
+    t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), k, bu),
+               knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), k, bv))
+    allN = np.vstack((d.chk_N, d.bnd_N))
+    return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, np.isfinite(d.bnd_N).all(1), dist, area,
+                  cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
+                  allN, np.isfinite(allN).all(1))
 
-    def assemble(tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
-        """The margin-free pieces of the normal equations for one pair of knot vectors
-        (the second margin pair reuses them), and the designs of the check points."""
+
+def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
+    """Gf plus the fairness energy over the domain (see DOMAIN_ENERGY) at knot span h, as
+    a quadratic form in the control points (its weight: a curvature of 1/size over the
+    domain costs like the interior's sigma); the terms added one by one, in order."""
+    d = st.data
+    we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
+    Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
+    W = sp.diags(np.sqrt(d.quad_w) * we)
+    if DOMAIN_ENERGY == "laplacian":
+        Lap = W @ (Suu + Svv)
+        return Gf + Lap.T @ Lap
+    # thin plate: no harmonic wiggle goes free
+    return Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
+
+
+def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
+    """The margin-free pieces of the normal equations for one pair of knot vectors after
+    r refinements (the second margin pair reuses them), and the designs of the points
+    the fit is judged at."""
+    d, k = st.data, st.opts.degree
+    nu, nv = len(tu) - k - 1, len(tv) - k - 1
+    # the weights' length scale: the starting span, halved with every refinement
+    # (not the shortest span, which a break may make arbitrarily short)
+    h = min(st.ext[0] / st.cells0[0], st.ext[1] / st.cells0[1]) / 2 ** r
+    S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
+    B, Bu, Bv = S.designs(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
+    Bu, Bv = Bu[st.g1], Bv[st.g1]
+    wi = np.minimum(1.0, st.dist / (TAPER * h * 2 ** r)) ** 2 / st.sigma_i     # h * 2**r = h0
+    Bi = sp.diags(wi) @ S.design(d.int_uv)
+    DtD = _thin_plate_gram(S)
+    # fairness weight: a curvature of 1/size over the box costs like sigma_i
+    ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
+    Gf = Bi.T @ Bi + (ws ** 2) * DtD
+    if d.quad_uv is not None and ENERGY > 0:
+        Gf = _add_fairness(Gf, S, st, h)
+    # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
+    T = _tangent_rows(Bu, Bv, d.bnd_N[st.g1])
+    out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=Bi.T @ (d.int_X * wi[:, None]),
+               C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
+               **dict(zip(("E0", "Eu", "Ev"), S.designs(st.pts, [(0, 0), (1, 0), (0, 1)]))))
+    out["Eu"], out["Ev"] = out["Eu"][st.good], out["Ev"][st.good]
+    return out
+
+
+def _measure(st: _Setup, A: dict, S: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """(gaps, angles in degrees) of S at the check points and the fitted samples."""
+    P = S.P.reshape(-1, 3)
+    gaps = np.linalg.norm(A["E0"] @ P - st.ptX, axis=1)
+    angs = np.zeros(len(st.pts))
+    if st.good.any():
+        nrm = np.cross(A["Eu"] @ P, A["Ev"] @ P)
+        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+        c = (nrm * st.allN[st.good]).sum(1)            # signed: a fold is an error
+        angs[st.good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
+    return gaps, angs
+
+
+def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None) -> tuple:
+    """Fit with one pair of margins, refining the knots locally until the fit is good
+    enough or refining stops helping; returns the best (score, surface, report) so far."""
+    k, opts = st.opts.degree, st.opts
+    pos_margin, ang_margin = margins
+    tu, tv = st.t_start
+    prev = np.inf
+    for r in range(opts.max_refinements + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
-        if key in cache:
-            return cache[key]
-        nu, nv = len(tu) - degree - 1, len(tv) - degree - 1
-        # the weights' length scale: the starting span, halved with every refinement
-        # (not the shortest span, which a break may make arbitrarily short)
-        h = min(ext[0] / cells0[0], ext[1] / cells0[1]) / 2 ** r
-        S = Surface(tu, tv, degree, np.zeros((nu, nv, 3)))
-        B, Bu, Bv = S.designs(bnd_uv, [(0, 0), (1, 0), (0, 1)])
-        Bu, Bv = Bu[g1], Bv[g1]
-        wi = np.minimum(1.0, dist / (TAPER * h * 2 ** r)) ** 2 / sigma_i     # h * 2**r = h0
-        Bi = sp.diags(wi) @ S.design(int_uv)
-        DtD = _thin_plate_gram(S)
-        # fairness weight: a curvature of 1/size over the box costs like sigma_i
-        ws = FAIR * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-        Gf = Bi.T @ Bi + (ws ** 2) * DtD
-        if quad_uv is not None and ENERGY > 0:
-            # fairness energy over the domain
-            we = fairness * ENERGY * np.sqrt(len(int_uv) / area) * (2 * h) ** 2 / sigma_i
-            Suu, Suv, Svv = S.designs(quad_uv, [(2, 0), (1, 1), (0, 2)])
-            W = sp.diags(np.sqrt(quad_w) * we)
-            if DOMAIN_ENERGY == "laplacian":
-                Lap = W @ (Suu + Svv)
-                Gf = Gf + Lap.T @ Lap
-            else:   # thin plate: no harmonic wiggle goes free
-                Gf = Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
-        # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
-        T = _tangent_rows(Bu, Bv, Ng)
-        out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ bnd_X, Gf=Gf, rhs_f=Bi.T @ (int_X * wi[:, None]),
-                   C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
-                   **dict(zip(("E0", "Eu", "Ev"), S.designs(pts, [(0, 0), (1, 0), (0, 1)]))))
-        out["Eu"], out["Ev"] = out["Eu"][good], out["Ev"][good]
-        cache[key] = out
-        return out
+        if key not in cache:
+            cache[key] = _assemble(st, tu, tv, r)
+        A = cache[key]
+        wp, wa = 1.0 / (pos_margin * st.w_gap) ** 2, 1.0 / (ang_margin * st.w_ang) ** 2
+        G = A["BtB"] * wp + A["Gf"]
+        rhs = A["BtX"] * wp + A["rhs_f"]
+        x = _solve(sp.kron(G, A["I3"], format="csr") + A["C"] * wa, rhs)
+        S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
+        gaps, angs = _measure(st, A, S)
+        rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
+        score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg)
+        if best is None or score < best[0]:
+            best = (score, S, rep)
+        if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
+            break
+        prev = score
+        bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
+        # local refinement: halve the knot spans that hold bad points
+        tu = _split_spans(tu, st.pts[bad, 0], k, st.bu, 0.5 * A["h"])
+        tv = _split_spans(tv, st.pts[bad, 1], k, st.bv, 0.5 * A["h"])
+    return best
 
-    for pos_margin, ang_margin in MARGINS:
+
+def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
+    """Fit the patch surface (see the module docstring) to ``data`` as ``opts`` say.
+
+    Returns:
+        (surface, report) of the best fit found over MARGINS and the refinements.
+    """
+    st = _setup(data, opts)
+    cache: dict = {}
+    best = None
+    for margins in MARGINS:
         if best is not None and best[0] <= 1.0:
             break
-        tu, tv = t_start
-        prev = np.inf
-        for r in range(max_refinements + 1):
-            A = assemble(tu, tv, r)
-            wp, wa = 1.0 / (pos_margin * w_gap) ** 2, 1.0 / (ang_margin * w_ang) ** 2
-            G = A["BtB"] * wp + A["Gf"]
-            rhs = A["BtX"] * wp + A["rhs_f"]
-            x = _solve(sp.kron(G, A["I3"], format="csr") + A["C"] * wa, rhs)
-            S = Surface(tu, tv, degree, np.asarray(x).reshape(A["S"].P.shape))
-            P = S.P.reshape(-1, 3)
-            # errors at the check points and at the fitted samples themselves
-            gaps = np.linalg.norm(A["E0"] @ P - ptX, axis=1)
-            angs = np.zeros(len(pts))
-            if good.any():
-                nrm = np.cross(A["Eu"] @ P, A["Ev"] @ P)
-                nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-                c = (nrm * allN[good]).sum(1)            # signed: a fold is an error
-                angs[good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
-            rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
-            score = max(rep.gap / gap_tol, rep.angle_deg / angle_tol_deg)
-            if best is None or score < best[0]:
-                best = (score, S, rep)
-            if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
-                break
-            prev = score
-            bad = (gaps > REFINE_AT * gap_tol) | (angs > REFINE_AT * angle_tol_deg)
-            # local refinement: halve the knot spans that hold bad points
-            tu = _split_spans(tu, pts[bad, 0], degree, bu, 0.5 * A["h"])
-            tv = _split_spans(tv, pts[bad, 1], degree, bv, 0.5 * A["h"])
+        best = _refine(st, margins, cache, best)
     S, rep = best[1], best[2]
-    S.P = S.P + c0                        # B-splines reproduce constants: shift the poles back
+    S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
     return S, rep

@@ -1,0 +1,172 @@
+"""The patch: one path from a boundary description to the fitted B-spline surface.
+
+    boundary loops (BoundaryLoop) -> planar domain (domain.flatten) -> mesh (Triangle)
+    -> sides and local parameterisations (s_i, h_i) -> operators L, M, N
+    -> boundary data u0, d0 (boundary.py) -> biharmonic solve -> B-spline fit
+
+Both front ends run it: the hole filler (:mod:`cq_biharmonic.occt.hole`, the OCCT
+faces around a hole) and the ribbon patches (:mod:`cq_biharmonic.patches.patch`,
+B-spline ribbons).  What differs between them is only what they describe: how the
+boundary is sampled, the ribbons of the sides, and the rows the fit must meet
+(positions and tangent planes along the boundary, with check points between them).
+numpy and scipy only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+
+from . import domain as _domain
+from .biharmonic import BiharmonicSolver
+from .boundary import BoundaryLoop, SideRibbon, SideWeights, corner_weights, loop_sides, side_derivative, side_starts
+from .fit import FitData, FitOptions, FitReport, Surface, fit_surface
+from .mesh import default_max_area, triangulate
+from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
+from .parameterization import LocalParam, Side, harmonic, local_parameterizations, normal_derivative
+
+
+@dataclass
+class BoundaryRows:
+    """What the fit must meet along the boundary, in domain coordinates.
+
+    Attributes:
+        uv, X, N: (#b,2) domain points, (#b,3) 3D points and (#b,3) unit normals of the
+            samples the fit is fitted to (NaN normals where only the position counts).
+        chk_uv, chk_X, chk_N: check points between them, same layout.
+        breaks_uv: (#k,2) domain points where the boundary data are only G1 (see
+            :class:`~cq_biharmonic.core.fit.FitData`), or None.
+    """
+    uv: np.ndarray
+    X: np.ndarray
+    N: np.ndarray
+    chk_uv: np.ndarray
+    chk_X: np.ndarray
+    chk_N: np.ndarray
+    breaks_uv: np.ndarray | None = None
+
+
+class Patch:
+    """Domain, mesh, sides, local parameterisations and the factorised solver of one
+    patch, from its boundary loops (outer loop first).
+
+    Args:
+        loops: one :class:`~cq_biharmonic.core.boundary.BoundaryLoop` per loop.
+        resolution: about how many vertices the mesh has.
+        method: the domain's method, "auto", "project" or "develop"
+            (:func:`cq_biharmonic.core.domain.flatten`).
+
+    Attributes:
+        loops: as given.
+        domain: the planar domain (:class:`~cq_biharmonic.core.domain.Domain`).
+        mesh: its triangulation, whose boundary vertices are the loops' ``vertices``.
+        L, M, N: cotangent Laplacian, lumped mass and boundary mass (#V by #V).
+        sides: the sides of every loop (traversal order, loop by loop).
+        params: one LocalParam (s_i, h_i and their normal derivatives) per side.
+        solver: the factorised biharmonic system.
+        boundary: (#B,) mesh indices of the boundary vertices, loop by loop.
+        offsets: (#loops+1,) where each loop starts in ``boundary``.
+    """
+
+    def __init__(self, loops: Sequence[BoundaryLoop], resolution: int, method: str = "auto") -> None:
+        self.loops = list(loops)
+        self.domain = _domain.flatten([lp.X for lp in self.loops], [lp.N for lp in self.loops], method)
+        fem = [P[lp.vertices] for P, lp in zip(self.domain.loops, self.loops)]
+        self.mesh = triangulate(fem, max_area=default_max_area(fem, resolution))
+        mesh = self.mesh
+        self.L = cotmatrix(mesh.V, mesh.F)
+        self.M = massmatrix(mesh.V, mesh.F)
+        self.N = boundary_mass(mesh.V, mesh.loops)
+        self.sides: list[Side] = []
+        for k, (lp, P) in enumerate(zip(self.loops, fem)):
+            seg = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
+            self.sides += loop_sides(k, len(P), side_starts(lp.corners, seg))
+        self.params: list[LocalParam] = local_parameterizations(mesh, self.L, self.sides)
+        self.solver = BiharmonicSolver(mesh, self.L, self.M, self.N)
+        self.boundary = self.solver.boundary
+        self.offsets = np.cumsum([0] + [len(lp) for lp in mesh.loops])
+        self.weights: list[SideWeights] = []
+
+    # -- boundary data ---------------------------------------------------------------
+    def side_positions(self, side: Side) -> np.ndarray:
+        """(#k,) positions of a side's vertices in the solver's boundary ordering."""
+        return self.offsets[side.loop] + side.idx
+
+    def side_points(self, side: Side) -> np.ndarray:
+        """(#k,2) domain points of a side's vertices, start corner to end corner."""
+        return self.mesh.V[self.boundary[self.side_positions(side)]]
+
+    def u0(self) -> np.ndarray:
+        """(#B,3) the loops' positions at the boundary vertices."""
+        return np.vstack([lp.u0 for lp in self.loops])
+
+    def boundary_derivatives(self, ribbons: Sequence[SideRibbon], u0: np.ndarray) -> np.ndarray:
+        """d0 (#B,3), the inward normal derivatives at the boundary vertices, from one
+        ribbon per side (see :mod:`cq_biharmonic.core.boundary`): the sides' values
+        averaged at corners, the harmonic extension's normal derivative of u0 (#B,3)
+        where a ribbon is not G1.  Keeps the weights in ``self.weights``."""
+        mesh = self.mesh
+        g1_all = all(bool(np.all(r.g1)) for r in ribbons)
+        d_harm = (None if g1_all else
+                  normal_derivative(mesh.V, mesh.F, mesh.loops, harmonic(self.L, self.boundary, u0)))
+        pos = [self.side_positions(sd) for sd in self.sides]
+        w = corner_weights(pos, len(self.boundary))
+        d0 = np.zeros((len(self.boundary), 3))
+        self.weights = []
+        for sd, lpar, rib, gi, wi in zip(self.sides, self.params, ribbons, pos, w):
+            length = float(np.linalg.norm(np.diff(mesh.V[self.boundary[gi]], axis=0), axis=1).sum())
+            d, a, b = side_derivative(rib, lpar, length)
+            if d_harm is not None:
+                d = np.where(rib.g1[:, None], d, d_harm[gi])
+            d0[gi] += wi[:, None] * d
+            self.weights.append(SideWeights(gi, wi, a, b))
+        return d0
+
+    def solve(self, u0: np.ndarray, d0: np.ndarray) -> np.ndarray:
+        """(#V,3) the biharmonic patch at the mesh vertices for boundary data u0, d0 (#B,3)."""
+        return self.solver.solve(u0, d0)
+
+    # -- fit ---------------------------------------------------------------------------
+    def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
+            cells: Sequence[int | None] = (None,), rotate: bool = False) -> tuple[Surface, FitReport]:
+        """The bicubic B-spline fit of the patch points U (#V,3) over the domain, with
+        the boundary ``rows`` imposed (:func:`cq_biharmonic.core.fit.fit_surface`).
+
+        cells: starting knot spans to try in turn (None: the fit's default) until a fit
+            meets both tolerances; the best is kept (near corners whose ribbons are not
+            twist compatible the outcome depends on where the knots fall).
+        rotate: fit in the coordinates (v, -u) when v is the domain's longer side, so the
+            banded solve's bandwidth follows the shorter side (the same surface; the knot
+            rules treat both directions alike), and turn the surface back."""
+        V, F = self.mesh.V, self.mesh.F
+        rot = rotate and bool(np.ptp(V[:, 1]) > np.ptp(V[:, 0]))
+
+        def to_fit(uv: np.ndarray) -> np.ndarray:
+            return np.column_stack((uv[:, 1], -uv[:, 0])) if rot else uv
+        interior = np.setdiff1d(np.arange(len(V)), self.boundary)
+        brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
+        data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
+                       to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
+                       quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk)
+        best = None
+        for c in cells:
+            surf, rep = fit_surface(data, replace(options, cells=c))
+            score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg)
+            if best is None or score < best[0]:
+                best = (score, surf, rep)
+            if score <= 1.0:
+                break
+        assert best is not None, "no starting knot spans given"
+        surf, rep = best[1], best[2]
+        if rot:
+            surf, rep = unrotate(surf, rep)
+        return surf, rep
+
+
+def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:
+    """S(u, v) = S'(v, -u) for a surface S' fitted in the coordinates (v, -u): the basis
+    in -u reflected is a basis in u on the knots -t reversed, its poles in reverse order."""
+    S = Surface(-surf.tv[::-1].copy(), surf.tu, surf.k,
+                np.ascontiguousarray(surf.P[:, ::-1, :].transpose(1, 0, 2)))
+    return S, FitReport(rep.gap, rep.angle_deg, (rep.cells[1], rep.cells[0]), rep.refinements)
