@@ -14,7 +14,7 @@ numpy and scipy only.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -129,13 +129,11 @@ class Patch:
 
     # -- fit ---------------------------------------------------------------------------
     def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
-            cells: Sequence[int | None] = (None,), rotate: bool = False) -> tuple[Surface, FitReport]:
+            rotate: bool = False) -> tuple[Surface, FitReport]:
         """The bicubic B-spline fit of the patch points U (#V,3) over the domain, with
-        the boundary ``rows`` imposed (:func:`cq_biharmonic.core.fit.fit_surface`).
+        the boundary ``rows`` imposed (:func:`cq_biharmonic.core.fit.fit_surface`), the
+        mesh's interior vertices as data and its triangles as the fairness quadrature.
 
-        cells: starting knot spans to try in turn (None: the fit's default) until a fit
-            meets both tolerances; the best is kept (near corners whose ribbons are not
-            twist compatible the outcome depends on where the knots fall).
         rotate: fit in the coordinates (v, -u) when v is the domain's longer side, so the
             banded solve's bandwidth follows the shorter side (the same surface; the knot
             rules treat both directions alike), and turn the surface back."""
@@ -149,19 +147,28 @@ class Patch:
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk)
+        surf, rep = fit_surface(data, options)
+        return unrotate(surf, rep) if rot else (surf, rep)
+
+    def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
+                 cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:
+        """:meth:`fit` from each number of starting knot spans in ``cells`` in turn until a
+        fit meets both tolerances; the best fit is kept (near corners whose ribbons are not
+        twist compatible the outcome depends on where the knots fall).
+
+        rows_for(c) gives the boundary rows for c starting spans (enough rows per span).
+        Returns (surface, report, the starting spans of the fit kept)."""
         best = None
         for c in cells:
-            surf, rep = fit_surface(data, replace(options, cells=c))
+            surf, rep = self.fit(U, rows_for(c), replace(options, cells=c), rotate)
             score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg)
             if best is None or score < best[0]:
-                best = (score, surf, rep)
+                best = (score, surf, rep, c)
             if score <= 1.0:
                 break
-        assert best is not None, "no starting knot spans given"
-        surf, rep = best[1], best[2]
-        if rot:
-            surf, rep = unrotate(surf, rep)
-        return surf, rep
+        if best is None:
+            raise ValueError("fit_best: no starting knot spans given")
+        return best[1], best[2], best[3]
 
 
 def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:

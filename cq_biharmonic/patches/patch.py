@@ -43,14 +43,14 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from ..core import domain as _domain
-from ..core.biharmonic import BiharmonicSolver
+from ..core import fit as _fit
+from ..core.boundary import BoundaryLoop, SideRibbon
+from ..core.fit import FitOptions, interpolate_curve
+from ..core.parameterization import LocalParam, boundary_gradient
+from ..core.patch import BoundaryRows, Patch
 from ..errors import FillError
-from ..core.fit import basis, interpolate_curve, tensor
-from ..core.mesh import default_max_area, triangulate
-from ..core.operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
-from ..core.parameterization import LocalParam, Side, boundary_gradient, local_parameterizations
-from .ribbonfiles import RibbonFile, RibbonNet, read_ribbons
+from .ribbon import Ribbon, ribbons_from_file
+from .ribbonfiles import RibbonFile
 
 __all__ = ["Ribbon", "BiharmonicPatch", "SideContinuity", "ribbons_from_file"]
 
@@ -67,189 +67,6 @@ FIT_REFINEMENTS = 2
 RETRY_CELLS = (40, 80)
 #: Fit rows per knot span along the boundary after the refinements.
 ROWS_PER_SPAN = 5
-
-
-def _full_knots(knots: Sequence[float], mults: Sequence[int]) -> np.ndarray:
-    return np.repeat(np.asarray(knots, float), np.asarray(mults, int))
-
-
-def _occt_knots(t: np.ndarray):
-    from ..occt.compat import array1_int, array1_real
-    vals, mults = [], []
-    for x in np.asarray(t, float):
-        if vals and abs(x - vals[-1]) <= 1e-14 * max(1.0, abs(x)):
-            mults[-1] += 1
-        else:
-            vals.append(float(x))
-            mults.append(1)
-    K, M = array1_real(1, len(vals)), array1_int(1, len(vals))
-    for i, (v, m) in enumerate(zip(vals, mults), 1):
-        K.SetValue(i, v)
-        M.SetValue(i, m)
-    return K, M
-
-
-class Ribbon:
-    """A ribbon surface R(s, h) along one side of a patch.
-
-    Args:
-        surface: a non-rational, non-periodic OCCT ``Geom_BSplineSurface`` or
-            ``Geom_BezierSurface``; its U parameter is s (from the side's start
-            corner to its end corner), its V parameter is h (V at its first knot on
-            the boundary, increasing into the patch).  Both are rescaled to [0, 1].
-        h_degree: the degree of the Bernstein basis in h the rows belong to, which
-            fixes the cross derivative: dR/dh(s, 0) = (h_degree / V-degree) times
-            the surface's own (rescaled) derivative, i.e. h_degree (row 1 - row 0)
-            for a Bezier V direction.  Default: the surface's V degree (the plain
-            surface derivative).  The ribbon files store only the first rows of
-            a ribbon of higher h-degree (2 rows, h-degree 3), hence the option.
-
-    Attributes:
-        surface: the OCCT surface.
-        poles: (nu, nv, 3) control points, [i along s, r along h].
-        s_knots, v_knots: full knot vectors (OCCT parameters); s_degree, v_degree.
-        h_degree: as above.
-
-    Raises:
-        FillError: a rational or periodic surface, or an unsupported type.
-    """
-
-    def __init__(self, surface, h_degree: int | None = None):
-        from OCP.Geom import Geom_BezierSurface, Geom_BSplineSurface
-        if isinstance(surface, Geom_BezierSurface):
-            if surface.IsURational() or surface.IsVRational():
-                raise FillError("Ribbon: rational Bezier ribbons are not supported (the blending "
-                                "functions need a linear map from control points)")
-            p, q = surface.UDegree(), surface.VDegree()
-            tu, tv = np.r_[np.zeros(p + 1), np.ones(p + 1)], np.r_[np.zeros(q + 1), np.ones(q + 1)]
-        elif isinstance(surface, Geom_BSplineSurface):
-            if surface.IsURational() or surface.IsVRational():
-                raise FillError("Ribbon: rational B-spline ribbons are not supported (the blending "
-                                "functions need a linear map from control points)")
-            if surface.IsUPeriodic() or surface.IsVPeriodic():
-                raise FillError("Ribbon: periodic ribbons are not supported; call SetUNotPeriodic / "
-                                "SetVNotPeriodic on a copy first")
-            p, q = surface.UDegree(), surface.VDegree()
-            tu = _full_knots([surface.UKnot(i) for i in range(1, surface.NbUKnots() + 1)],
-                             [surface.UMultiplicity(i) for i in range(1, surface.NbUKnots() + 1)])
-            tv = _full_knots([surface.VKnot(i) for i in range(1, surface.NbVKnots() + 1)],
-                             [surface.VMultiplicity(i) for i in range(1, surface.NbVKnots() + 1)])
-        else:
-            raise FillError(f"Ribbon: expected a Geom_BSplineSurface or Geom_BezierSurface, "
-                            f"got {type(surface).__name__}")
-        nu, nv = surface.NbUPoles(), surface.NbVPoles()
-        P = np.empty((nu, nv, 3))
-        for i in range(nu):
-            for j in range(nv):
-                g = surface.Pole(i + 1, j + 1)
-                P[i, j] = (g.X(), g.Y(), g.Z())
-        self.surface = surface
-        self.poles = P
-        self.s_knots, self.v_knots = tu, tv
-        self.s_degree, self.v_degree = int(p), int(q)
-        self.h_degree = int(q if h_degree is None else h_degree)
-        if self.h_degree < 1:
-            raise FillError(f"Ribbon: h_degree must be at least 1, got {h_degree}")
-        self._u = (float(tu[p]), float(tu[-p - 1]))
-        self._v = (float(tv[q]), float(tv[-q - 1]))
-
-    # -- construction -------------------------------------------------------------------
-    @classmethod
-    def from_control_net(cls, points: np.ndarray, s_knots: np.ndarray | None = None,
-                         s_degree: int | None = None, h_degree: int | None = None) -> "Ribbon":
-        """A ribbon from its control rows.
-
-        Args:
-            points: (layers, m, 3) control points, row 0 the boundary (layers >= 2).
-            s_knots: full clamped knot vector in s (m + s_degree + 1 values); None for a
-                Bezier ribbon of degree m - 1.
-            s_degree: degree in s (default m - 1 for Bezier, else from the knot count).
-            h_degree: see the class; default layers - 1.
-        """
-        from OCP.Geom import Geom_BSplineSurface
-        from OCP.gp import gp_Pnt
-        from ..occt.compat import array2_pnt
-        P = np.asarray(points, float)
-        if P.ndim != 3 or P.shape[2] != 3 or P.shape[0] < 2 or P.shape[1] < 2:
-            raise FillError(f"Ribbon: points must be (layers >= 2, m >= 2, 3), got shape {P.shape}")
-        layers, m, _ = P.shape
-        if s_knots is None:
-            s_degree = m - 1 if s_degree is None else s_degree
-            s_knots = np.r_[np.zeros(m), np.ones(m)]
-        s_knots = np.asarray(s_knots, float)
-        if s_degree is None:
-            s_degree = len(s_knots) - m - 1
-        if len(s_knots) != m + s_degree + 1:
-            raise FillError(f"Ribbon: {m} control points of degree {s_degree} need "
-                            f"{m + s_degree + 1} knots, got {len(s_knots)}")
-        q = layers - 1
-        poles = array2_pnt(1, m, 1, layers)
-        for i in range(m):
-            for r in range(layers):
-                poles.SetValue(i + 1, r + 1, gp_Pnt(*map(float, P[r, i])))
-        uk, um = _occt_knots(s_knots)
-        vk, vm = _occt_knots(np.r_[np.zeros(q + 1), np.ones(q + 1)])
-        try:
-            surf = Geom_BSplineSurface(poles, uk, vk, um, vm, int(s_degree), q)
-        except Exception as e:  # OCCT rejects bad knot vectors with Standard_ConstructionError
-            raise FillError(f"Ribbon: OCCT rejects the control net ({e})") from e
-        return cls(surf, q if h_degree is None else h_degree)
-
-    @classmethod
-    def from_net(cls, net: RibbonNet) -> "Ribbon":
-        """A ribbon from a :class:`~cq_biharmonic.ribbonfiles.RibbonNet` (a file's ribbon)."""
-        return cls.from_control_net(net.points, net.knots, net.s_degree, net.h_degree)
-
-    # -- evaluation (OCCT) --------------------------------------------------------------
-    def _uv(self, s: np.ndarray) -> np.ndarray:
-        return self._u[0] + np.clip(np.asarray(s, float), 0.0, 1.0) * (self._u[1] - self._u[0])
-
-    @property
-    def cross_scale(self) -> float:
-        """dR/dh = cross_scale * dS/dv at h = 0."""
-        return self.h_degree / self.v_degree * (self._v[1] - self._v[0])
-
-    def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """R(s, 0), dR/ds(s, 0), dR/dh(s, 0) at s in [0, 1], each (#s, 3), through OCCT."""
-        from OCP.gp import gp_Pnt, gp_Vec
-        u = self._uv(s)
-        p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-        X, Su, Sv = [], [], []
-        v0 = self._v[0]
-        for uk in u.tolist():
-            self.surface.D1(uk, v0, p, du, dv)
-            X.append((p.X(), p.Y(), p.Z()))
-            Su.append((du.X(), du.Y(), du.Z()))
-            Sv.append((dv.X(), dv.Y(), dv.Z()))
-        X = np.array(X, float).reshape(-1, 3)
-        Rs = np.array(Su, float).reshape(-1, 3) * (self._u[1] - self._u[0])
-        Rh = np.array(Sv, float).reshape(-1, 3) * self.cross_scale
-        return X, Rs, Rh
-
-    # -- linear maps from the control points ------------------------------------------
-    def maps(self, s: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-        """Sparse (#s, nu*nv) matrices A with R(s,0) = A0 P, dR/ds = A_s P, dR/dh = A_h P,
-        P = poles.reshape(-1, 3) (pole (i, r) is column i * nv + r)."""
-        u = self._uv(s)
-        v = np.full(len(u), self._v[0])
-        B0u, B1u = basis(u, self.s_knots, self.s_degree), basis(u, self.s_knots, self.s_degree, 1)
-        B0v, B1v = basis(v, self.v_knots, self.v_degree), basis(v, self.v_knots, self.v_degree, 1)
-        A0 = tensor(B0u, B0v)
-        As = tensor(B1u, B0v) * (self._u[1] - self._u[0])
-        Ah = tensor(B0u, B1v) * self.cross_scale
-        return A0, As, Ah
-
-    def arc_length(self, n: int = 400) -> tuple[np.ndarray, np.ndarray]:
-        """(s (n+1,), cumulative 3D arc length of the boundary at s) by dense sampling."""
-        s = np.linspace(0.0, 1.0, n + 1)
-        X = self.evaluate(s)[0]
-        return s, np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))))
-
-
-def ribbons_from_file(source: str | RibbonFile) -> list[list[Ribbon]]:
-    """The loops of :class:`Ribbon` of a ribbon file (a path or a read RibbonFile)."""
-    f = source if isinstance(source, RibbonFile) else read_ribbons(source)
-    return [[Ribbon.from_net(n) for n in loop] for loop in f.loops]
 
 
 @dataclass
@@ -434,62 +251,76 @@ class BiharmonicPatch:
         t[0], t[-1] = 0.0, 1.0
         return t
 
-    def _build(self, method: str) -> None:
+    def _sample_loops(self) -> tuple[list[np.ndarray], list[np.ndarray], list[list[tuple]], list[list[tuple]]]:
+        """Sample every ribbon's boundary uniformly in 3D arc length, about 3.5
+        sqrt(resolution) samples around the patch (at least 4 per ribbon), in traversal
+        order (reversed loops run each ribbon from s = 1 to 0).
+
+        Returns per loop: X (#n,3) the samples (each ribbon's last one belongs to the
+        next ribbon), N (#n,3) the ribbons' unit normals R_s x R_h there, per side
+        (ribbon index, s (#m+1,), points (#m+1,3)), and per side the ends for
+        ``_check_loops``."""
         lengths = [[r.arc_length(200)[1][-1] for r in lp] for lp in self.loops]
         total = sum(map(sum, lengths))
-        n_b = max(24, int(3.5 * math.sqrt(self.resolution)))
-        hb = total / n_b
+        hb = total / max(24, int(3.5 * math.sqrt(self.resolution)))
         X, N, sides_s, ends = [], [], [], []
         for k, (lp, ls) in enumerate(zip(self.loops, lengths)):
             rev = self._reversed[k]
-            idx = list(range(len(lp)))[::-1] if rev else list(range(len(lp)))
             Xk, Nk, sk, ek = [], [], [], []
-            for j in idx:
-                r = lp[j]
-                m = max(4, int(round(ls[j] / hb)))
-                s = self._sample(r, m)
+            for j in (list(range(len(lp)))[::-1] if rev else list(range(len(lp)))):
+                s = self._sample(lp[j], max(4, int(round(ls[j] / hb))))
                 if rev:
                     s = s[::-1].copy()
-                x, Rs, Rh = r.evaluate(s)
+                x, Rs, Rh = lp[j].evaluate(s)
                 n = np.cross(-Rs if rev else Rs, Rh)
                 n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
                 Xk.append(x[:-1])
                 Nk.append(n[:-1])
-                sk.append((j, s))
+                sk.append((j, s, x))
                 ek.append((j, x[0], n[0], x[-1], n[-1]))
             X.append(np.vstack(Xk))
             N.append(np.vstack(Nk))
             sides_s.append(sk)
             ends.append(ek)
+        return X, N, sides_s, ends
+
+    @staticmethod
+    def _boundary_loop(X: np.ndarray, N: np.ndarray, sides: list[tuple]) -> BoundaryLoop:
+        """The core's description of one loop: every sample a mesh vertex, a corner where
+        each ribbon starts, the positions u0 the ribbons' points (the mean of both
+        ribbons' corners where they meet)."""
+        u0 = np.zeros_like(X)
+        corners, a = [], 0
+        for _, s, x in sides:
+            idx = (a + np.arange(len(s))) % len(X)
+            w = np.ones(len(s))
+            w[0] = w[-1] = 0.5
+            u0[idx] += w[:, None] * x
+            corners.append(a)
+            a += len(s) - 1
+        return BoundaryLoop(X, N, np.arange(len(X)), u0, corners)
+
+    def _build(self, method: str) -> None:
+        X, N, sides_s, ends = self._sample_loops()
         self._check_loops(X, N, ends)
-        self.domain = _domain.flatten(X, N, method)
-        P = self.domain.loops
-        self._affine = self._domain_map(X, P)
-        self.mesh = triangulate(P, max_area=default_max_area(P, self.resolution))
-        mesh = self.mesh
-        offsets = np.cumsum([0] + [len(lp) for lp in mesh.loops])
+        self.core = Patch([self._boundary_loop(x, n, sk) for x, n, sk in zip(X, N, sides_s)],
+                          self.resolution, method)
+        core = self.core
+        self.domain, self.mesh = core.domain, core.mesh
+        self._affine = self._domain_map(X, self.domain.loops)
         self._sides: list[_SideData] = []
-        sides: list[Side] = []
-        for k, sk in enumerate(sides_s):
-            nb = len(mesh.loops[k])
-            a = 0
-            for j, s in sk:
-                idx = (a + np.arange(len(s))) % nb
-                sides.append(Side(k, idx))
-                r = self.loops[k][j]
-                ncol = r.poles.shape[0] * r.poles.shape[1]
-                self._sides.append(_SideData(k, j, self._reversed[k], offsets[k] + idx, s,
-                                             self._col0[k][j] + np.arange(ncol)))
-                a += len(s) - 1
-        self.sides = sides
-        self.L = cotmatrix(mesh.V, mesh.F)
-        self.M = massmatrix(mesh.V, mesh.F)
-        self.N = boundary_mass(mesh.V, mesh.loops)
-        self.params: list[LocalParam] = local_parameterizations(mesh, self.L, sides)
-        self.solver = BiharmonicSolver(mesh, self.L, self.M, self.N)
-        self.boundary = self.solver.boundary
+        for sd, (j, s, _) in zip(core.sides, [t for sk in sides_s for t in sk]):
+            r = self.loops[sd.loop][j]
+            ncol = r.poles.shape[0] * r.poles.shape[1]
+            self._sides.append(_SideData(sd.loop, j, self._reversed[sd.loop], core.side_positions(sd), s,
+                                         self._col0[sd.loop][j] + np.arange(ncol)))
+        self.sides = core.sides
+        self.L, self.M, self.N = core.L, core.M, core.N
+        self.params: list[LocalParam] = core.params
+        self.solver = core.solver
+        self.boundary = core.boundary
         self._assemble()
-        self.vertices = self.solver.solve(self._u0, self._d0)
+        self.vertices = core.solve(self._u0, self._d0)
         self._blend = None
 
     def _chain(self, sd: _SideData) -> np.ndarray:
@@ -500,35 +331,43 @@ class BiharmonicPatch:
         crv = interpolate_curve(sig, sd.s[:, None], k=3 if len(sig) >= 4 else 1)
         return crv(sig, 1)[:, 0]
 
-    def _assemble(self) -> None:
-        """Boundary data u0, d0 by OCCT evaluation, and the same as sparse maps from the
-        control points (U0map, D0map: #B by #controls), corners averaged between sides."""
-        nB = len(self.boundary)
-        u0, d0, nrm = np.zeros((nB, 3)), np.zeros((nB, 3)), np.zeros((nB, 3))
-        hits = np.zeros(nB)
-        v0, vd, vs, vh = [], [], [], []
-        for sd, lp in zip(self._sides, self.params):
+    def _side_ribbons(self) -> tuple[list[SideRibbon], list[np.ndarray]]:
+        """Per side the ribbon's first-order data for the core: dC/dsigma = R_s ds/dsigma
+        (sigma the domain arc length) and R_h as it is; and per side the factor
+        ds/dsigma on R_s (#k,), for the control-point maps."""
+        ribs, chains = [], []
+        for sd in self._sides:
             r = self.loops[sd.loop][sd.rib]
-            w = np.ones(len(sd.s))
-            w[0] = w[-1] = 0.5
-            chain = self._chain(sd)
-            x, Rs, Rh = r.evaluate(sd.s)
-            a = lp.ds_dn * chain
-            b = lp.dh_dn
-            u0[sd.pos] += w[:, None] * x
-            d0[sd.pos] += w[:, None] * (a[:, None] * Rs + b[:, None] * Rh)
+            Vd = self.mesh.V[self.boundary[sd.pos]]
+            length = float(np.linalg.norm(np.diff(Vd, axis=0), axis=1).sum())
+            chain = self._chain(sd) / length
+            _, Rs, Rh = r.evaluate(sd.s)
+            ribs.append(SideRibbon(chain[:, None] * Rs, Rh, np.ones(len(sd.s), bool)))
+            chains.append(chain)
+        return ribs, chains
+
+    def _assemble(self) -> None:
+        """Boundary data u0, d0 through the core (the ribbons' derivatives by OCCT
+        evaluation), and the same as sparse maps from the control points (U0map, D0map:
+        #B by #controls) with the core's corner weights and factors."""
+        self._u0 = self.core.u0()
+        ribs, chains = self._side_ribbons()
+        self._d0 = self.core.boundary_derivatives(ribs, self._u0)
+        nB = len(self.boundary)
+        nrm = np.zeros((nB, 3))
+        v0, vd, vs, vh = [], [], [], []
+        for sd, sw, chain in zip(self._sides, self.core.weights, chains):
+            r = self.loops[sd.loop][sd.rib]
+            _, Rs, Rh = r.evaluate(sd.s)
             n = np.cross(-Rs if sd.reversed else Rs, Rh)
-            nrm[sd.pos] += w[:, None] * n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-            hits[sd.pos] += w
+            nrm[sd.pos] += sw.w[:, None] * n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
             A0, As, Ah = r.maps(sd.s)
-            Ad = sp.diags(a) @ As + sp.diags(b) @ Ah
+            Ad = sp.diags(sw.a * chain) @ As + sp.diags(sw.b) @ Ah
             sgn = -1.0 if sd.reversed else 1.0
-            for A, out in ((sp.diags(w) @ A0, v0), (sp.diags(w) @ Ad, vd),
-                           (sp.diags(sgn * w) @ As, vs), (sp.diags(w) @ Ah, vh)):
+            for A, out in ((sp.diags(sw.w) @ A0, v0), (sp.diags(sw.w) @ Ad, vd),
+                           (sp.diags(sgn * sw.w) @ As, vs), (sp.diags(sw.w) @ Ah, vh)):
                 A = A.tocoo()
                 out.append((sd.pos[A.row], sd.cols[A.col], A.data))
-        if not np.allclose(hits, 1.0):
-            raise FillError("internal: the sides do not cover the boundary once")
         shape = (nB, self.n_controls)
 
         def build(parts):
@@ -538,7 +377,6 @@ class BiharmonicPatch:
         self.U0map, self.D0map = build(v0), build(vd)
         # traversal tangent and cross derivative (corner-averaged), for normals of moved nets
         self._Smap, self._Hmap = build(vs), build(vh)
-        self._u0, self._d0 = u0, d0
         self._nrm = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
 
     # -- results -----------------------------------------------------------------------
@@ -693,34 +531,32 @@ class BiharmonicPatch:
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
         from ..core.threads import one_blas_thread
-        from ..core import fit as _fit
         U = self.vertices if vertices is None else vertices
         size = float(np.ptp(U[self.boundary], axis=0).max())
         tol = GAP_TOL_REL * size if tolerance is None else tolerance
-        best = None
+        tries = ([_fit.CELLS, *RETRY_CELLS] if cells is None else
+                 [cells] if np.isscalar(cells) else list(cells))
+        per_side: dict[int, list] = {}
+
+        def rows_for(c: int) -> BoundaryRows:
+            rows_c, per_side[c] = self._fit_rows(rows, max_refinements, c)
+            return rows_c
         # BLAS single-threaded, as in the hole filler: the banded systems are small, and a
         # threaded BLAS beside another busy process slows them down several times
         with one_blas_thread():
-            tries = ([_fit.CELLS, *RETRY_CELLS] if cells is None else
-                     [cells] if np.isscalar(cells) else list(cells))
-            for c in tries:
-                surf, rep, per_side = self._fit_once(U, tol, angle_tolerance, rows, max_refinements, c,
-                                                      fairness)
-                score = max(rep.gap / tol, rep.angle_deg / angle_tolerance)
-                if best is None or score < best[0]:
-                    best = (score, surf, rep, per_side)
-                if score <= 1.0:
-                    break
-        return best[1:]
+            surf, rep, c = self.core.fit_best(U, rows_for, FitOptions(tol, angle_tolerance,
+                                                                     max_refinements=max_refinements,
+                                                                     fairness=fairness),
+                                              tries, rotate=True)
+        return surf, rep, per_side[c]
 
-    def _fit_once(self, U: np.ndarray, tol: float, angle_tolerance: float, rows: int | None,
-                  max_refinements: int, cells: int, fairness: float = 1.0):
-        """One fit from ``cells`` starting spans (see :meth:`fit`)."""
-        from ..core import fit as _fit
+    def _fit_rows(self, rows: int | None, max_refinements: int, cells: int) -> tuple[BoundaryRows, list]:
+        """The fit's boundary rows along every side for ``cells`` starting spans: ``rows``
+        per mesh segment (default ROWS_PER_SPAN per knot span after ``max_refinements``
+        halvings), check points between them; and per side (side, s, pcurve)."""
         if rows is None:
             V = self.mesh.V
-            ext = float(np.ptp(V, axis=0).max())
-            span = ext / (cells * 2 ** max_refinements)
+            span = float(np.ptp(V, axis=0).max()) / (cells * 2 ** max_refinements)
             seg = float(np.mean([np.linalg.norm(np.diff(V[self.boundary[sd.pos]], axis=0), axis=1).mean()
                                  for sd in self._sides]))
             rows = max(2, int(math.ceil(ROWS_PER_SPAN * seg / span)))
@@ -730,30 +566,8 @@ class BiharmonicPatch:
             b_uv.append(uv[:-1:2]); b_X.append(x[:-1:2]); b_N.append(n[:-1:2])
             c_uv.append(uv[1::2]); c_X.append(x[1::2]); c_N.append(n[1::2])
             per_side.append((sd, s, crv))
-        B = self.boundary
-        interior = np.setdiff1d(np.arange(len(self.mesh.V)), B)
-        # the fit's banded solve orders the control points u-major, so its bandwidth grows
-        # with the number of poles in v: when v is the longer side, fit in the coordinates
-        # (a, b) = (v, -u) (a rotation: the normals keep their sign) and turn the surface
-        # back (the same fit: the knot rules treat both directions alike)
-        rot = bool(np.ptp(self.mesh.V[:, 1]) > np.ptp(self.mesh.V[:, 0]))
-
-        def to_fit(uv: np.ndarray) -> np.ndarray:
-            return np.column_stack((uv[:, 1], -uv[:, 0])) if rot else uv
-        surf, rep = _fit.fit_surface(to_fit(np.vstack(b_uv)), np.vstack(b_X), np.vstack(b_N),
-                                     to_fit(self.mesh.V[interior]), U[interior],
-                                     to_fit(np.vstack(c_uv)), np.vstack(c_X), np.vstack(c_N),
-                                     tol, angle_tolerance, max_refinements=max_refinements, cells=cells,
-                                     quad_uv=to_fit(self.mesh.V[self.mesh.F].mean(axis=1)),
-                                     quad_w=triangle_areas(self.mesh.V, self.mesh.F),
-                                     fairness=fairness)
-        if rot:
-            # S(u, v) = S'(v, -u): the b basis reflected is a basis in u on the knots -t_b
-            # reversed, its poles in reverse order
-            surf = _fit.Surface(-surf.tv[::-1].copy(), surf.tu, surf.k,
-                                np.ascontiguousarray(surf.P[:, ::-1, :].transpose(1, 0, 2)))
-            rep = _fit.FitReport(rep.gap, rep.angle_deg, rep.cells[::-1], rep.refinements)
-        return surf, rep, per_side
+        return BoundaryRows(np.vstack(b_uv), np.vstack(b_X), np.vstack(b_N),
+                            np.vstack(c_uv), np.vstack(c_X), np.vstack(c_N)), per_side
 
     def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG,
                 vertices: np.ndarray | None = None, fairness: float = 1.0,
