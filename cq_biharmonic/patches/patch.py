@@ -3,11 +3,11 @@
 A :class:`Ribbon` is an OCCT ``Geom_BSplineSurface`` (or ``Geom_BezierSurface``)
 R(s, h): s runs along the side from its start corner, h into the patch, h = 0
 on the boundary.  A :class:`BiharmonicPatch` takes loops of ribbons (outer loop
-first) and runs the hole filler's stages on them, with the same modules:
+first) and runs the core's patch on them (:class:`cq_biharmonic.core.patch.Patch`, the
+same one the hole filler runs):
 
-    ribbon boundaries -> domain.flatten -> mesh.triangulate ->
-    parameterization.local_parameterizations (s_i, h_i) ->
-    d0 = ds_i/dn dR_i/ds + dh_i/dn dR_i/dh -> BiharmonicSolver -> fit -> face
+    ribbons sampled -> BoundaryLoop per loop -> core Patch: domain, mesh, (s_i, h_i), solver
+    -> SideRibbon per ribbon (R_s ds/dsigma, R_h) -> core u0, d0 and solve -> core fit -> face
 
 The boundary samples are uniform in 3D arc length along each ribbon; the local
 parameterisation's s_i runs linearly in *domain* arc length sigma along side i,
@@ -590,68 +590,74 @@ class BiharmonicPatch:
         Returns (face, report) where report holds the fit's figures and, per ribbon, the
         gap and normal angle measured on the face (``SideContinuity``)."""
         from OCP.BRep import BRep_Builder
-        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
         from OCP.BRepCheck import BRepCheck_Analyzer
-        from OCP.TopoDS import TopoDS_Vertex
-        from OCP.gp import gp_Pnt
-        from ..occt.face import bspline_curve2d, bspline_surface, make_face
+        from ..occt.face import bspline_surface, make_face
         surf, rep, per_side = self.fit(vertices, tolerance=tolerance, angle_tolerance=angle_tolerance,
                                        fairness=fairness, cells=cells)
-        gs = bspline_surface(surf)
         bld = BRep_Builder()
-        # corner vertices: the mean of the two ribbons' corners, tolerance covering both
         loops_out, pcurves, cont = [], {}, []
-        k_side = 0
         for k in range(len(self.loops)):
             mine = [ps for ps in per_side if ps[0].loop == k]
-            corners = []
-            for a, b in zip(mine, mine[1:] + mine[:1]):
-                ra, rb = self.loops[k][a[0].rib], self.loops[k][b[0].rib]
-                pa = ra.evaluate(a[0].s[-1:])[0][0]
-                pb = rb.evaluate(b[0].s[:1])[0][0]
-                v = TopoDS_Vertex()
-                bld.MakeVertex(v, gp_Pnt(*(0.5 * (pa + pb))), max(1e-7, np.linalg.norm(pa - pb)))
-                corners.append(v)
+            corners = self._corner_vertices(bld, k, mine)
             edges = []
             for e, (sd, s, crv) in enumerate(mine):
-                r = self.loops[k][sd.rib]
-                curve = r.surface.VIso(r._v[0])
-                va, vb = corners[e - 1], corners[e]          # traversal start, end
-                if sd.reversed:
-                    va, vb = vb, va
-                mk = BRepBuilderAPI_MakeEdge(curve, va, vb, r._u[0], r._u[1])
-                if not mk.IsDone():
-                    raise FillError(f"loop {k}, ribbon {sd.rib}: OCCT cannot make an edge of its boundary")
                 index = 1000 * k + e
-                edges.append(SimpleNamespace(edge=mk.Edge(), index=index, reversed=sd.reversed))
-                # pcurve in the edge's own parameter u (s increasing): for a projected
-                # domain the projection of the boundary curve's poles (exact), else a
-                # quintic through the domain points at the samples
-                if self._affine is not None:
-                    A, b = self._affine
-                    pcurves[index] = bspline_curve2d(r.s_knots, r.poles[:, 0] @ A + b, r.s_degree)
-                else:
-                    s_inc = np.sort(s)
-                    uu = r._uv(s_inc)
-                    spl = interpolate_curve(uu, crv(s_inc), k=5 if len(uu) >= 6 else 3)
-                    pcurves[index] = bspline_curve2d(spl.t, spl.c, spl.k)
-                # measure on the fitted surface at the samples (gap and angle)
-                uv = crv(s)
-                x, Rs, Rh = r.evaluate(s)
-                nr = np.cross(-Rs if sd.reversed else Rs, Rh)
-                nr /= np.linalg.norm(nr, axis=1, keepdims=True)
-                nf = surf.normals(uv)
-                ang = np.degrees(np.arccos(np.clip(np.abs((nf * nr).sum(1)), 0.0, 1.0)))
-                gap = float(np.linalg.norm(surf(uv) - x, axis=1).max())
-                cont.append(SideContinuity(k, sd.rib, gap, float(ang.max()), float(ang.mean())))
-                tol = max(1e-7, 2.0 * gap)
-                bld.UpdateEdge(mk.Edge(), tol)
-                k_side += 1
+                edge, pcurves[index], c = self._side_edge(bld, sd, s, crv, corners[e - 1], corners[e], surf)
+                edges.append(SimpleNamespace(edge=edge, index=index, reversed=sd.reversed))
+                cont.append(c)
             loops_out.append(SimpleNamespace(edges=edges))
-        face = make_face(gs, loops_out, pcurves, tol=1e-7)
+        face = make_face(bspline_surface(surf), loops_out, pcurves, tol=1e-7)
         if self.domain.mirrored:
             face = face.Reversed()
         valid = bool(BRepCheck_Analyzer(face).IsValid())
         report = SimpleNamespace(fit=rep, sides=sorted(cont, key=lambda c: (c.loop, c.side)), valid=valid,
                                  surface=surf)
         return face, report
+
+    def _corner_vertices(self, bld, k: int, mine: list) -> list:
+        """Loop k's corner vertices, one after each side in ``mine`` (traversal order): the
+        mean of the two ribbons' corners, its tolerance covering both."""
+        from OCP.TopoDS import TopoDS_Vertex
+        from OCP.gp import gp_Pnt
+        corners = []
+        for a, b in zip(mine, mine[1:] + mine[:1]):
+            ra, rb = self.loops[k][a[0].rib], self.loops[k][b[0].rib]
+            pa = ra.evaluate(a[0].s[-1:])[0][0]
+            pb = rb.evaluate(b[0].s[:1])[0][0]
+            v = TopoDS_Vertex()
+            bld.MakeVertex(v, gp_Pnt(*(0.5 * (pa + pb))), max(1e-7, np.linalg.norm(pa - pb)))
+            corners.append(v)
+        return corners
+
+    def _side_edge(self, bld, sd: _SideData, s: np.ndarray, crv, va, vb, surf) -> tuple:
+        """One side's edge (the ribbon's boundary curve between corner vertices va, vb in
+        traversal order), its pcurve, and its gap and normal angle measured on the fitted
+        surface at the samples s (``SideContinuity``); the edge's tolerance covers twice
+        the gap."""
+        from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+        from ..occt.face import bspline_curve2d
+        r = self.loops[sd.loop][sd.rib]
+        if sd.reversed:
+            va, vb = vb, va
+        mk = BRepBuilderAPI_MakeEdge(r.surface.VIso(r._v[0]), va, vb, r._u[0], r._u[1])
+        if not mk.IsDone():
+            raise FillError(f"loop {sd.loop}, ribbon {sd.rib}: OCCT cannot make an edge of its boundary")
+        # pcurve in the edge's own parameter u (s increasing): for a projected domain the
+        # projection of the boundary curve's poles (exact), else a quintic through the
+        # domain points at the samples
+        if self._affine is not None:
+            A, b = self._affine
+            pcurve = bspline_curve2d(r.s_knots, r.poles[:, 0] @ A + b, r.s_degree)
+        else:
+            s_inc = np.sort(s)
+            uu = r._uv(s_inc)
+            spl = interpolate_curve(uu, crv(s_inc), k=5 if len(uu) >= 6 else 3)
+            pcurve = bspline_curve2d(spl.t, spl.c, spl.k)
+        uv = crv(s)
+        x, Rs, Rh = r.evaluate(s)
+        nr = np.cross(-Rs if sd.reversed else Rs, Rh)
+        nr /= np.linalg.norm(nr, axis=1, keepdims=True)
+        ang = np.degrees(np.arccos(np.clip(np.abs((surf.normals(uv) * nr).sum(1)), 0.0, 1.0)))
+        gap = float(np.linalg.norm(surf(uv) - x, axis=1).max())
+        bld.UpdateEdge(mk.Edge(), max(1e-7, 2.0 * gap))
+        return mk.Edge(), pcurve, SideContinuity(sd.loop, sd.rib, gap, float(ang.max()), float(ang.mean()))
