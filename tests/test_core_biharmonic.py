@@ -301,3 +301,58 @@ def test_exact_unit_normals_on_smooth_boundary():
         u, g = x_harmonic(m.V)
         errors.append(np.abs(S.solve(u[B], np.sum(g[B] * -m.V[B], axis=1)) - u).max())
     assert np.polyfit(np.log(LEVELS), np.log(errors), 1)[0] >= 1.6
+
+
+# -- interior vertices with given values (points the patch passes through) -----------------
+
+
+def _interior_picks(m, k=7, seed=3):
+    B = np.concatenate(m.loops)
+    inner = np.setdiff1d(np.arange(len(m.V)), B)
+    return np.random.default_rng(seed).choice(inner, size=k, replace=False)
+
+
+def test_fixing_interior_vertices_at_the_free_solution_changes_nothing():
+    """The discrete solution minimises the energy over every interior value, so holding
+    some of them at their optimal values leaves the others where they were."""
+    m, S = mesh_and_solver("pentagon", 0.1)
+    B = np.concatenate(m.loops)
+    u, g = r2_harmonic(m.V)
+    d0 = np.sum(g[B] * segment_normals(m.V, m.loops), axis=1)
+    free = S.solve(u[B], d0)
+    F = _interior_picks(m)
+    Sf = BiharmonicSolver(
+        m, cotmatrix(m.V, m.F), massmatrix(m.V, m.F), boundary_mass(m.V, m.loops), fixed=F)
+    held = Sf.solve(u[B], d0, free[F])
+    np.testing.assert_allclose(held, free, atol=1e-11 * np.abs(free).max())
+
+
+def test_fixed_interior_values_are_met_and_pull_the_solution():
+    """Holding the centre of the unit disk at 1 with u = du/dn = 0 on the circle gives the
+    clamped plate under a point load, u(r) = 1 - r^2 + 2 r^2 ln r (biharmonic away from
+    the centre, u(0) = 1, u(1) = u'(1) = 0)."""
+    errors = []
+    for h in (0.1, 0.05, 0.025):
+        m, _ = mesh_and_solver("disk", h)
+        B = np.concatenate(m.loops)
+        F = np.array([int(np.argmin(np.linalg.norm(m.V, axis=1)))])
+        S = BiharmonicSolver(m, cotmatrix(m.V, m.F), massmatrix(m.V, m.F), boundary_mass(m.V, m.loops), fixed=F)
+        zero = np.zeros(len(B))
+        u = S.solve(zero, zero, np.array([1.0]))
+        assert u[F[0]] == 1.0 and np.all(u[B] == 0.0)
+        r = np.linalg.norm(m.V - m.V[F[0]], axis=1)
+        exact = 1 - r ** 2 + 2 * r ** 2 * np.log(np.where(r > 0, r, 1.0))
+        errors.append(np.abs(u - exact).max())
+    # measured 0.028, 0.016, 0.004
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.008, errors
+    with pytest.raises(FillError, match="give their values"):
+        S.solve(zero, zero)
+    with pytest.raises(FillError, match="uf must have shape"):
+        S.solve(zero, zero, np.ones(2))
+
+
+def test_fixed_vertices_must_be_interior():
+    m, _ = mesh_and_solver("disk", 0.2)
+    with pytest.raises(FillError, match="distinct interior"):
+        BiharmonicSolver(m, cotmatrix(m.V, m.F), massmatrix(m.V, m.F), boundary_mass(m.V, m.loops),
+                         fixed=[int(m.loops[0][0])])
