@@ -94,9 +94,9 @@ class _FillFace:
         face's UV box; inside: the (u, v) is IN or ON the trimmed face."""
         from OCP.BRepClass import BRepClass_FaceClassifier
         from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+        from OCP.gp import gp_Pnt2d
         from OCP.ShapeAnalysis import ShapeAnalysis_Surface
         from OCP.TopAbs import TopAbs_OUT
-        from OCP.gp import gp_Pnt2d
         u0, u1, v0, v1 = self.box
         du, dv = 0.02 * (u1 - u0), 0.02 * (v1 - v0)
         pr = GeomAPI_ProjectPointOnSurf(p, self.surface, u0 - du, u1 + du, v0 - dv, v1 + dv)
@@ -170,7 +170,7 @@ def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
                     if na is not None and nf is not None:
                         dots[i].append(na.Dot(nf))
     angles = []
-    for i, ds in dots.items():
+    for ds in dots.values():
         if not ds:
             continue
         sign = 1.0 if statistics.median(ds) >= 0 else -1.0
@@ -257,7 +257,7 @@ def machine_note() -> str:
     except OSError:
         pass
     try:
-        load = "load average %.2f %.2f %.2f" % os.getloadavg()
+        load = "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     except OSError:
         load = "load average ?"
     vers = []

@@ -105,6 +105,7 @@ def _maxrss_mb() -> float:
 
 def worker(target: int, repeat: int) -> dict:
     from threadpoolctl import threadpool_limits
+
     from cq_biharmonic.core.biharmonic import BiharmonicSolver
     from cq_biharmonic.core.mesh import triangulate
     from cq_biharmonic.core.operators import boundary_mass, cotmatrix, massmatrix

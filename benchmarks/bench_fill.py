@@ -101,6 +101,7 @@ FILLERS = {"project": fill_project, "occt_default": fill_occt_default, "occt_tun
 def worker(case: str, method: str, repeat: int, timeout: float, points: int, order_name: str) -> dict:
     """Fill one case with one method (warm-up + repeat timed runs) and measure the last result."""
     from OCP import GeomAbs
+
     from cq_biharmonic.app.samples import SAMPLES
     make = {m.__name__: m for m in SAMPLES}[case]
     fill = FILLERS[method]

@@ -225,6 +225,7 @@ def face_figures(name: str, resolution: int, kind: str = "biharmonic") -> dict:
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
+
     from cq_biharmonic.occt.compat import static
     bp = BiharmonicPatch(source(name), resolution=resolution)
     patch = bp if kind == "biharmonic" else GBSPatch(bp)

@@ -20,14 +20,16 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import matplotlib  # noqa: E402
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from bench_paper import interior_mask, mean_curvature  # noqa: E402
 from cq_biharmonic.patches.gbs import GBSPatch  # noqa: E402
 from cq_biharmonic.patches.patch import BiharmonicPatch  # noqa: E402
+
+from bench_paper import interior_mask, mean_curvature  # noqa: E402
 
 DATA = ROOT / "tests" / "data"
 

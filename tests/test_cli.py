@@ -32,7 +32,6 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID
 from OCP.TopExp import TopExp_Explorer
 
 from cq_biharmonic import files
-
 from cq_biharmonic.app import cli
 from cq_biharmonic.occt.compat import static
 

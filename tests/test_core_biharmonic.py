@@ -9,9 +9,9 @@ import pytest
 
 import cq_biharmonic.core.biharmonic as bh
 from cq_biharmonic.core.biharmonic import BiharmonicSolver
-from cq_biharmonic.errors import FillError
 from cq_biharmonic.core.mesh import triangulate
 from cq_biharmonic.core.operators import boundary_mass, cotmatrix, inward_normals, massmatrix
+from cq_biharmonic.errors import FillError
 
 # -- domains -----------------------------------------------------------------
 

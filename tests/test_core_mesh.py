@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from cq_biharmonic.errors import FillError
 from cq_biharmonic.core.mesh import default_max_area, interior_point, signed_area, triangulate
+from cq_biharmonic.errors import FillError
 
 
 def circle(n, r=1.0, center=(0.0, 0.0), cw=False):

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import cq_biharmonic.core.parameterization as par
-from cq_biharmonic.errors import FillError
 from cq_biharmonic.core.mesh import triangulate
 from cq_biharmonic.core.operators import cotmatrix, inward_normals
 from cq_biharmonic.core.parameterization import (
@@ -13,6 +12,7 @@ from cq_biharmonic.core.parameterization import (
     local_parameterizations,
     normal_derivative,
 )
+from cq_biharmonic.errors import FillError
 
 
 def circle(h, r=1.0, cw=False):

@@ -22,21 +22,36 @@ import numpy as np
 import pytest
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut
-from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace,
-                                BRepBuilderAPI_MakePolygon, BRepBuilderAPI_MakeVertex,
-                                BRepBuilderAPI_MakeWire)
-from OCP.BRepPrimAPI import (BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism,
-                             BRepPrimAPI_MakeSphere)
+from OCP.BRepBuilderAPI import (
+    BRepBuilderAPI_MakeEdge,
+    BRepBuilderAPI_MakeFace,
+    BRepBuilderAPI_MakePolygon,
+    BRepBuilderAPI_MakeVertex,
+    BRepBuilderAPI_MakeWire,
+)
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakePrism, BRepPrimAPI_MakeSphere
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt, gp_Vec
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL
 from OCP.TopoDS import TopoDS_Compound, TopoDS_Shape, TopoDS_Shell
 
 import cq_biharmonic as cqb
-from cq_biharmonic.occt import hole as fill_module
 from cq_biharmonic.app.api import MAX_RESOLUTION
-from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, cut_region, fingerprint,
-                       free_edges, free_wires, inside, split, static, sub, topods)
+from cq_biharmonic.occt import hole as fill_module
 
+from test_fill import (
+    assert_g1,
+    boundary_figures,
+    check_closed_valid_solid,
+    cut_region,
+    fingerprint,
+    free_edges,
+    free_wires,
+    inside,
+    split,
+    static,
+    sub,
+    topods,
+)
 
 # --------------------------------------------------------------------------- shapes (plain OCP)
 
@@ -211,7 +226,6 @@ def test_zero_length_edge():
         pa, pc = pts[k], pts[(k + 1) % 5]
         if pa.Distance(pc) < 1e-7:        # BRepBuilderAPI_MakeEdge refuses it: build it by hand
             from OCP.TopoDS import TopoDS_Edge
-            from OCP.TopAbs import TopAbs_REVERSED
             e = TopoDS_Edge()
             b.MakeEdge(e, GC_MakeSegment(pa, gp_Pnt(pa.X() + 1e-10, pa.Y(), pa.Z())).Value(), 1e-7)
             b.Add(e, a)
@@ -311,8 +325,8 @@ def box_with_a_fin():
 
 
 def _centre(s):
-    from OCP.GProp import GProp_GProps
     from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
     g = GProp_GProps()
     if s.ShapeType() == TopAbs_FACE:
         static(BRepGProp, "SurfaceProperties")(s, g)
@@ -490,7 +504,6 @@ def test_whole_shell_reversed(pentagon):
 
 
 def _plane_deviation(face, z):
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
     from test_fill import fill_points
     P = fill_points(topods(face))
     return float(np.abs(P[:, 2] - z).max())

@@ -23,7 +23,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-
 from OCP.BOPAlgo import BOPAlgo_Splitter
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
@@ -35,11 +34,20 @@ from OCP.BRepMesh import BRepMesh_IncrementalMesh
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GProp import GProp_GProps
 from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
-from OCP.TopAbs import (TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_REVERSED, TopAbs_SHELL,
-                        TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE)
+from OCP.TopAbs import (
+    TopAbs_EDGE,
+    TopAbs_FACE,
+    TopAbs_IN,
+    TopAbs_REVERSED,
+    TopAbs_SHELL,
+    TopAbs_SOLID,
+    TopAbs_VERTEX,
+    TopAbs_WIRE,
+)
 from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
+
 try:
     from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape as ShapeListMap
     from OCP.TopTools import TopTools_ListOfShape as ShapeList
@@ -447,7 +455,8 @@ def test_fill_stays_close_to_the_removed_face(filled):
     dev = float(np.max(case.distance(P)))
     diam = hole_diameter(case.shell)
     bound = MAX_REL_DEVIATION[case.name] * diam
-    assert dev <= bound, f"{case.name}: fill is {dev:.4f} from the removed face (bound {bound:.4f}, diameter {diam:.3f})"
+    assert dev <= bound, \
+        f"{case.name}: fill is {dev:.4f} from the removed face (bound {bound:.4f}, diameter {diam:.3f})"
 
 
 def test_input_shape_is_unchanged(filled):
@@ -619,8 +628,8 @@ def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
     hexagon's two horizontal edges, which lie on the loft's sections z = const (its
     parameter lines v = const), and is no worse there than "perpendicular" (measured
     0.090% vs 0.097% of the hole's diameter from the removed face; "own" 0.28%)."""
-    from cq_biharmonic.occt.ribbons import is_ribbon_edge
     from cq_biharmonic.occt.loops import find_loops
+    from cq_biharmonic.occt.ribbons import is_ribbon_edge
     loft = case_loft(cq)
     own = cqb.fill_holes(loft.shell, cross="own")
     assert_g1(boundary_figures(loft.shell, own), "loft, cross=own")
@@ -648,8 +657,8 @@ def test_cross_auto_follows_real_b_spline_ribbons(cq):
     7.9: largest distance to the removed piece 0.09% of the hole's diameter with "auto",
     0.39% with "perpendicular"; the bounds leave room (0.2%, and at least twice better)."""
     from cq_biharmonic.app import samples
-    from cq_biharmonic.occt.ribbons import is_ribbon_edge
     from cq_biharmonic.occt.loops import find_loops
+    from cq_biharmonic.occt.ribbons import is_ribbon_edge
     s = samples.bspline_patchwork()
     hole = [le for lp in find_loops(s.shell.wrapped) for le in lp.edges]
     assert len(hole) == 4 and all(is_ribbon_edge(le) for le in hole)

@@ -30,7 +30,6 @@ from pathlib import Path
 import pytest
 
 from cq_biharmonic import files
-
 from cq_biharmonic.app import cli
 
 CALL_TIME_LIMIT_S = 120

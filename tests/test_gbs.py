@@ -68,6 +68,7 @@ def test_to_face_meets_the_bars_and_follows_the_gbs_points(name):
     from OCP.BRep import BRep_Tool
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Pnt
+
     from cq_biharmonic.occt.compat import static
     S = static(BRep_Tool, "Surface")(face)
     inner = np.setdiff1d(np.arange(len(bp.mesh.V)), bp.boundary)[::10][:150]

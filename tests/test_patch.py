@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from cq_biharmonic.errors import FillError
-from cq_biharmonic.patches.patch import BiharmonicPatch, Ribbon, ribbons_from_file
+from cq_biharmonic.patches.patch import BiharmonicPatch, Ribbon
 from cq_biharmonic.patches.ribbonfiles import box_corner_ribbons, read_ribbons
 
 DATA = Path(__file__).parent / "data"
@@ -63,7 +63,8 @@ class RibbonNetRows:
 def test_ribbon_from_occt_surfaces_rescales_parameters():
     from OCP.Geom import Geom_BezierSurface, Geom_BSplineSurface
     from OCP.gp import gp_Pnt
-    from cq_biharmonic.occt.compat import array2_pnt, array1_real, array1_int
+
+    from cq_biharmonic.occt.compat import array1_int, array1_real, array2_pnt
     poles = array2_pnt(1, 4, 1, 3)
     for i in range(4):
         for j in range(3):
@@ -76,7 +77,7 @@ def test_ribbon_from_occt_surfaces_rescales_parameters():
     # a B-spline with knots on [2, 5] x [-1, 3]: s and h are rescaled to [0, 1]
     uk, um = array1_real(1, 2), array1_int(1, 2)
     vk, vm = array1_real(1, 2), array1_int(1, 2)
-    for a, (x, y) in enumerate(((2.0, 5.0),), 0):
+    for _a, (x, y) in enumerate(((2.0, 5.0),), 0):
         uk.SetValue(1, x); uk.SetValue(2, y)
     vk.SetValue(1, -1.0); vk.SetValue(2, 3.0)
     um.SetValue(1, 4); um.SetValue(2, 4); vm.SetValue(1, 3); vm.SetValue(2, 3)
@@ -213,6 +214,7 @@ def _face_figures(face, ribbon, s):
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
     from OCP.gp import gp_Pnt
+
     from cq_biharmonic.occt.compat import static
     surf = static(BRep_Tool, "Surface")(face)
     X, Rs, Rh = ribbon.evaluate(s)
@@ -284,6 +286,7 @@ def _edge_pcurve_gap(face) -> float:
     curve and the face's surface at the edge's pcurve (what sewing and BRepCheck rely on)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.TopAbs import TopAbs_EDGE
+
     from cq_biharmonic.occt.compat import shapes
     fs = BRepAdaptor_Surface(face)
     worst = 0.0
@@ -295,7 +298,7 @@ def _edge_pcurve_gap(face) -> float:
     return worst
 
 
-def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 81)):
+def _assert_bars(face, rep, loops, s=np.linspace(0.0, 1.0, 81)):  # noqa: B008 (read only)
     from OCP.BRepCheck import BRepCheck_Analyzer
     assert BRepCheck_Analyzer(face).IsValid() and rep.valid
     size = _model_size(loops)
@@ -331,6 +334,7 @@ def test_to_face_double_vertex_blend(vb):
 
 def test_to_face_multiply_connected(three):
     from OCP.TopAbs import TopAbs_WIRE
+
     from cq_biharmonic.occt.compat import shapes
     face, rep = three.to_face()
     assert len(shapes(face, TopAbs_WIRE)) == 3
@@ -409,7 +413,7 @@ def test_only_the_first_two_rows_enter(vb):
     idx = vb.control_index()
     active = set(vb.active_controls().tolist())
     B = vb.blending_functions()
-    for c, (k, j, i, r) in enumerate(idx):
+    for c, (_k, _j, _i, r) in enumerate(idx):
         assert (c in active) == (r < 2)
         if r >= 2:                        # the third row of DoubleVB's fourth ribbon
             assert not B[:, c].any()
@@ -441,7 +445,7 @@ def test_blended_patch_is_g1_with_moved_ribbons():
         p = BiharmonicPatch(DATA / "patch-1.mgbs", resolution=res)
         P = p.control_points().copy()
         rng = np.random.default_rng(3)
-        for c, (k, j, i, r) in enumerate(p.control_index()):
+        for c, (_k, _j, i, r) in enumerate(p.control_index()):
             if i in (1, 2) and r == 1:
                 P[c] += 0.2 * rng.standard_normal(3)
         U = p.blending_functions() @ P

@@ -15,8 +15,7 @@ from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.TopAbs import TopAbs_FACE
 
 import cq_biharmonic as cqb
-from cq_biharmonic.app import cli
-from cq_biharmonic.app import plot
+from cq_biharmonic.app import cli, plot
 from cq_biharmonic.occt.compat import shapes
 
 pytest.importorskip("matplotlib", reason="pictures need matplotlib")
@@ -40,6 +39,7 @@ def test_plot_leaves_the_result_unmeshed(result, tmp_path):
     """The faces are meshed as copies: the result's faces gain no triangulation."""
     from OCP.BRep import BRep_Tool
     from OCP.TopLoc import TopLoc_Location
+
     from cq_biharmonic.occt.compat import static
     result.plot(tmp_path / "a.png", dpi=50)
     tri = static(BRep_Tool, "Triangulation")

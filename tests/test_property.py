@@ -16,7 +16,8 @@ change the input (test_fill.fingerprint).
 
 The CI run is small and reproducible (``derandomize``); set
 ``CQB_HYPOTHESIS_EXAMPLES=300`` for a longer run (``CQB_HYPOTHESIS_SEED`` to draw a
-different, random sequence instead, ``CQB_HYPOTHESIS_SIZE_SCALE=1.6`` for larger holes).  Needs CadQuery to build the bodies.
+different, random sequence instead, ``CQB_HYPOTHESIS_SIZE_SCALE=1.6`` for larger
+holes).  Needs CadQuery to build the bodies.
 """
 from __future__ import annotations
 
@@ -35,8 +36,8 @@ from hypothesis import strategies as st  # noqa: E402
 
 import cq_biharmonic as cqb  # noqa: E402
 from cq_biharmonic.app import samples  # noqa: E402
-from test_fill import (assert_g1, boundary_figures, check_closed_valid_solid, fingerprint,  # noqa: E402
-                       free_edges)
+
+from test_fill import assert_g1, boundary_figures, check_closed_valid_solid, fingerprint, free_edges  # noqa: E402
 
 EXAMPLES = int(os.environ.get("CQB_HYPOTHESIS_EXAMPLES", "25"))
 SEED = os.environ.get("CQB_HYPOTHESIS_SEED")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from cq_biharmonic.errors import FillError
-from cq_biharmonic.patches.ribbonfiles import read_ribbons, box_corner_ribbons
+from cq_biharmonic.patches.ribbonfiles import box_corner_ribbons, read_ribbons
 
 DATA = Path(__file__).parent / "data"
 

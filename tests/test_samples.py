@@ -9,8 +9,7 @@ the package's report.
 """
 import pytest
 
-from test_fill import (TopAbs_FACE, assert_g1, boundary_figures, check_closed_valid_solid, fingerprint,
-                       sub, topods)
+from test_fill import TopAbs_FACE, assert_g1, boundary_figures, check_closed_valid_solid, fingerprint, sub, topods
 
 cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
 from cq_biharmonic import fill_holes  # noqa: E402
@@ -58,8 +57,8 @@ def test_input_unchanged(filled):
 
 @pytest.mark.parametrize("name", [b.__name__ for b in samples.SAMPLES])
 def test_find_holes_returns_closed_wires_of_every_free_edge(name):
-    from OCP.BRep import BRep_Tool
     from cq_biharmonic import find_holes
+
     from test_fill import free_edges
     s = getattr(samples, name)()
     holes = find_holes(s.shell)
