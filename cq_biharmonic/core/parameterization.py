@@ -84,6 +84,124 @@ def _rings(F: np.ndarray, n: int) -> sp.csr_matrix:
     return A
 
 
+def _row(R: sp.csr_matrix, r: int) -> np.ndarray:
+    """Column indices of the stored entries of row r of a CSR matrix, as stored."""
+    return R.indices[R.indptr[r] : R.indptr[r + 1]]
+
+
+def _quadratic_terms(d: np.ndarray) -> np.ndarray:
+    """Design matrix of the local quadratic fit: ... by k by 2 offsets -> ... by k by 5.
+
+    The columns are x, y, x^2/2, xy, y^2/2 of each (scaled) offset.
+    """
+    x, y = d[..., 0], d[..., 1]
+    return np.stack([x, y, 0.5 * x * x, x * y, 0.5 * y * y], axis=-1)
+
+
+def _two_ring_sets(R2: sp.csr_matrix, B: np.ndarray) -> list[np.ndarray]:
+    """Per boundary vertex B[r], the sorted vertices of its 2-ring other than itself.
+
+    Args:
+        R2: #B by #V sparse 2-ring pattern, row r for vertex B[r].
+        B: (#B,) boundary vertex indices.
+    """
+    sets = []
+    for r, i in enumerate(B):
+        S = _row(R2, r)
+        sets.append(np.unique(S[S != i]))
+    return sets
+
+
+def _batched_gradient_weights(
+    V: np.ndarray, B: np.ndarray, sets: Sequence[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Quadratic-fit gradient weights on the 2-rings of all boundary vertices at once.
+
+    The rings are zero-padded to a common size smax (padded rows change no
+    least-squares solution).
+
+    Args:
+        V: #V by 2 vertex positions.
+        B: (#B,) boundary vertex indices.
+        sets: per boundary vertex, its (k_r,) 2-ring without itself.
+
+    Returns:
+        (good, W): good (#B,) bool, whether the 2-ring fit is well posed
+        (at least 8 neighbours, not too one-sided); W #B by 2 by smax, with
+        W[r, :, :k_r] the weights of sets[r] for d/dx and d/dy.
+    """
+    sizes = np.array([S.size for S in sets])
+    m, smax = B.size, int(sizes.max())
+    idx = np.zeros((m, smax), dtype=np.intp)
+    valid = np.arange(smax)[None, :] < sizes[:, None]
+    for r, S in enumerate(sets):
+        idx[r, :S.size] = S
+    d = np.where(valid[:, :, None], V[idx] - V[B][:, None, :], 0.0)
+    rho = np.abs(d).reshape(m, -1).max(axis=1)
+    d = d / rho[:, None, None]
+    U, sv, Vt = np.linalg.svd(_quadratic_terms(d), full_matrices=False)
+    good = (sizes >= 8) & (sv[:, -1] > 1e-3 * sv[:, 0])
+    inv = np.where(sv > 1e-15 * sv[:, :1], 1.0 / np.where(sv > 0, sv, 1.0), 0.0)
+    W = np.einsum("mkj,mk,msk->mjs", Vt[:, :, :2], inv, U) / rho[:, None, None]   # (m, 2, smax)
+    return good, W
+
+
+def _ring_gradient_weights(
+    V: np.ndarray, i: int, rings: Sequence[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Quadratic-fit gradient weights at vertex i on the first adequate ring.
+
+    Tries each ring in turn (the 2-ring, then the 3-ring) and keeps the first
+    with at least 8 neighbours whose fit is not too one-sided, else the last.
+
+    Args:
+        V: #V by 2 vertex positions.
+        i: the vertex.
+        rings: candidate neighbourhoods, each an array of vertex indices
+            (repeats and i itself allowed).
+
+    Returns:
+        (S, W): S (k,) the neighbours used, W 2 by k their weights for d/dx
+        and d/dy (the weight of i is minus their sum).
+
+    Raises:
+        FillError: even the last ring cannot determine a gradient.
+    """
+    for ring in rings:
+        S = np.unique(ring)
+        S = S[S != i]
+        dd = V[S] - V[i]
+        rh = np.abs(dd).max()
+        dd = dd / rh
+        Ur, svr, Vtr = np.linalg.svd(_quadratic_terms(dd), full_matrices=False)
+        if S.size >= 8 and svr[-1] > 1e-3 * svr[0]:
+            break
+    else:
+        if svr[-1] <= 1e-10 * svr[0]:
+            raise FillError(
+                f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
+            )
+    # the first two rows of the pseudo-inverse of X, from the same SVD
+    keep = svr > 1e-15 * svr[0]
+    return S, (Vtr[keep, :2].T / svr[keep]) @ Ur[:, keep].T / rh
+
+
+def _stencil_entries(
+    r: int, i: int, S: np.ndarray, W: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """COO entries of row r of (Gx, Gy): neighbours S (k,) with weights W (2 by k).
+
+    Returns (rows, cols, wx, wy), each (k + 1,): the neighbours, then the
+    centre vertex i with minus the sum of the weights.
+    """
+    return (
+        np.full(S.size + 1, r),
+        np.concatenate([S, [i]]),
+        np.concatenate([W[0], [-W[0].sum()]]),
+        np.concatenate([W[1], [-W[1].sum()]]),
+    )
+
+
 def boundary_gradient(
     V: np.ndarray, F: np.ndarray, loops: Sequence[np.ndarray]
 ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
@@ -110,62 +228,21 @@ def boundary_gradient(
     A = _rings(F, n)
     R2 = (A[B] @ A).tocsr()
     R3 = (R2 @ A).tocsr()
-    rows, cols, wx, wy = [], [], [], []
-
-    def emit(r, i, S, W):
-        rows.append(np.full(S.size + 1, r))
-        cols.append(np.concatenate([S, [i]]))
-        wx.append(np.concatenate([W[0], [-W[0].sum()]]))
-        wy.append(np.concatenate([W[1], [-W[1].sum()]]))
-
-    # the 2-rings of all boundary vertices at once (zero-padded rows change no least
-    # squares solution); the few that are too small or one-sided go on to the 3-ring
-    sets = []
-    for r, i in enumerate(B):
-        S = R2.indices[R2.indptr[r]:R2.indptr[r + 1]]
-        sets.append(np.unique(S[S != i]))
-    sizes = np.array([S.size for S in sets])
-    m, smax = B.size, int(sizes.max())
-    idx = np.zeros((m, smax), dtype=np.intp)
-    valid = np.arange(smax)[None, :] < sizes[:, None]
-    for r, S in enumerate(sets):
-        idx[r, :S.size] = S
-    d = np.where(valid[:, :, None], V[idx] - V[B][:, None, :], 0.0)
-    rho = np.abs(d).reshape(m, -1).max(axis=1)
-    d = d / rho[:, None, None]
-    x, y = d[..., 0], d[..., 1]
-    X = np.stack([x, y, 0.5 * x * x, x * y, 0.5 * y * y], axis=-1)
-    U, sv, Vt = np.linalg.svd(X, full_matrices=False)
-    good = (sizes >= 8) & (sv[:, -1] > 1e-3 * sv[:, 0])
-    inv = np.where(sv > 1e-15 * sv[:, :1], 1.0 / np.where(sv > 0, sv, 1.0), 0.0)
-    W2 = np.einsum("mkj,mk,msk->mjs", Vt[:, :, :2], inv, U) / rho[:, None, None]   # (m, 2, smax)
+    # the 2-rings of all boundary vertices at once; the few that are too small
+    # or one-sided go on to the 3-ring
+    sets = _two_ring_sets(R2, B)
+    good, W2 = _batched_gradient_weights(V, B, sets)
+    entries = []
     for r, i in enumerate(B):
         if good[r]:
-            emit(r, i, sets[r], W2[r, :, :sizes[r]])
-            continue
-        for R in (R2, R3):
-            S = np.unique(R.indices[R.indptr[r] : R.indptr[r + 1]])
-            S = S[S != i]
-            dd = V[S] - V[i]
-            rh = np.abs(dd).max()
-            dd = dd / rh
-            xx, yy = dd[:, 0], dd[:, 1]
-            XX = np.column_stack([xx, yy, 0.5 * xx * xx, xx * yy, 0.5 * yy * yy])
-            Ur, svr, Vtr = np.linalg.svd(XX, full_matrices=False)
-            if S.size >= 8 and svr[-1] > 1e-3 * svr[0]:
-                break
+            S, W = sets[r], W2[r, :, : sets[r].size]
         else:
-            if svr[-1] <= 1e-10 * svr[0]:
-                raise FillError(
-                    f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
-                )
-        # the first two rows of the pseudo-inverse of X, from the same SVD
-        keep = svr > 1e-15 * svr[0]
-        emit(r, i, S, (Vtr[keep, :2].T / svr[keep]) @ Ur[:, keep].T / rh)
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
+            S, W = _ring_gradient_weights(V, i, (_row(R2, r), _row(R3, r)))
+        entries.append(_stencil_entries(r, i, S, W))
+    rows, cols, wx, wy = (np.concatenate(e) for e in zip(*entries))
     shape = (B.size, n)
-    Gx = sp.csr_matrix((np.concatenate(wx), (rows, cols)), shape=shape)
-    Gy = sp.csr_matrix((np.concatenate(wy), (rows, cols)), shape=shape)
+    Gx = sp.csr_matrix((wx, (rows, cols)), shape=shape)
+    Gy = sp.csr_matrix((wy, (rows, cols)), shape=shape)
     return Gx, Gy
 
 
@@ -304,6 +381,52 @@ def _dirichlet_values(
     return s, h
 
 
+def _boundary_values(
+    mesh: Mesh, sides: Sequence[Side], per_loop: Sequence[list[int]], offset: np.ndarray
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Dirichlet values of every h_j on the whole boundary and every s_j on its loop.
+
+    Args:
+        mesh: the domain mesh.
+        sides: every side, as for ``local_parameterizations``.
+        per_loop: per loop, the indices into ``sides`` of its sides.
+        offset: (#loops + 1,) start of each loop in np.concatenate(mesh.loops).
+
+    Returns:
+        (h_values, s_values): h_values #B by #sides (1 off the side's own
+        loop); s_values[k] #loop k vertices by #sides of loop k.
+    """
+    h_values = np.ones((int(offset[-1]), len(sides)))
+    s_values: list[np.ndarray] = []
+    for k, js in enumerate(per_loop):
+        sk = np.empty((len(mesh.loops[k]), len(js)))
+        for m, j in enumerate(js):
+            sk[:, m], h_values[offset[k] : offset[k + 1], j] = _dirichlet_values(mesh, sides, js, m)
+        s_values.append(sk)
+    return h_values, s_values
+
+
+def _solve_grouped(
+    L: sp.spmatrix, requests: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]]
+) -> None:
+    """Harmonic solves, one factorisation per distinct Dirichlet set.
+
+    Each request (fixed, values, out, cols) asks for the harmonic functions
+    with values (#fixed by k) at the vertices ``fixed`` (#fixed,), written
+    to out[:, cols] (out #V by anything, cols k long).  Requests with the
+    same ``fixed`` are solved together, columns in request order.
+    """
+    problems: dict[bytes, tuple[np.ndarray, list]] = {}
+    for fixed, values, out, cols in requests:
+        problems.setdefault(fixed.tobytes(), (fixed, []))[1].append((values, out, cols))
+    for fixed, items in problems.values():
+        u = harmonic(L, fixed, np.hstack([values for values, _, _ in items]))
+        c = 0
+        for values, out, cols in items:
+            out[:, cols] = u[:, c : c + values.shape[1]]
+            c += values.shape[1]
+
+
 def local_parameterizations(mesh: Mesh, L: sp.spmatrix, sides: Sequence[Side]) -> list[LocalParam]:
     """Harmonic local parameterisations (s_i, h_i) of every side.
 
@@ -341,30 +464,12 @@ def local_parameterizations(mesh: Mesh, L: sp.spmatrix, sides: Sequence[Side]) -
 
     S = np.empty((mesh.V.shape[0], ns))
     H = np.empty((mesh.V.shape[0], ns))
-    h_values = np.ones((B.size, ns))
-    s_values: list[np.ndarray] = []
-    for k, js in enumerate(per_loop):
-        sk = np.empty((loops[k].size, len(js)))
-        for m, j in enumerate(js):
-            sk[:, m], h_values[offset[k] : offset[k + 1], j] = _dirichlet_values(mesh, sides, js, m)
-        s_values.append(sk)
-
+    h_values, s_values = _boundary_values(mesh, sides, per_loop, offset)
     # Group the solves by Dirichlet set: all of B for h, loop k for s (the
     # same set when there is one loop).
-    problems: dict[bytes, tuple[np.ndarray, list]] = {}
-
-    def want(fixed: np.ndarray, values: np.ndarray, out: np.ndarray, cols: list[int]) -> None:
-        problems.setdefault(fixed.tobytes(), (fixed, []))[1].append((values, out, cols))
-
-    want(B, h_values, H, list(range(ns)))
-    for k, js in enumerate(per_loop):
-        want(loops[k], s_values[k], S, js)
-    for fixed, items in problems.values():
-        u = harmonic(L, fixed, np.hstack([values for values, _, _ in items]))
-        c = 0
-        for values, out, cols in items:
-            out[:, cols] = u[:, c : c + values.shape[1]]
-            c += values.shape[1]
+    requests = [(B, h_values, H, list(range(ns)))]
+    requests += [(loops[k], s_values[k], S, js) for k, js in enumerate(per_loop)]
+    _solve_grouped(L, requests)
 
     D = normal_derivative_operator(mesh.V, mesh.F, loops)
     dS, dH = D @ S, D @ H
