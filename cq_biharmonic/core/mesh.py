@@ -153,25 +153,60 @@ def triangulate(
             touch, an option is out of range, or Triangle fails.
     """
     P = _check_loops(loops)
+    _check_options(max_area, min_angle)
+    pslg, index_loops = _pslg(P)
+    V, F = _run_triangle(pslg, _triangle_options(max_area, min_angle))
+    _check_boundary_kept(V, F, pslg)
+    _orient_counter_clockwise(V, F)
+    return Mesh(V=V, F=F, loops=index_loops)
+
+
+def _check_options(max_area: float | None, min_angle: float) -> None:
+    """Raise FillError unless ``triangulate``'s options are in range."""
     if not 0.0 <= min_angle <= _MAX_MIN_ANGLE:
         raise FillError(f"min_angle must be in [0, {_MAX_MIN_ANGLE}] degrees, got {min_angle}")
     if max_area is not None and not (np.isfinite(max_area) and max_area > 0):
         raise FillError(f"max_area must be a positive number, got {max_area}")
 
+
+def _pslg(P: Sequence[np.ndarray]) -> tuple[dict[str, np.ndarray], list[np.ndarray]]:
+    """Triangle's planar straight-line graph of the loops, and each loop's vertex indices.
+
+    Args:
+        P: checked loops, loop k a #Bk by 2 float array.
+
+    Returns:
+        (pslg, index_loops): pslg holds "vertices" (#B by 2, the loops
+        stacked), "segments" (#B by 2, each loop closed) and, with more than
+        one loop, "holes" (one interior point per inner loop);
+        index_loops[k] is the (#Bk,) index range of loop k.
+    """
     sizes = [len(Q) for Q in P]
     starts = np.concatenate([[0], np.cumsum(sizes)])
-    B = int(starts[-1])
     index_loops = [np.arange(starts[k], starts[k + 1]) for k in range(len(P))]
     segments = np.vstack([np.column_stack([ix, np.roll(ix, -1)]) for ix in index_loops])
     pslg = {"vertices": np.vstack(P), "segments": segments}
     if len(P) > 1:
         pslg["holes"] = np.array([interior_point(Q) for Q in P[1:]])
+    return pslg, index_loops
 
+
+def _triangle_options(max_area: float | None, min_angle: float) -> str:
+    """Triangle's switches: keep the boundary as given, plus the quality bounds."""
     opts = "pY"
     if min_angle > 0:
         opts += "q" + np.format_float_positional(min_angle, trim="-")
     if max_area is not None:
         opts += "a" + np.format_float_positional(max_area, trim="-")
+    return opts
+
+
+def _run_triangle(pslg: dict[str, np.ndarray], opts: str) -> tuple[np.ndarray, np.ndarray]:
+    """Mesh ``pslg`` with Triangle; return V (#V by 2 float) and F (#F by 3 intp).
+
+    Raises:
+        FillError: Triangle fails or produces no triangles.
+    """
     try:
         out = tr.triangulate(pslg, opts)
     except Exception as exc:  # Triangle reports failures as assorted errors
@@ -181,19 +216,31 @@ def triangulate(
     F = np.asarray(out.get("triangles", np.zeros((0, 3))), dtype=np.intp).reshape(-1, 3)
     if F.shape[0] == 0:
         raise FillError("Triangle produced no triangles: check that the loops enclose a region")
+    return V, F
+
+
+def _check_boundary_kept(V: np.ndarray, F: np.ndarray, pslg: dict[str, np.ndarray]) -> None:
+    """Raise FillError unless the mesh (V #V by 2, F #F by 3) is bounded by exactly the loops.
+
+    The first #B vertices must be the input points unchanged, and the edges
+    used by one triangle only must be the input segments.
+    """
+    B = pslg["vertices"].shape[0]
     if V.shape[0] < B or not np.array_equal(V[:B], pslg["vertices"]):
         raise FillError("Triangle did not keep the boundary points: loops may overlap")
-    expected = np.unique(np.sort(segments, axis=1), axis=0)
+    expected = np.unique(np.sort(pslg["segments"], axis=1), axis=0)
     if not np.array_equal(_boundary_edges(F), expected):
         raise FillError(
             "the mesh boundary differs from the given loops: loops cross or touch each "
             "other, or an inner loop lies outside the outer loop"
         )
-    # Orient every triangle counter-clockwise.
+
+
+def _orient_counter_clockwise(V: np.ndarray, F: np.ndarray) -> None:
+    """Reorder, in place, the rows of F (#F by 3) whose triangle in V runs clockwise."""
     e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
     cw = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
     F[cw] = F[cw][:, [0, 2, 1]]
-    return Mesh(V=V, F=F, loops=index_loops)
 
 
 def default_max_area(loops: Sequence[np.ndarray], target_vertices: int) -> float:
