@@ -113,12 +113,39 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
     Returns:
         A :class:`CurvatureMesh`, or None if the face cannot be meshed (or nothing is in the region).
     """
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-    from OCP.BRepLProp import BRepLProp_SLProps
-    from OCP.BRepMesh import BRepMesh_IncrementalMesh
     from OCP.TopAbs import TopAbs_REVERSED
+    meshed = _meshed_copy(face, deflection, angular_deflection)
+    if meshed is None:
+        return None
+    cp, tri, loc = meshed
+    trsf = loc.Transformation()
+    flip = -1.0 if cp.Orientation() == TopAbs_REVERSED else 1.0
+    V, F = _triangulation_arrays(tri, trsf, flip)
+    if region is not None:
+        F = _in_region(V, F, *region, slack=True)
+        if len(F) == 0:
+            return None
+    if not tri.HasUVNodes():  # no parameters: the mesh's own normals, no curvature
+        return CurvatureMesh(V, F, np.full(len(V), np.nan), _vertex_normals(V, F), fill)
+    UV = np.array([[q.X(), q.Y()] for q in (tri.UVNode(i) for i in range(1, tri.NbNodes() + 1))])
+    evaluate = _surface_evaluator(cp, trsf, not loc.IsIdentity(), flip)
+    _, N, H = evaluate(UV)
+    if max_edge is not None:
+        V, UV, N, H, F = _refine(V, UV, N, H, F, max_edge, evaluate)
+        if region is not None:
+            F = _in_region(V, F, *region, slack=False)
+    bad = ~np.isfinite(N).all(axis=1)
+    if bad.any():  # vertices without a surface normal (a pole): the triangles' normals
+        N[bad] = _vertex_normals(V, F)[bad]
+    return CurvatureMesh(V, F, H, N, fill)
+
+
+def _meshed_copy(face, deflection: float, angular_deflection: float):
+    """(copy, triangulation, location) of a ``BRepMesh``-meshed copy of the face, or None
+    when the mesher gives no triangles."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
     from OCP.TopLoc import TopLoc_Location
     from ..occt.compat import downcast, static
     cp = downcast(BRepBuilderAPI_Copy(face, True, False).Shape())
@@ -127,22 +154,26 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
     tri = static(BRep_Tool, "Triangulation")(cp, loc)
     if tri is None or tri.NbTriangles() == 0:
         return None
-    trsf = loc.Transformation()
-    flip = -1.0 if cp.Orientation() == TopAbs_REVERSED else 1.0
+    return cp, tri, loc
+
+
+def _triangulation_arrays(tri, trsf, flip: float) -> tuple[np.ndarray, np.ndarray]:
+    """(V, F) of a ``Poly_Triangulation``: V (#V, 3) its nodes moved by ``trsf``, F (#F, 3)
+    its triangles as 0-based vertex indices, turned the other way when ``flip`` < 0."""
     nv, nt = tri.NbNodes(), tri.NbTriangles()
     V = np.array([[q.X(), q.Y(), q.Z()] for q in (tri.Node(i).Transformed(trsf) for i in range(1, nv + 1))])
     F = np.array([tri.Triangle(k).Get() for k in range(1, nt + 1)], dtype=int) - 1
     if flip < 0:
         F = F[:, [0, 2, 1]]
-    if region is not None:
-        F = _in_region(V, F, *region, slack=True)
-        if len(F) == 0:
-            return None
-    if not tri.HasUVNodes():  # no parameters: the mesh's own normals, no curvature
-        return CurvatureMesh(V, F, np.full(len(V), np.nan), _vertex_normals(V, F), fill)
-    UV = np.array([[q.X(), q.Y()] for q in (tri.UVNode(i) for i in range(1, nv + 1))])
+    return V, F
+
+
+def _surface_evaluator(cp, trsf, is_trsf: bool, flip: float):
+    """A function uv (#, 2) -> (points (#, 3), outward normals (#, 3), H (#,)) on the face
+    ``cp``'s surface, moved by ``trsf`` when ``is_trsf``; NaN where a normal or H is undefined."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepLProp import BRepLProp_SLProps
     props = BRepLProp_SLProps(BRepAdaptor_Surface(cp), 2, 1e-9)
-    is_trsf = not loc.IsIdentity()
 
     def evaluate(uv: np.ndarray):
         """Points, outward normals and H at parameters uv (#, 2)."""
@@ -165,16 +196,7 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
                 # is positive where it bulges along the outward normal (a ball has H = 1/r > 0)
                 H[i] = -flip * props.MeanCurvature()
         return P, N, H
-
-    _, N, H = evaluate(UV)
-    if max_edge is not None:
-        V, UV, N, H, F = _refine(V, UV, N, H, F, max_edge, evaluate)
-        if region is not None:
-            F = _in_region(V, F, *region, slack=False)
-    bad = ~np.isfinite(N).all(axis=1)
-    if bad.any():  # vertices without a surface normal (a pole): the triangles' normals
-        N[bad] = _vertex_normals(V, F)[bad]
-    return CurvatureMesh(V, F, H, N, fill)
+    return evaluate
 
 
 def _vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -423,23 +445,45 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
         FillError: matplotlib is missing, or the file cannot be written.
     """
     require_matplotlib()
-    from matplotlib import colormaps
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     shape = _topods(result.shape)
     fills, adj = _neighbourhood(result, shape)
-    # size of the region: the holes' boundary
+    lo_b, hi_b, diag = _hole_bounds(result)
+    centre = 0.5 * (lo_b + hi_b)
+    radius = 0.5 * diag * 1.8
+    meshes = _curvature_meshes(fills, adj, diag, (centre, radius), max_triangles)
+    elev, azim, cam = _view(meshes)
+    tris, h, shade, isfill = _crop(meshes, centre, radius, cam)
+    colours, cm, norm = _triangle_colours(h, shade, isfill, cmap)
+
+    fig = Figure(figsize=tuple(size), dpi=dpi)
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(1, 4, width_ratios=[1.0, 0.025, 0.24, 0.95], left=0.0, right=0.975,
+                          top=0.86, bottom=0.11, wspace=0.05)
+    _draw_curvature_panel(fig.add_subplot(gs[0, 0], projection="3d"), result, tris, colours,
+                          (elev, azim), (lo_b, hi_b))
+    _draw_colour_bar(fig, gs[0, 1], cm, norm)
+    _draw_angle_panel(fig.add_subplot(gs[0, 3]), result)
+    fig.suptitle(_figure_title(result.report, title), fontsize=11)
+    return _save_png(fig, path, dpi)
+
+
+def _hole_bounds(result) -> tuple[np.ndarray, np.ndarray, float]:
+    """(lo, hi, diag): the (3,) corners of the bounding box of the holes' edges and its
+    diagonal (1 when it is zero; the origin's box when there are no edges)."""
     loops_pts = [_edge_points(le.edge) for h in result.holes for lp in h.loops for le in lp.edges]
     P = np.vstack(loops_pts) if loops_pts else np.zeros((1, 3))
     lo_b, hi_b = P.min(axis=0), P.max(axis=0)
     diag = float(np.linalg.norm(hi_b - lo_b)) or 1.0
-    centre = 0.5 * (lo_b + hi_b)
-    radius = 0.5 * diag * 1.8
+    return lo_b, hi_b, diag
 
-    region = (centre, radius)
+
+def _curvature_meshes(fills: list, adj: list, diag: float, region: tuple[np.ndarray, float],
+                      max_triangles: int) -> list[CurvatureMesh]:
+    """Curvature meshes of the fills and their neighbours within ``region`` (centre (3,),
+    radius), the splitting coarsened (up to three times) until at most ``max_triangles``."""
     # BRepMesh gives the boundary; the splitting gives even triangles (finer on the fills)
     edge_len = diag / 30.0
     meshes: list[CurvatureMesh] = []
@@ -451,19 +495,27 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
         if sum(len(m.F) for m in meshes) <= max_triangles:
             break
         edge_len *= 1.5
-    elev, azim, cam = _view(meshes)
-    tris, h, shade, isfill = _crop(meshes, centre, radius, cam)
+    return meshes
+
+
+def _triangle_colours(h: np.ndarray, shade: np.ndarray, isfill: np.ndarray, cmap: str):
+    """(colours (#T, 4) RGBA per triangle, the colour map, its Normalize) for the mean
+    curvature h (#T,) shaded by ``shade`` (#T,); NaN gets the middle of the range."""
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
     vmin, vmax = _colour_range(h, isfill)
     cm = colormaps[cmap]
     norm = Normalize(vmin, vmax)
     colours = cm(norm(np.where(np.isfinite(h), h, 0.5 * (vmin + vmax))))
     colours[:, :3] *= (0.6 + 0.4 * shade)[:, None]
+    return colours, cm, norm
 
-    fig = Figure(figsize=tuple(size), dpi=dpi)
-    FigureCanvasAgg(fig)
-    gs = fig.add_gridspec(1, 4, width_ratios=[1.0, 0.025, 0.24, 0.95], left=0.0, right=0.975,
-                          top=0.86, bottom=0.11, wspace=0.05)
-    ax = fig.add_subplot(gs[0, 0], projection="3d")
+
+def _draw_curvature_panel(ax, result, tris: np.ndarray, colours: np.ndarray,
+                          view: tuple[float, float], bounds: tuple[np.ndarray, np.ndarray]) -> None:
+    """Draw the triangles (#T, 3, 3) in their colours (#T, 4) and the hole edges on the 3D
+    axes, seen from ``view`` (elevation, azimuth); ``bounds`` (lo, hi) frame an empty plot."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     ax.computed_zorder = False
     # edges in the face colour: no hairline gaps between the triangles
     coll = Poly3DCollection(tris, facecolors=colours, edgecolors=colours, linewidths=0.25, zorder=1)
@@ -477,27 +529,54 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
         V = tris.reshape(-1, 3)
         lo, hi = V.min(axis=0), V.max(axis=0)
     else:
-        lo, hi = lo_b, hi_b
+        lo, hi = bounds
     mid, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) or 1.0
     ax.set_xlim(mid[0] - half, mid[0] + half)
     ax.set_ylim(mid[1] - half, mid[1] + half)
     ax.set_zlim(mid[2] - half, mid[2] + half)
     ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=elev, azim=azim)
+    ax.view_init(elev=view[0], azim=view[1])
     ax.set_axis_off()
     ax.set_title("mean curvature of the fill and the faces around the hole\n(hole edges in black)",
                  fontsize=11)
+
+
+def _draw_colour_bar(fig, cell, cm, norm) -> None:
+    """The colour bar of the mean curvature, in the middle of the grid cell ``cell``."""
     from matplotlib.cm import ScalarMappable
     sm = ScalarMappable(norm=norm, cmap=cm)
-    cax = fig.add_subplot(gs[0, 1].subgridspec(3, 1, height_ratios=[0.12, 0.76, 0.12])[1, 0])
+    cax = fig.add_subplot(cell.subgridspec(3, 1, height_ratios=[0.12, 0.76, 0.12])[1, 0])
     cb = fig.colorbar(sm, cax=cax)
     cb.set_label("mean curvature H (1 / model unit; > 0 convex)", fontsize=9)
     cb.ax.tick_params(labelsize=8)
 
-    # -- normal angle profile
-    ax2 = fig.add_subplot(gs[0, 3])
+
+def _draw_angle_panel(ax2, result) -> None:
+    """The normal angle along the hole edges, one colour per loop, against the tolerance."""
     profiles = angle_profiles(result)
     tol = result.report.angle_tolerance
+    peak = _plot_profiles(ax2, result, profiles)
+    ax2.axhline(tol, color="crimson", ls="--", lw=1.4, label=f"angle tolerance {tol:g}°")
+    if peak > 30 * tol:
+        ax2.set_yscale("log")
+        ax2.set_ylim(max(1e-6, tol * 1e-3), peak * 2.0)
+    else:
+        ax2.set_ylim(0.0, max(peak, tol) * 1.25)
+    ax2.set_xlabel("arc length along the hole's loop (model units; dotted lines: an edge starts)", fontsize=9)
+    ax2.set_ylabel("angle between the normals of fill and face (°)", fontsize=9)
+    ax2.set_title("normal angle along the hole edges (G1 error)", fontsize=11)
+    ax2.grid(True, alpha=0.3)
+    ax2.tick_params(labelsize=8)
+    if not profiles:
+        ax2.text(0.5, 0.5, "no G1 edges (no face across the hole's edges)", ha="center",
+                 transform=ax2.transAxes)
+    ax2.legend(fontsize=8, loc="upper right", framealpha=0.9)
+
+
+def _plot_profiles(ax2, result, profiles: list[EdgeProfile]) -> float:
+    """Plot the profiles, one colour and one legend entry per (hole, loop), a dotted line
+    where each edge starts; returns the largest angle plotted (0 if none)."""
+    from matplotlib import colormaps
     keys = sorted({(p.hole, p.loop) for p in profiles})
     palette = colormaps["tab10"]
     peak = 0.0
@@ -515,27 +594,19 @@ def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
             ax2.axvline(p.s[0], color=colour, ls=":", lw=1.0, alpha=0.6)
             if np.isfinite(p.angle_deg).any():
                 peak = max(peak, float(np.nanmax(p.angle_deg)))
-    ax2.axhline(tol, color="crimson", ls="--", lw=1.4, label=f"angle tolerance {tol:g}°")
-    if peak > 30 * tol:
-        ax2.set_yscale("log")
-        ax2.set_ylim(max(1e-6, tol * 1e-3), peak * 2.0)
-    else:
-        ax2.set_ylim(0.0, max(peak, tol) * 1.25)
-    ax2.set_xlabel("arc length along the hole's loop (model units; dotted lines: an edge starts)", fontsize=9)
-    ax2.set_ylabel("angle between the normals of fill and face (°)", fontsize=9)
-    ax2.set_title("normal angle along the hole edges (G1 error)", fontsize=11)
-    ax2.grid(True, alpha=0.3)
-    ax2.tick_params(labelsize=8)
-    if not profiles:
-        ax2.text(0.5, 0.5, "no G1 edges (no face across the hole's edges)", ha="center",
-                 transform=ax2.transAxes)
-    ax2.legend(fontsize=8, loc="upper right", framealpha=0.9)
+    return peak
 
-    rep = result.report
+
+def _figure_title(rep, title: Optional[str]) -> str:
+    """The figure's title: ``title`` (or "biharmonic fill") and the report's summary."""
     head = title or "biharmonic fill"
-    fig.suptitle(f"{head} — max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "
-                 f"{rep.max_angle_deg:.4f}° (tolerance {rep.angle_tolerance:g}°); "
-                 f"{'closed' if rep.closed else 'open'}, {'valid' if rep.valid else 'INVALID'}", fontsize=11)
+    return (f"{head} — max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "
+            f"{rep.max_angle_deg:.4f}° (tolerance {rep.angle_tolerance:g}°); "
+            f"{'closed' if rep.closed else 'open'}, {'valid' if rep.valid else 'INVALID'}")
+
+
+def _save_png(fig, path, dpi: int) -> Path:
+    """Write the figure to ``path`` as PNG; an OSError becomes a :class:`FillError`."""
     out = Path(path)
     try:
         fig.savefig(out, format="png", dpi=dpi)
