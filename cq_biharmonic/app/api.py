@@ -325,6 +325,27 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     """
     opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
     ts, wrap = unwrap(shape)
+    work, groups = _checked_holes(ts, holes, g0_edges, opts)
+    pre_notes = _faceless_notes(groups, opts, strict)
+    fills = [fill_hole_loops(g, opts) for g in groups]
+    solid, closed, valid = assemble(work, [h.face for h in fills])
+    report = _report(fills, opts, closed, valid, pre_notes, strict)
+    return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
+
+
+def _checked_holes(ts, holes, g0_edges, opts: Options) -> tuple[Any, list[list[Loop]]]:
+    """Copy the shape and resolve and check the holes to fill in the copy.
+
+    Adds the caller's ``g0_edges`` to ``opts.per_edge``.
+
+    Returns:
+        (work, groups): the private copy of the ``TopoDS_Shape`` ``ts``, and per
+        hole its loops in the copy (outer loop first).
+
+    Raises:
+        FillError: the shape has no faces or no holes, ``holes`` is empty, or a
+            topology, hole or ``g0_edges`` check fails.
+    """
     if not shapes(ts, TopAbs_FACE):
         raise FillError("the shape has no faces: pass the shell or solid whose faces leave the hole")
     if isinstance(holes, (list, tuple)) and len(holes) == 0:
@@ -339,6 +360,15 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     check_holes(groups, _all_loops(topo) if any(len(g) == 1 for g in groups) else ())
     if g0_edges is not None:
         opts.per_edge.update(_g0_edges(g0_edges, topo, Topology(ts), copier, groups))
+    return work, groups
+
+
+def _faceless_notes(groups: list[list[Loop]], opts: Options, strict: bool) -> list[str]:
+    """The report's notes on hole edges that border no face (filled G0).
+
+    Raises:
+        FillError: with ``strict``, such an edge is to be filled G1.
+    """
     pre_notes = []
     for hi, li, le in faceless_edges(groups):
         if strict and opts.per_edge.get(le.index, opts.continuity) == "G1":
@@ -347,8 +377,17 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
                             "continuity='G0' (or the edge in g0_edges), or strict=False to accept G0 there")
         pre_notes.append(f"hole {hi}: edge {le.index} of loop {li} ({where(le.edge)}) borders no face: "
                          "filled G0 (position only)")
-    fills = [fill_hole_loops(g, opts) for g in groups]
-    solid, closed, valid = assemble(work, [h.face for h in fills])
+    return pre_notes
+
+
+def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre_notes: list[str],
+            strict: bool) -> Report:
+    """The continuity report of the fills: one :class:`EdgeReport` per hole edge, the
+    notes ``pre_notes`` then each fill's own.
+
+    Raises:
+        FillError: with ``strict``, an edge misses a tolerance or the shape is not valid.
+    """
     edges = []
     for hi, h in enumerate(fills):
         for f in h.figures:
@@ -363,7 +402,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         raise FillError(("the filled shape is not valid; " if not valid else "") +
                         f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
                         "tolerance/angle_tolerance")
-    return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
+    return report
 
 
 def fill_hole(shape, loops=None, **options) -> FillResult:
