@@ -413,6 +413,7 @@ def _seconds(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser: the sub-commands holes, fill and demo."""
     from .. import __version__
     p = argparse.ArgumentParser(
         prog=PROG, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -420,6 +421,16 @@ def build_parser() -> argparse.ArgumentParser:
                     "patches: one smooth B-spline face per hole, tangent (G1) to the faces around it, "
                     "sewn into a closed solid.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    common = _common_parser()
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    _add_holes_parser(sub, common)
+    _add_fill_parser(sub, common)
+    _add_demo_parser(sub, common)
+    return p
+
+
+def _common_parser() -> argparse.ArgumentParser:
+    """The options every sub-command takes (a parent parser, no help of its own)."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr")
     common.add_argument("--debug", action="store_true",
@@ -427,8 +438,11 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--read-timeout", type=_seconds, default=READ_TIMEOUT_S, metavar="S",
                         help="stop reading FILE after S seconds (OCCT's readers can loop forever on "
                              f"damaged files; default {READ_TIMEOUT_S:g})")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    return common
 
+
+def _add_holes_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    """The 'holes' sub-command: list the holes of a file."""
     h = sub.add_parser("holes", parents=[common], help="list the holes of a STEP/BREP file",
                        description="List the holes of a STEP or BREP file: one hole per open boundary "
                                    "loop (free edges, bordering one face), longest first, with its number "
@@ -439,6 +453,9 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--json", action="store_true", help="print the list as JSON")
     h.set_defaults(func=cmd_holes)
 
+
+def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    """The 'fill' sub-command: fill holes of a file and write the result."""
     f = sub.add_parser(
         "fill", parents=[common], help="fill holes of a STEP/BREP file and write the result",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -456,6 +473,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fill hole N (the numbers of 'holes FILE'); repeat for several holes; N,M,... "
                         "fills loops N, M, ... as one multiply connected hole, outer loop first "
                         "(default: every open loop, each its own hole)")
+    _add_fill_options(f)
+    f.add_argument("--report", metavar="JSON",
+                   help="write the continuity report (per edge: gap, normal angle, ok) and per-hole "
+                        "figures as JSON")
+    f.add_argument("--png", metavar="PNG",
+                   help="draw the mean curvature of the fill and its neighbouring faces and the normal "
+                        "angle along the hole edges into a PNG (needs matplotlib)")
+    f.add_argument("--strict", action="store_true",
+                   help="fail (exit status 1, nothing written) when a tolerance is missed or the result "
+                        "is not a valid solid, instead of warning")
+    f.add_argument("-v", "--verbose", action="store_true", help="also print the per-edge report")
+    f.set_defaults(func=cmd_fill)
+
+
+def _add_fill_options(f: argparse.ArgumentParser) -> None:
+    """The fill's tuning options (continuity to cross), as for :func:`cq_biharmonic.fill_holes`."""
     f.add_argument("--continuity", type=str.upper, choices=["G0", "G1"], default="G1",
                    help="G1: tangent to the faces around the hole; G0: position only (default: %(default)s)")
     f.add_argument("--tension", type=float, default=1.0, metavar="T",
@@ -478,18 +511,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "direction on edges that are its parameter lines and the perpendicular tangent "
                         "elsewhere, the perpendicular tangent everywhere, or the face's own direction on "
                         "every B-spline edge (default: %(default)s)")
-    f.add_argument("--report", metavar="JSON",
-                   help="write the continuity report (per edge: gap, normal angle, ok) and per-hole "
-                        "figures as JSON")
-    f.add_argument("--png", metavar="PNG",
-                   help="draw the mean curvature of the fill and its neighbouring faces and the normal "
-                        "angle along the hole edges into a PNG (needs matplotlib)")
-    f.add_argument("--strict", action="store_true",
-                   help="fail (exit status 1, nothing written) when a tolerance is missed or the result "
-                        "is not a valid solid, instead of warning")
-    f.add_argument("-v", "--verbose", action="store_true", help="also print the per-edge report")
-    f.set_defaults(func=cmd_fill)
 
+
+def _add_demo_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    """The 'demo' sub-command: fill the sample hole, write demo.step and demo.png."""
     d = sub.add_parser("demo", parents=[common], help="fill a sample hole, write demo.step and demo.png",
                        description="Build a 10 mm box with 2.5 mm fillets, remove its corner blend, fill "
                                    "the 3-sided hole, write demo.step and demo.png and print the "
@@ -497,7 +522,6 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out-dir", metavar="DIR", default=".",
                    help="folder for demo.step and demo.png, created if missing (default: the current folder)")
     d.set_defaults(func=cmd_demo)
-    return p
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
