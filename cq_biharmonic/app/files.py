@@ -24,7 +24,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Optional, Union
+from typing import NoReturn, Optional, Union
 
 from OCP.TopAbs import TopAbs_FACE
 
@@ -263,8 +263,7 @@ def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
     """Read in a forked child, which writes the shape as a binary BREP file for this process.
     A null shape comes back null, for :func:`read_shape` to refuse."""
     import warnings
-    from OCP.BinTools import BinTools
-    from OCP.TopoDS import TopoDS_Shape
+    from OCP.BinTools import BinTools  # noqa: F401  (loaded before the fork, for the child too)
     fd, tmp = tempfile.mkstemp(prefix="cq_biharmonic-read-", suffix=".bin")
     os.close(fd)
     r, w = os.pipe()
@@ -275,58 +274,82 @@ def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
             warnings.simplefilter("ignore", DeprecationWarning)
             pid = os.fork()
         if pid == 0:   # the child: never returns into the caller's code
-            code = 1
-            try:
-                os.close(r)
-                import faulthandler
-                faulthandler.disable()   # a crash here is the parent's to report, in one line
-                try:
-                    shape = _read_step(path) if fmt == "step" else _read_brep(path)
-                    if shape is None or shape.IsNull():
-                        code = 3
-                    else:
-                        code = 0 if static(BinTools, "Write")(shape, tmp) else 4
-                except FillError as e:
-                    os.write(w, str(e).encode("utf-8", "replace")[:_MESSAGE_BYTES])
-                except BaseException as e:  # OCCT's Standard_Failure and the like
-                    os.write(w, f"{path}: OCCT's reader failed ({type(e).__name__}: {e})"
-                             .encode("utf-8", "replace")[:_MESSAGE_BYTES])
-            finally:
-                os._exit(code)
+            _child_read(path, fmt, tmp, r, w)
         os.close(w)
         w = -1
         status = _wait(pid, timeout)
         message = b""
         while chunk := os.read(r, 65536):
             message += chunk
-        if status is None:
-            raise FillError(f"{path}: OCCT's reader did not finish within {timeout:g} s and was stopped; "
-                            "the file is damaged, or allow more time")
-        if os.WIFSIGNALED(status):
-            sig = os.WTERMSIG(status)
-            try:
-                name = signal.Signals(sig).name
-            except ValueError:
-                name = str(sig)
-            raise FillError(f"{path}: OCCT's reader crashed on this file ({name}); the file is damaged "
-                            "or holds entities OCCT cannot read; re-export it from its source")
-        code = os.WEXITSTATUS(status)
-        if code == 1:
-            raise FillError(message.decode("utf-8", "replace") or f"{path}: OCCT's reader failed")
-        if code == 3:
-            return TopoDS_Shape()
-        if code != 0:
-            raise FillError(f"{path}: the shape read from the file could not be handed back "
-                            f"(binary BREP write failed, exit {code}); is {tempfile.gettempdir()} full?")
-        shape = TopoDS_Shape()
-        static(BinTools, "Read")(shape, tmp)
-        return shape
+        return _child_result(path, status, message, timeout, tmp)
     finally:
         for f in (r, w):
             if f >= 0:
                 os.close(f)
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+
+
+def _child_read(path: Path, fmt: str, tmp: str, r: int, w: int) -> NoReturn:
+    """The forked child's work: read the file, write the shape to ``tmp`` as binary BREP
+    and exit, never returning into the caller's code.
+
+    Exit status 0: written; 3: OCCT read a null shape; 4: the binary write failed;
+    1: the reader failed, with the message (at most ``_MESSAGE_BYTES``) on the pipe
+    end ``w`` (``r`` is the parent's end, closed here)."""
+    from OCP.BinTools import BinTools
+    code = 1
+    try:
+        os.close(r)
+        import faulthandler
+        faulthandler.disable()   # a crash here is the parent's to report, in one line
+        try:
+            shape = _read_step(path) if fmt == "step" else _read_brep(path)
+            if shape is None or shape.IsNull():
+                code = 3
+            else:
+                code = 0 if static(BinTools, "Write")(shape, tmp) else 4
+        except FillError as e:
+            os.write(w, str(e).encode("utf-8", "replace")[:_MESSAGE_BYTES])
+        except BaseException as e:  # OCCT's Standard_Failure and the like
+            os.write(w, f"{path}: OCCT's reader failed ({type(e).__name__}: {e})"
+                     .encode("utf-8", "replace")[:_MESSAGE_BYTES])
+    finally:
+        os._exit(code)
+
+
+def _child_result(path: Path, status: Optional[int], message: bytes, timeout: Optional[float],
+                  tmp: str):
+    """The shape the child handed back in ``tmp``, from its wait status (None: timed out)
+    and the message it wrote; a null shape when OCCT read a null shape.
+
+    Raises:
+        FillError: the child timed out, crashed, failed (its message) or could not write.
+    """
+    from OCP.BinTools import BinTools
+    from OCP.TopoDS import TopoDS_Shape
+    if status is None:
+        raise FillError(f"{path}: OCCT's reader did not finish within {timeout:g} s and was stopped; "
+                        "the file is damaged, or allow more time")
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        try:
+            name = signal.Signals(sig).name
+        except ValueError:
+            name = str(sig)
+        raise FillError(f"{path}: OCCT's reader crashed on this file ({name}); the file is damaged "
+                        "or holds entities OCCT cannot read; re-export it from its source")
+    code = os.WEXITSTATUS(status)
+    if code == 1:
+        raise FillError(message.decode("utf-8", "replace") or f"{path}: OCCT's reader failed")
+    if code == 3:
+        return TopoDS_Shape()
+    if code != 0:
+        raise FillError(f"{path}: the shape read from the file could not be handed back "
+                        f"(binary BREP write failed, exit {code}); is {tempfile.gettempdir()} full?")
+    shape = TopoDS_Shape()
+    static(BinTools, "Read")(shape, tmp)
+    return shape
 
 
 def _wait(pid: int, timeout: Optional[float]):
