@@ -22,7 +22,7 @@ then the caller's choice.
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 from OCP.BRep import BRep_Tool
@@ -111,6 +111,20 @@ def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
         FillError: an edge or loop given twice, a zero-length edge, loops of one
             hole not nested as given (outer first, inner loops inside it).
     """
+    _check_repeats(groups)
+    _check_lengths(groups)
+    samples = _loop_sampler()
+    for h, g in enumerate(groups):
+        _check_nesting(h, g, samples)
+    # a lone loop that is the island inside another loop of the shape
+    singles = [(h, g[0]) for h, g in enumerate(groups) if len(g) == 1]
+    if singles and others:
+        _check_islands(singles, others, samples)
+
+
+def _check_repeats(groups: Sequence[Sequence]) -> None:
+    """Refuse an edge given twice (in one loop, or in two loops or holes), except a loose
+    edge (no face) shared by two holes, which bounds both fills."""
     seen: dict[int, tuple[int, int]] = {}
     shared: set[int] = set()
     for h, g in enumerate(groups):
@@ -127,6 +141,10 @@ def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
                                     "belongs to one loop of one hole (a loop given twice fills the same "
                                     "hole twice)")
                 seen[le.index] = (h, k)
+
+
+def _check_lengths(groups: Sequence[Sequence]) -> None:
+    """Refuse a hole edge whose length is not above its (and its vertices') tolerance."""
     for h, g in enumerate(groups):
         for k, lp in enumerate(g):
             for le in lp.edges:
@@ -137,6 +155,10 @@ def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
                                     f"{L:.3g}, not above its tolerance {vt:.3g}: a zero-length edge; remove "
                                     "it from the shape first (OCP ShapeFix_Wire.FixSmall, or "
                                     "ShapeUpgrade_RemoveInternalWires / rebuilding the face)")
+
+
+def _loop_sampler() -> Callable[[object], tuple[np.ndarray, np.ndarray]]:
+    """:func:`_sample_loop`, remembering each loop's samples (by the loop's identity)."""
     sampled = {}
 
     def samples(lp):
@@ -144,30 +166,32 @@ def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
         if key not in sampled:
             sampled[key] = _sample_loop(lp)
         return sampled[key]
+    return samples
 
-    for h, g in enumerate(groups):
-        _check_nesting(h, g, samples)
-    # a lone loop that is the island inside another loop of the shape
-    singles = [(h, g[0]) for h, g in enumerate(groups) if len(g) == 1]
-    if singles and others:
-        for h, lp in singles:
-            X, N = samples(lp)
-            for k, other in enumerate(others):
-                if other.edges[0].index == lp.edges[0].index or \
-                        any(o.index == lp.edges[0].index for o in other.edges):
-                    continue
-                Y, M = samples(other)
-                n = _mean_normal([X, Y], [N, M])
-                if n is None:
-                    continue
-                P, Q = _project([X, Y], n)
-                a, b = signed_area(P), signed_area(Q)
-                if a < 0 < b and inside(Q, P).all():
-                    raise FillError(
-                        f"hole {h} is an island's loop: it runs the way an inner loop does and lies inside "
-                        f"the loop through {_fmt(Y[0])} (length {other.length():.4g}); the two bound one "
-                        "multiply connected hole: give them together, outer loop first "
-                        "(fill_holes(shape, [[outer_wire, inner_wire]]); on the command line --hole N,M)")
+
+def _check_islands(singles: Sequence[tuple[int, object]], others: Sequence,
+                   samples: Callable[[object], tuple[np.ndarray, np.ndarray]]) -> None:
+    """Refuse a lone loop (``singles``: (hole, loop) pairs) that runs the way an inner loop
+    does and lies inside another free loop of the shape (one of ``others``): the two
+    bound one multiply connected hole."""
+    for h, lp in singles:
+        X, N = samples(lp)
+        for k, other in enumerate(others):
+            if other.edges[0].index == lp.edges[0].index or \
+                    any(o.index == lp.edges[0].index for o in other.edges):
+                continue
+            Y, M = samples(other)
+            n = _mean_normal([X, Y], [N, M])
+            if n is None:
+                continue
+            P, Q = _project([X, Y], n)
+            a, b = signed_area(P), signed_area(Q)
+            if a < 0 < b and inside(Q, P).all():
+                raise FillError(
+                    f"hole {h} is an island's loop: it runs the way an inner loop does and lies inside "
+                    f"the loop through {_fmt(Y[0])} (length {other.length():.4g}); the two bound one "
+                    "multiply connected hole: give them together, outer loop first "
+                    "(fill_holes(shape, [[outer_wire, inner_wire]]); on the command line --hole N,M)")
 
 
 def _sample_loop(lp):
