@@ -89,7 +89,21 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
     (else R = T)."""
     t = np.asarray(t, dtype=float)
     m = len(t)
+    X, D = _curve_samples(le, t)
     N = np.full((m, 3), np.nan)
+    own_dir: list[tuple[float, float, float]] = []
+    if le.face is not None:
+        N, own_dir = _face_samples(le, t, X, own)
+    tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
+    T = np.cross(N, tang)
+    T /= np.linalg.norm(T, axis=1, keepdims=True)
+    return EdgeRibbon(t, X, D, N, T, _own_cross(T, own_dir))
+
+
+def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(X, D): the edge's points C(t) and derivatives dC/dt (signed along the traversal),
+    each (m, 3), at the (m,) parameters ``t``."""
+    m = len(t)
     crv = BRepAdaptor_Curve(le.edge)
     p, v = gp_Pnt(), gp_Vec()
     xs, ds = [], []
@@ -101,54 +115,78 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
     D = np.array(ds, float).reshape(m, 3)
     if le.reversed:
         D = -D
-    if le.face is not None:
-        surf = BRepAdaptor_Surface(le.face)
-        c2d = _pcurve(le)
-        flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
-        q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-        uv = gp_Pnt2d()
-        proj = None
-        ns, own_dir = [], []
-        own = own and c2d is not None and _own_parameterisation(surf)
-        duv = gp_Vec2d()
-        for k, tk in enumerate(t.tolist()):
-            if c2d is not None:
-                if own:
-                    c2d.D1(tk, uv, duv)
-                else:
-                    c2d.D0(tk, uv)
-                u, w = uv.X(), uv.Y()
-            else:
-                if proj is None:
-                    from OCP.BRep import BRep_Tool
-                    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
-                    from .compat import static
-                    proj = ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(le.face))
-                uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
-                u, w = uvp.X(), uvp.Y()
-            surf.D1(u, w, q, du, dv)
-            n = du.Crossed(dv)
-            ns.append((n.X(), n.Y(), n.Z()))
+    return X, D
+
+
+def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
+                  own: bool) -> tuple[np.ndarray, list[tuple[float, float, float]]]:
+    """The adjacent face along the edge at the (m,) parameters ``t`` (points X (m, 3)).
+
+    The face's point is found through the edge's pcurve, or by projecting X where
+    the edge has none.
+
+    Returns:
+        (N, own_dir): N (m, 3) the face's unit outward normals (NaN where it has
+        none); own_dir, with ``own`` on a B-spline or Bezier face with a pcurve,
+        the m images of the pcurve's normal under the surface's Jacobian (the
+        direction the face's own parameter lines leave the edge), else empty.
+    """
+    m = len(t)
+    N = np.full((m, 3), np.nan)
+    surf = BRepAdaptor_Surface(le.face)
+    c2d = _pcurve(le)
+    flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
+    q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    uv = gp_Pnt2d()
+    proj = None
+    ns, own_dir = [], []
+    own = own and c2d is not None and _own_parameterisation(surf)
+    duv = gp_Vec2d()
+    for k, tk in enumerate(t.tolist()):
+        if c2d is not None:
             if own:
-                # the pcurve's normal in (u, v), mapped by the surface's Jacobian
-                a, b = -duv.Y(), duv.X()
-                own_dir.append((a * du.X() + b * dv.X(), a * du.Y() + b * dv.Y(), a * du.Z() + b * dv.Z()))
-        Nr = np.array(ns, float).reshape(m, 3)
-        mag = np.linalg.norm(Nr, axis=1, keepdims=True)
-        ok = mag[:, 0] > 1e-300
-        N[ok] = flip * Nr[ok] / mag[ok]
-    tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
-    T = np.cross(N, tang)
-    T /= np.linalg.norm(T, axis=1, keepdims=True)
+                c2d.D1(tk, uv, duv)
+            else:
+                c2d.D0(tk, uv)
+            u, w = uv.X(), uv.Y()
+        else:
+            if proj is None:
+                proj = _surface_projector(le.face)
+            uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
+            u, w = uvp.X(), uvp.Y()
+        surf.D1(u, w, q, du, dv)
+        n = du.Crossed(dv)
+        ns.append((n.X(), n.Y(), n.Z()))
+        if own:
+            # the pcurve's normal in (u, v), mapped by the surface's Jacobian
+            a, b = -duv.Y(), duv.X()
+            own_dir.append((a * du.X() + b * dv.X(), a * du.Y() + b * dv.Y(), a * du.Z() + b * dv.Z()))
+    Nr = np.array(ns, float).reshape(m, 3)
+    mag = np.linalg.norm(Nr, axis=1, keepdims=True)
+    ok = mag[:, 0] > 1e-300
+    N[ok] = flip * Nr[ok] / mag[ok]
+    return N, own_dir
+
+
+def _surface_projector(face):
+    """A ``ShapeAnalysis_Surface`` of the face's surface, to find (u, v) of a 3D point."""
+    from OCP.BRep import BRep_Tool
+    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+    from .compat import static
+    return ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(face))
+
+
+def _own_cross(T: np.ndarray, own_dir: list[tuple[float, float, float]]) -> np.ndarray:
+    """R (m, 3): the face's own cross directions ``own_dir`` scaled so that R . T = 1, where
+    they are not nearly tangential; T (m, 3) elsewhere and when ``own_dir`` is empty."""
     R = T.copy()
-    if le.face is not None and own_dir:
-        Q = np.array(own_dir, float).reshape(m, 3)
+    if own_dir:
+        Q = np.array(own_dir, float).reshape(len(T), 3)
         c = (Q * T).sum(1)
         # the sign follows T (into the hole); nearly tangential images are not used
         good = np.abs(c) > 0.2 * np.linalg.norm(Q, axis=1)
         R[good] = Q[good] / c[good, None]
-
-    return EdgeRibbon(t, X, D, N, T, R)
+    return R
 
 
 #: A pcurve counts as a parameter line when its u (or v) varies by less than this
