@@ -163,3 +163,45 @@ def test_bad_options_raise():
         triangulate([circle(10)], max_area=-1.0)
     with pytest.raises(FillError):
         default_max_area([circle(10)], 0)
+
+
+# -- interior points and curves ------------------------------------------------------------
+
+
+def _edges(F):
+    return {tuple(sorted(e)) for f in F for e in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))}
+
+
+def test_interior_points_and_curves_become_vertices_and_edges():
+    pts = np.array([[0.3, 0.1], [-0.4, -0.2]])
+    t = np.linspace(-0.6, 0.6, 13)
+    curve = np.column_stack([t, 0.5 + 0.2 * t ** 2])
+    m = triangulate([circle(64)], max_area=0.01, points=pts, curves=[curve])
+    nb = 64
+    assert np.array_equal(m.inner, np.arange(nb, nb + 2 + 13))
+    np.testing.assert_array_equal(m.V[m.inner], np.vstack([pts, curve]))
+    # every curve segment is a chain of mesh edges along it (Triangle may split it)
+    E = _edges(m.F)
+
+    def on(p, a, b):
+        d, q = b - a, p - a
+        return abs(d[0] * q[1] - d[1] * q[0]) < 1e-12 and -1e-12 <= q @ d <= d @ d + 1e-12
+    for j in range(12):
+        a, b = m.inner[2 + j], m.inner[3 + j]
+        chain = [v for v in range(len(m.V)) if v in (a, b) or on(m.V[v], m.V[a], m.V[b])]
+        chain.sort(key=lambda v: np.dot(m.V[v] - m.V[a], m.V[b] - m.V[a]))
+        assert all(tuple(sorted(e)) in E for e in zip(chain, chain[1:])), (j, chain)
+    # the quality bound holds away from the boundary as before
+    assert angles_deg(m.V, m.F).min() > 20.0
+    # boundary unchanged
+    np.testing.assert_array_equal(m.V[:nb], circle(64))
+
+
+def test_interior_point_outside_the_domain_is_refused():
+    with pytest.raises(FillError, match="interior point 1 lies outside"):
+        triangulate([circle(32)], max_area=0.05, points=np.array([[0.0, 0.0], [2.0, 0.0]]))
+
+
+def test_interior_curve_needs_two_points():
+    with pytest.raises(FillError, match="interior curve 0 has 1 point"):
+        triangulate([circle(32)], curves=[np.array([[0.0, 0.0]])])

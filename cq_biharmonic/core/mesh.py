@@ -4,13 +4,15 @@ The domain is given by its boundary loops: loop 0 is the outer boundary,
 counter-clockwise; every other loop bounds a hole and runs clockwise.  The
 boundary samples become the boundary vertices of the mesh, unchanged and in
 the given order, so values sampled on the loops (positions, cross-boundary
-derivatives) attach to vertices one to one.  Meshing is done by Shewchuk's
-Triangle through the ``triangle`` package.
+derivatives) attach to vertices one to one.  Points and open polylines inside
+the domain (where the patch must pass through given points and curves) become
+vertices and segments of the mesh too, right after the boundary vertices.
+Meshing is done by Shewchuk's Triangle through the ``triangle`` package.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -35,11 +37,14 @@ class Mesh:
         loops: one index array per boundary loop, the vertex indices of loop k
             in loop order (outer loop first, counter-clockwise; inner loops
             clockwise).
+        inner: (#P,) vertex indices of the interior points and polyline points
+            given to :func:`triangulate`, in the order given (empty without).
     """
 
     V: np.ndarray
     F: np.ndarray
     loops: list[np.ndarray]
+    inner: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
 
 
 def signed_area(P: np.ndarray) -> float:
@@ -126,6 +131,8 @@ def triangulate(
     loops: Sequence[np.ndarray],
     max_area: float | None = None,
     min_angle: float = 28.0,
+    points: np.ndarray | None = None,
+    curves: Sequence[np.ndarray] = (),
 ) -> Mesh:
     """Quality triangulation of the domain bounded by ``loops``.
 
@@ -144,9 +151,15 @@ def triangulate(
             is then as coarse as the boundary sampling and angle bound allow).
         min_angle: smallest triangle angle in degrees asked of Triangle
             (0 for none, at most 34).
+        points: (#p,2) points strictly inside the domain that must be mesh
+            vertices (None: none).
+        curves: open polylines strictly inside the domain, each (#k,2), whose
+            points must be mesh vertices and whose segments mesh edges (Triangle
+            may split a segment further; the split points are ordinary vertices).
 
     Returns:
-        The mesh; ``mesh.loops[k]`` is the index range of loop k.
+        The mesh; ``mesh.loops[k]`` is the index range of loop k, ``mesh.inner``
+        the vertices of ``points`` and then of every curve, in order.
 
     Raises:
         FillError: a loop is degenerate or wrongly oriented, loops cross or
@@ -155,10 +168,39 @@ def triangulate(
     P = _check_loops(loops)
     _check_options(max_area, min_angle)
     pslg, index_loops = _pslg(P)
+    loop_segments = pslg["segments"]
+    inner = _add_inner(pslg, points, curves)
     V, F = _run_triangle(pslg, _triangle_options(max_area, min_angle))
-    _check_boundary_kept(V, F, pslg)
+    _check_boundary_kept(V, F, pslg, loop_segments)
     _orient_counter_clockwise(V, F)
-    return Mesh(V=V, F=F, loops=index_loops)
+    return Mesh(V=V, F=F, loops=index_loops, inner=inner)
+
+
+def _add_inner(pslg: dict[str, np.ndarray], points: np.ndarray | None,
+               curves: Sequence[np.ndarray]) -> np.ndarray:
+    """Append interior points and polylines (#k,2 each) to ``pslg`` as vertices (and the
+    polylines' segments); return their (#P,) vertex indices."""
+    extra = [] if points is None else [np.asarray(points, float).reshape(-1, 2)]
+    segs = []
+    start = len(pslg["vertices"]) + (len(extra[0]) if extra else 0)
+    for k, c in enumerate(curves):
+        c = np.asarray(c, float).reshape(-1, 2)
+        if len(c) < 2:
+            raise FillError(f"interior curve {k} has {len(c)} point(s); a curve needs at least 2")
+        idx = start + np.arange(len(c))
+        segs.append(np.column_stack([idx[:-1], idx[1:]]))
+        extra.append(c)
+        start += len(c)
+    if not extra:
+        return np.zeros(0, np.intp)
+    X = np.vstack(extra)
+    if not np.all(np.isfinite(X)):
+        raise FillError("interior points must have finite coordinates")
+    first = len(pslg["vertices"])
+    pslg["vertices"] = np.vstack([pslg["vertices"], X])
+    if segs:
+        pslg["segments"] = np.vstack([pslg["segments"], *segs])
+    return np.arange(first, first + len(X))
 
 
 def _check_options(max_area: float | None, min_angle: float) -> None:
@@ -219,21 +261,27 @@ def _run_triangle(pslg: dict[str, np.ndarray], opts: str) -> tuple[np.ndarray, n
     return V, F
 
 
-def _check_boundary_kept(V: np.ndarray, F: np.ndarray, pslg: dict[str, np.ndarray]) -> None:
+def _check_boundary_kept(V: np.ndarray, F: np.ndarray, pslg: dict[str, np.ndarray],
+                         loop_segments: np.ndarray) -> None:
     """Raise FillError unless the mesh (V #V by 2, F #F by 3) is bounded by exactly the loops.
 
-    The first #B vertices must be the input points unchanged, and the edges
-    used by one triangle only must be the input segments.
+    The first vertices must be the input points unchanged, each used by a triangle, and
+    the edges used by one triangle only must be the loops' segments (#B by 2).
     """
     B = pslg["vertices"].shape[0]
     if V.shape[0] < B or not np.array_equal(V[:B], pslg["vertices"]):
         raise FillError("Triangle did not keep the boundary points: loops may overlap")
-    expected = np.unique(np.sort(pslg["segments"], axis=1), axis=0)
+    expected = np.unique(np.sort(loop_segments, axis=1), axis=0)
     if not np.array_equal(_boundary_edges(F), expected):
         raise FillError(
             "the mesh boundary differs from the given loops: loops cross or touch each "
             "other, or an inner loop lies outside the outer loop"
         )
+    used = np.zeros(len(V), bool)
+    used[F.ravel()] = True
+    nb = len(loop_segments)
+    if not used[nb:B].all():
+        raise FillError(f"interior point {int(np.argmin(used[nb:B]))} lies outside the domain")
 
 
 def _orient_counter_clockwise(V: np.ndarray, F: np.ndarray) -> None:
