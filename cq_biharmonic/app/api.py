@@ -46,14 +46,35 @@ class EdgeReport:
 
 
 @dataclass
+class ThroughReport:
+    """How closely the fill passes through one of the points or curves asked of it
+    (``through=``), measured on the final face by OCCT's projection (a curve at 201
+    points along it).
+
+    Attributes:
+        hole: the hole's index; label: the constraint, e.g. "through point 0 at (1, 2, 3)".
+        gap: largest distance from its points to the fill (model units).
+        angle_deg: angle between the fill's normal and the one asked (NaN without one).
+        ok: gap and (with a normal) angle within the tolerances.
+    """
+    hole: int
+    label: str
+    gap: float
+    angle_deg: float
+    ok: bool
+
+
+@dataclass
 class Report:
-    """The continuity report of a fill: one :class:`EdgeReport` per hole edge."""
+    """The continuity report of a fill: one :class:`EdgeReport` per hole edge, one
+    :class:`ThroughReport` per point or curve the fill was asked to pass through."""
     edges: list[EdgeReport]
     tolerance: float
     angle_tolerance: float
     closed: bool
     valid: bool
     notes: list[str] = field(default_factory=list)
+    through: list[ThroughReport] = field(default_factory=list)
 
     @property
     def max_gap(self) -> float:
@@ -66,13 +87,14 @@ class Report:
 
     @property
     def ok(self) -> bool:
-        return self.valid and all(e.ok for e in self.edges)
+        return self.valid and all(e.ok for e in self.edges) and all(t.ok for t in self.through)
 
     def to_dict(self) -> dict:
         return dict(ok=self.ok, closed=self.closed, valid=self.valid, tolerance=self.tolerance,
                     angle_tolerance=self.angle_tolerance, max_gap=self.max_gap,
                     max_angle_deg=self.max_angle_deg, notes=list(self.notes),
-                    edges=[e.__dict__.copy() for e in self.edges])
+                    edges=[e.__dict__.copy() for e in self.edges],
+                    through=[t.__dict__.copy() for t in self.through])
 
     def __str__(self) -> str:
         lines = [f"{'hole':>4} {'loop':>4} {'edge':>4} {'cont':>4} {'gap':>10} {'angle(deg)':>11}  ok"]
@@ -82,6 +104,8 @@ class Report:
         lines.append(f"max gap {self.max_gap:.2e} (tolerance {self.tolerance:.1e}), max angle "
                      f"{self.max_angle_deg:.5f} deg (tolerance {self.angle_tolerance:g}); "
                      f"{'closed' if self.closed else 'open'}, {'valid' if self.valid else 'INVALID'}")
+        lines += [f"hole {t.hole}: {t.label}: gap {t.gap:.2e}" + ("" if math.isnan(t.angle_deg) else
+                  f", normal angle {t.angle_deg:.5f} deg") + ("" if t.ok else "  NO") for t in self.through]
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -274,7 +298,7 @@ def find_holes(shape) -> list[list]:
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
                domain: str = "auto", strict: bool = False, cross: str = "auto",
-               g0_edges=None) -> FillResult:
+               g0_edges=None, through=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
     Args:
@@ -306,6 +330,14 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         g0_edges: edges of the shape (a list of edges, or a wire) along which the
             fill is only G0 (meets the edge, not the face's tangent plane), whatever
             ``continuity`` says; each must bound a hole being filled.
+        through: points and curves inside the hole the fill must pass through: a
+            list of points ((x, y, z), a Vector, a vertex), ``(point, normal)`` pairs
+            (the fill's normal there too) and curves (edges or wires), for a single
+            hole; with several holes, a list with one such list per hole, or a dict
+            {hole index: list}.  Each is placed over the hole where the fill without
+            it comes nearest, then held in the solve and the fit; one whose nearest
+            point on the fill is at the hole's edge (outside the hole) is a FillError
+            naming it.
 
     A hole edge may border no face (a loose edge of the shape, e.g. between two
     holes that are filled together): it is filled G0, and ``report.notes`` names
@@ -326,11 +358,43 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
     ts, wrap = unwrap(shape)
     work, groups = _checked_holes(ts, holes, g0_edges, opts)
+    per_hole = _through(through, len(groups))
     pre_notes = _faceless_notes(groups, opts, strict)
-    fills = [fill_hole_loops(g, opts) for g in groups]
+    fills = [fill_hole_loops(g, opts, t) for g, t in zip(groups, per_hole)]
     solid, closed, valid = assemble(work, [h.face for h in fills])
     report = _report(fills, opts, closed, valid, pre_notes, strict)
     return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
+
+
+def _plain(item: Any) -> Any:
+    """A caller's constraint with CadQuery/build123d wrappers taken off (pairs too)."""
+    if isinstance(item, tuple) and len(item) == 2:
+        return tuple(_plain(x) for x in item)
+    w = getattr(item, "wrapped", None)
+    return item if w is None else w
+
+
+def _through(through, n_holes: int) -> list[list]:
+    """Per hole its constraints (:class:`~cq_biharmonic.occt.hole.Through`), from ``through``
+    (see :func:`fill_holes`), checked before any fill."""
+    from ..occt.constraints import through_items
+    if through is None:
+        return [[] for _ in range(n_holes)]
+    if isinstance(through, dict):
+        bad = [k for k in through if not (isinstance(k, int) and 0 <= k < n_holes)]
+        if bad:
+            raise FillError(f"through: hole index {bad[0]!r} is not one of the {n_holes} hole(s) being filled")
+        return [through_items([_plain(x) for x in through.get(h, [])]) for h in range(n_holes)]
+    items = list(through) if hasattr(through, "__iter__") and not isinstance(through, (str, bytes)) else None
+    if items is None:
+        raise FillError(f"through must be a list of points and curves, got {type(through).__name__}")
+    nested = bool(items) and all(isinstance(x, list) for x in items)
+    if nested and len(items) == n_holes and n_holes > 1:
+        return [through_items([_plain(x) for x in lst]) for lst in items]
+    if n_holes != 1 and items:
+        raise FillError(f"through: {n_holes} holes are being filled; give one list of points and curves per hole "
+                        "(a list of lists, or a dict {hole index: list})")
+    return [through_items([_plain(x) for x in items])] * n_holes
 
 
 def _checked_holes(ts, holes, g0_edges, opts: Options) -> tuple[Any, list[list[Loop]]]:
@@ -394,8 +458,16 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
             ok = f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
             edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, ok))
     notes = pre_notes + [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
-    report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes)
+    through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, t.gap <= opts.tolerance and (
+        math.isnan(t.angle_deg) or t.angle_deg <= opts.angle_tolerance)) for hi, h in enumerate(fills)
+        for t in h.through]
+    report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes, through)
     if strict and not report.ok:
+        missed = [t for t in through if not t.ok]
+        if missed and all(e.ok for e in edges) and valid:
+            t = missed[0]
+            raise FillError(f"hole {t.hole}: the fill misses {t.label} by {t.gap:.2e}; raise resolution "
+                            "or relax tolerance")
         bad = [e for e in edges if not e.ok]
         worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}, angle {e.angle_deg:.4f} deg)"
                           for e in bad[:5])

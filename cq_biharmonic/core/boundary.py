@@ -159,3 +159,47 @@ def side_derivative(rib: SideRibbon, lpar: LocalParam, length: float) -> tuple[n
         Rh = (rib.tension * np.linalg.norm(rib.dC, axis=1) / dh)[:, None] * rib.T
     Rs = rib.dC * length
     return lpar.ds_dn[:, None] * Rs + b[:, None] * Rh, a, b
+
+
+@dataclass
+class Interior:
+    """Points and curves inside the domain that the patch must pass through (interior
+    Dirichlet data of the solve, position rows of the fit).
+
+    Attributes:
+        points_uv: (#p,2) domain positions of the points; points_X (#p,3) the points
+            (model units); points_N (#p,3) unit normals the patch must have there, NaN
+            rows where none is asked.
+        curves: per curve, (uv (#k,2), X (#k,3)), its samples in order, #k = step m + 1:
+            every ``step``-th sample becomes a mesh vertex held at X, the even ones are
+            the fit's rows and the odd ones its check points between them.
+        step: an even number; 2 * fit density as on the boundary.
+    """
+    points_uv: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    points_X: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    points_N: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    curves: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    step: int = 2
+
+    def held(self) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+        """(points (#p,2), curve polylines (#k//2+1, 2 each), values (#p + sum, 3)): what
+        the mesh takes as interior vertices and segments, and the values held there (in
+        the order of ``Mesh.inner``)."""
+        polys = [uv[::self.step] for uv, _ in self.curves]
+        values = np.vstack([self.points_X.reshape(-1, 3)] + [X[::self.step] for _, X in self.curves])
+        return self.points_uv.reshape(-1, 2), polys, values
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(uv, X, N, check uv, check X): the fit rows (points with their normals, the
+        curves' even samples without) and the check points (the points and the curves'
+        odd samples)."""
+        nan = [np.full((len(X[::2]), 3), np.nan) for _, X in self.curves]
+        uv = np.vstack([self.points_uv.reshape(-1, 2)] + [c[0][::2] for c in self.curves])
+        X = np.vstack([self.points_X.reshape(-1, 3)] + [c[1][::2] for c in self.curves])
+        N = np.vstack([self.points_N.reshape(-1, 3)] + nan)
+        cuv = np.vstack([self.points_uv.reshape(-1, 2)] + [c[0][1::2] for c in self.curves])
+        cX = np.vstack([self.points_X.reshape(-1, 3)] + [c[1][1::2] for c in self.curves])
+        return uv, X, N, cuv, cX
+
+    def __len__(self) -> int:
+        return len(self.points_X) + len(self.curves)

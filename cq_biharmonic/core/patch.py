@@ -20,7 +20,9 @@ import numpy as np
 
 from . import domain as _domain
 from .biharmonic import BiharmonicSolver
-from .boundary import BoundaryLoop, SideRibbon, SideWeights, corner_weights, loop_sides, side_derivative, side_starts
+from .boundary import (BoundaryLoop, Interior, SideRibbon, SideWeights, corner_weights, loop_sides,
+                       side_derivative, side_starts)
+from .domain import Domain
 from .fit import FitData, FitOptions, FitReport, Surface, fit_surface
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
@@ -56,6 +58,10 @@ class Patch:
         resolution: about how many vertices the mesh has.
         method: the domain's method, "auto", "project" or "develop"
             (:func:`cq_biharmonic.core.domain.flatten`).
+        interior: points and curves inside the domain the patch passes through (their
+            mesh vertices are held at the given points), or None.
+        domain: a domain already flattened from the same loops (a second patch over
+            the same boundary, e.g. with interior constraints), or None to flatten.
 
     Attributes:
         loops: as given.
@@ -67,13 +73,18 @@ class Patch:
         solver: the factorised biharmonic system.
         boundary: (#B,) mesh indices of the boundary vertices, loop by loop.
         offsets: (#loops+1,) where each loop starts in ``boundary``.
+        interior: as given; uf (#inner,3) the values held at ``mesh.inner``.
     """
 
-    def __init__(self, loops: Sequence[BoundaryLoop], resolution: int, method: str = "auto") -> None:
+    def __init__(self, loops: Sequence[BoundaryLoop], resolution: int, method: str = "auto",
+                 interior: Interior | None = None, domain: Domain | None = None) -> None:
         self.loops = list(loops)
-        self.domain = _domain.flatten([lp.X for lp in self.loops], [lp.N for lp in self.loops], method)
+        self.domain = domain if domain is not None else _domain.flatten(
+            [lp.X for lp in self.loops], [lp.N for lp in self.loops], method)
         fem = [P[lp.vertices] for P, lp in zip(self.domain.loops, self.loops)]
-        self.mesh = triangulate(fem, max_area=default_max_area(fem, resolution))
+        self.interior = interior if interior is not None and len(interior) else None
+        pts, polys, self.uf = self.interior.held() if self.interior else (None, [], None)
+        self.mesh = triangulate(fem, max_area=default_max_area(fem, resolution), points=pts, curves=polys)
         mesh = self.mesh
         self.L = cotmatrix(mesh.V, mesh.F)
         self.M = massmatrix(mesh.V, mesh.F)
@@ -83,7 +94,8 @@ class Patch:
             seg = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
             self.sides += loop_sides(k, len(P), side_starts(lp.corners, seg))
         self.params: list[LocalParam] = local_parameterizations(mesh, self.L, self.sides)
-        self.solver = BiharmonicSolver(mesh, self.L, self.M, self.N)
+        self.solver = BiharmonicSolver(mesh, self.L, self.M, self.N,
+                                       fixed=mesh.inner if self.interior else None)
         self.boundary = self.solver.boundary
         self.offsets = np.cumsum([0] + [len(lp) for lp in mesh.loops])
         self.weights: list[SideWeights] = []
@@ -124,8 +136,9 @@ class Patch:
         return d0
 
     def solve(self, u0: np.ndarray, d0: np.ndarray) -> np.ndarray:
-        """(#V,3) the biharmonic patch at the mesh vertices for boundary data u0, d0 (#B,3)."""
-        return self.solver.solve(u0, d0)
+        """(#V,3) the biharmonic patch at the mesh vertices for boundary data u0, d0 (#B,3)
+        (and the interior's points held)."""
+        return self.solver.solve(u0, d0, self.uf)
 
     # -- fit ---------------------------------------------------------------------------
     def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
@@ -142,13 +155,25 @@ class Patch:
 
         def to_fit(uv: np.ndarray) -> np.ndarray:
             return np.column_stack((uv[:, 1], -uv[:, 0])) if rot else uv
-        interior = np.setdiff1d(np.arange(len(V)), self.boundary)
+        interior = np.setdiff1d(np.arange(len(V)), np.concatenate((self.boundary, self.mesh.inner)))
+        rows = self._with_interior(rows)
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
+
+    def _with_interior(self, rows: BoundaryRows) -> BoundaryRows:
+        """The boundary rows plus the interior's points and curves (positions, and the
+        points' normals where given) and their check points."""
+        if self.interior is None:
+            return rows
+        uv, X, N, cuv, cX = self.interior.rows()
+        cN = np.full((len(cX), 3), np.nan)
+        return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
+                            np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:

@@ -88,6 +88,42 @@ class EdgeFigures:
     continuity: str
 
 
+@dataclass
+class ThroughFigures:
+    """Measured on the final face at a point or along a curve it must pass through.
+
+    Attributes:
+        label: the constraint, as messages name it.
+        gap: largest distance from the constraint's points to the fill's surface.
+        angle_deg: angle between the fill's normal and the one asked (points with a
+            normal), NaN otherwise.
+    """
+    label: str
+    gap: float
+    angle_deg: float
+
+
+def measure_points(face: TopoDS_Face, label: str, X: np.ndarray, normal: np.ndarray | None = None) -> ThroughFigures:
+    """Distances of the points X (#k,3) from the face's surface (OCCT's projection), and
+    at a single point the angle between the surface normal and ``normal`` (3,)."""
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.GeomLProp import GeomLProp_SLProps
+    S = static(BRep_Tool, "Surface")(face)
+    proj = GeomAPI_ProjectPointOnSurf()
+    gap, ang = 0.0, float("nan")
+    for x in np.asarray(X, float).reshape(-1, 3):
+        proj.Init(gp_Pnt(*map(float, x)), S)
+        if proj.NbPoints() == 0:
+            return ThroughFigures(label, float("inf"), ang)
+        gap = max(gap, float(proj.LowerDistance()))
+        if normal is not None:
+            u, v = proj.LowerDistanceParameters()
+            n = GeomLProp_SLProps(S, u, v, 1, 1e-9).Normal()
+            c = abs(float(np.dot([n.X(), n.Y(), n.Z()], normal)) / float(np.linalg.norm(normal)))
+            ang = float(np.degrees(np.arccos(min(1.0, c))))
+    return ThroughFigures(label, gap, ang)
+
+
 def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int, Geom2d_BSplineCurve],
               tol: float = 1e-7) -> TopoDS_Face:
     """The surface trimmed by the loops' own edges (outer wire first).

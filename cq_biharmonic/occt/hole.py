@@ -16,15 +16,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
-from ..core.boundary import BoundaryLoop, SideRibbon
-from ..core.domain import Domain
+from ..core.boundary import BoundaryLoop, Interior, SideRibbon
+from ..core.domain import Domain, inside
+from ..core.locate import closest_points, smooth_track
+from ..core.operators import triangle_areas
 from ..core.fit import Curve, FitOptions, FitReport, interpolate_curve
 from ..core.patch import BoundaryRows, Patch
 from ..errors import FillError
-from .face import EdgeFigures, bspline_curve2d, bspline_surface, make_face, measure_edges, settle_tolerances
+from .face import (EdgeFigures, ThroughFigures, bspline_curve2d, bspline_surface, make_face, measure_edges,
+                   measure_points, settle_tolerances)
 from .loops import Loop
 from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, is_ribbon_edge, sample_edge, smooth_speed
 
@@ -65,6 +69,7 @@ class HoleFill:
     mesh_vertices: int
     domain_method: str
     notes: list[str]
+    through: list[ThroughFigures] = field(default_factory=list)
 
 
 def _continuity(le, opts: Options) -> str:
@@ -101,6 +106,99 @@ def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int]):
 
 def _same_face(a, b) -> bool:
     return a is None and b is None or (a is not None and b is not None and a.IsSame(b))
+
+
+@dataclass
+class Through:
+    """A point or a curve inside the hole that the fill must pass through.
+
+    Attributes:
+        point: (3,) the point (model units), or None for a curve.
+        normal: (3,) the fill's unit normal wanted at the point (its sign is free), or None.
+        edges: a curve's edges, head to tail (``TopoDS_Edge``; a REVERSED one runs from
+            its last parameter to its first), or None for a point.
+        label: how messages name it, e.g. "point 0 at (1, 2, 3)".
+    """
+    point: np.ndarray | None = None
+    normal: np.ndarray | None = None
+    edges: list | None = None
+    label: str = "constraint"
+
+
+def _curve_samples(edges: list, count: int) -> np.ndarray:
+    """(#count,3) points on the chain of ``edges`` at about uniform arc length, each on
+    the curve itself (its parameter found on a dense polyline, then evaluated)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.TopAbs import TopAbs_REVERSED
+    pieces = []
+    for e in edges:
+        c = BRepAdaptor_Curve(e)
+        t = np.linspace(c.FirstParameter(), c.LastParameter(), 257)
+        if e.Orientation() == TopAbs_REVERSED:
+            t = t[::-1]
+        P = np.array([[q.X(), q.Y(), q.Z()] for q in map(c.Value, t.tolist())])
+        pieces.append((c, t, np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))))))
+    ends = np.cumsum([0.0] + [p[2][-1] for p in pieces])
+    out = []
+    for s in np.linspace(0.0, ends[-1], count):
+        k = min(int(np.searchsorted(ends, s, side="right")) - 1, len(pieces) - 1)
+        c, t, ell = pieces[k]
+        q = c.Value(float(np.interp(s - ends[k], ell, t)))
+        out.append((q.X(), q.Y(), q.Z()))
+    return np.array(out)
+
+
+def _domain_margin(core: Patch, uv: np.ndarray) -> np.ndarray:
+    """(#p,) signed distance of domain points uv (#p,2) from the domain's boundary
+    (positive inside), over the mesh's boundary polygons."""
+    dom, d = core.domain.loops, np.full(len(uv), np.inf)
+    inner = np.ones(len(uv), bool)
+    for k, P in enumerate(dom):
+        a, b = P, np.roll(P, -1, axis=0)
+        ab = b - a
+        t = np.clip((((uv[:, None, :] - a) * ab).sum(2)) / np.maximum((ab * ab).sum(1), 1e-300), 0.0, 1.0)
+        d = np.minimum(d, np.linalg.norm(uv[:, None, :] - (a + t[..., None] * ab), axis=2).min(1))
+        ins = inside(P, uv)
+        inner &= ins if k == 0 else ~ins
+    return np.where(inner, d, -d)
+
+
+def _interior(core: Patch, U: np.ndarray, through: list[Through], hb: float, step: int) -> Interior:
+    """Where the constraints lie over the domain (their nearest points on the fill ``U``
+    without them), checked to be inside it, at least a mesh spacing from its boundary."""
+    mesh = core.mesh
+    h = math.sqrt(2.0 * float(triangle_areas(mesh.V, mesh.F).sum()) / len(mesh.V))
+    pts, pN, curves = [], [], []
+    for c in through:
+        X = c.point[None, :] if c.point is not None else _curve_samples(c.edges, step * max(2, round(
+            _polyline_length(_curve_samples(c.edges, 64)) / hb)) + 1)
+        uv, _, _ = closest_points(mesh.V, mesh.F, U, X)
+        margin = _domain_margin(core, uv)
+        if margin.min() < 0.5 * h:
+            j = int(np.argmin(margin))
+            raise FillError(
+                f"{c.label} lies outside the hole (or on its edge): its point ({X[j, 0]:.6g}, {X[j, 1]:.6g}, "
+                f"{X[j, 2]:.6g}) is nearest to the fill at its boundary; a point or curve the fill passes "
+                "through must lie over the inside of the hole, clear of its edges")
+        if c.point is not None:
+            pts.append((uv[0], X[0]))
+            n = np.full(3, np.nan) if c.normal is None else np.asarray(c.normal, float)
+            pN.append(n / np.linalg.norm(n) if c.normal is not None else n)
+        else:
+            # a smooth track over the domain (about one span per four mesh segments)
+            curves.append((smooth_track(uv, max(1, (len(X) - 1) // (4 * step))), X))
+    held = np.vstack([p[0] for p in pts] + [uv[::step] for uv, _ in curves])
+    gaps = np.linalg.norm(held[:, None] - held[None], axis=2)
+    np.fill_diagonal(gaps, np.inf)
+    if gaps.min() < 0.25 * h:
+        raise FillError("two points or curves the fill passes through come closer than the mesh spacing "
+                        f"({gaps.min():.3g} in the domain); they must not touch or cross: merge or separate them")
+    return Interior(np.array([p[0] for p in pts]).reshape(-1, 2), np.array([p[1] for p in pts]).reshape(-1, 3),
+                    np.array(pN).reshape(-1, 3), curves, step)
+
+
+def _polyline_length(X: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(X, axis=0), axis=1).sum())
 
 
 @dataclass
@@ -245,8 +343,13 @@ def _side_ribbons(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCu
     return out
 
 
-def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
-    """Fill one hole bounded by ``loops`` (outer first), whose edges belong to a private copy.
+def fill_hole_loops(loops: list[Loop], opts: Options, through: Sequence[Through] = ()) -> HoleFill:
+    """Fill one hole bounded by ``loops`` (outer first), whose edges belong to a private copy,
+    passing through the points and curves of ``through``.
+
+    Points and curves are placed over the domain where the fill without them comes
+    nearest to them; the fill is then solved again with them held (interior Dirichlet
+    data, mesh vertices and segments) and fitted through them.
 
     Returns the trimmed face (its edges carry their new pcurves) and the figures.
     BLAS runs single-threaded here: the systems are small and banded, and a
@@ -254,7 +357,7 @@ def fill_hole_loops(loops: list[Loop], opts: Options) -> HoleFill:
     """
     from ..core.threads import one_blas_thread
     with one_blas_thread():
-        return _fill(loops, opts)
+        return _fill(loops, opts, list(through))
 
 
 def _check_orientation(surf, rows: BoundaryRows) -> None:
@@ -267,14 +370,26 @@ def _check_orientation(surf, rows: BoundaryRows) -> None:
                             "are the hole's faces consistently oriented?")
 
 
-def _fill(loops: list[Loop], opts: Options) -> HoleFill:
-    smp = _sample(loops, opts)
-    core = Patch(_boundary_loops(loops, smp, opts), opts.resolution, opts.domain)
-    notes = [f"domain by {core.domain.method}"] if core.domain.method != "project" else []
-    curves = _edge_curves(loops, smp, core.domain, opts)
+def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, opts: Options) -> np.ndarray:
+    """(#V,3) the biharmonic patch of ``core``'s mesh with the edges' boundary data."""
     u0 = core.u0()
     d0 = core.boundary_derivatives(_side_ribbons(core, loops, smp, curves, opts), u0)
-    U = core.solve(u0, d0)
+    return core.solve(u0, d0)
+
+
+def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
+    smp = _sample(loops, opts)
+    bloops = _boundary_loops(loops, smp, opts)
+    core = Patch(bloops, opts.resolution, opts.domain)
+    notes = [f"domain by {core.domain.method}"] if core.domain.method != "project" else []
+    curves = _edge_curves(loops, smp, core.domain, opts)
+    U = _solve(core, loops, smp, curves, opts)
+    if through:
+        hb = sum(le.length() for lp in loops for le in lp.edges) / max(24, int(3.5 * math.sqrt(opts.resolution)))
+        interior = _interior(core, U, through, hb, 2 * opts.fit_density)
+        core = Patch(bloops, opts.resolution, interior=interior, domain=core.domain)
+        U = _solve(core, loops, smp, curves, opts)
+        notes.append(f"passes through {len(interior.points_X)} point(s) and {len(interior.curves)} curve(s)")
     fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
     surf, rep = core.fit(U, curves.rows, fopts)
     _check_orientation(surf, curves.rows)
@@ -282,4 +397,6 @@ def _fill(loops: list[Loop], opts: Options) -> HoleFill:
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     figs = measure_edges(face, loops, cont, samples=curves.check_samples)
     settle_tolerances(loops, figs)
-    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes)
+    held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
+                           c.normal) for c in (through or [])]
+    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes, held)
