@@ -196,13 +196,35 @@ def bspline_patchwork(skew: float = 0.5) -> Sample:
     neighbour, so the neighbours are real B-spline ribbons that leave the edges
     obliquely (``cross="auto"`` follows them)."""
     import cadquery as cq
-    from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace,
-                                    BRepBuilderAPI_MakePolygon, BRepBuilderAPI_Sewing)
-    from OCP.BRepFill import BRepFill
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    depth = 3.0
+    surface = _patchwork_surface(skew)
+    surf = surface()
+    faces, middle = [], None
+    for i in range(3):
+        for j in range(3):
+            piece = surface()
+            piece.Segment(i, i + 1, j, j + 1)
+            f = BRepBuilderAPI_MakeFace(piece, 1e-7).Face()
+            if (i, j) == (1, 1):
+                middle = f
+            faces.append(f)
+            faces += _patchwork_walls(surf, i, j, depth)
+    faces.append(_patchwork_bottom(surf, depth))
+    intact = cq.Solid.makeSolid(_sewn(faces))
+    shell = _sewn([f for f in faces if not f.IsSame(middle)])
+    return Sample("bspline_patchwork", shell, [[w] for w in _free_wires(shell)], [cq.Face(middle)],
+                  abs(intact.Volume()), "B-spline neighbours whose parameter lines meet the edges obliquely")
+
+
+def _patchwork_surface(skew: float) -> Callable[[], object]:
+    """A maker of new copies of the patchwork's surface: a bicubic ``Geom_BSplineSurface``
+    with 7 x 7 poles over a 9 x 9 square sheared by ``skew``, 4 spans in u and in v over
+    the parameters [0, 3] (so piece (i, j) is [i, i + 1] x [j, j + 1])."""
     from OCP.Geom import Geom_BSplineSurface
     from OCP.gp import gp_Pnt
-    from ..occt.compat import array1_int, array1_real, array2_pnt, static
-    n, size, depth, k = 7, 9.0, 3.0, 4
+    from ..occt.compat import array1_int, array1_real, array2_pnt
+    n, size, k = 7, 9.0, 4
     poles = array2_pnt(1, n, 1, n)
     for i in range(n):
         for j in range(n):
@@ -217,28 +239,35 @@ def bspline_patchwork(skew: float = 0.5) -> Sample:
 
     def surface():
         return Geom_BSplineSurface(poles, knots, knots, mults, mults, 3, 3)
-    surf = surface()
-    faces, middle = [], None
-    for i in range(3):
-        for j in range(3):
-            piece = surface()
-            piece.Segment(i, i + 1, j, j + 1)
-            f = BRepBuilderAPI_MakeFace(piece, 1e-7).Face()
-            if (i, j) == (1, 1):
-                middle = f
-            faces.append(f)
-            # walls: the sheet's border edges ruled down to straight segments at z = -depth
-            for a0, a1, b0, b1 in ((i, i + 1, j, j), (i, i + 1, j + 1, j + 1), (i, i, j, j + 1),
-                                   (i + 1, i + 1, j, j + 1)):
-                if not ((a0 == a1 and a0 in (0, 3)) or (b0 == b1 and b0 in (0, 3))):
-                    continue
-                iso = surf.UIso(float(a0)) if a0 == a1 else surf.VIso(float(b0))
-                lo, hi = (b0, b1) if a0 == a1 else (a0, a1)
-                top = BRepBuilderAPI_MakeEdge(iso, float(lo), float(hi)).Edge()
-                p0, p1 = iso.Value(float(lo)), iso.Value(float(hi))
-                bot = BRepBuilderAPI_MakeEdge(gp_Pnt(p0.X(), p0.Y(), -depth),
-                                              gp_Pnt(p1.X(), p1.Y(), -depth)).Edge()
-                faces.append(static(BRepFill, "Face")(top, bot))
+    return surface
+
+
+def _patchwork_walls(surf, i: int, j: int, depth: float) -> list:
+    """The walls under piece (i, j)'s sides on the patchwork's border: each border edge
+    of the sheet ruled down to a straight segment at z = -depth (TopoDS faces)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.BRepFill import BRepFill
+    from OCP.gp import gp_Pnt
+    from ..occt.compat import static
+    walls = []
+    for a0, a1, b0, b1 in ((i, i + 1, j, j), (i, i + 1, j + 1, j + 1), (i, i, j, j + 1),
+                           (i + 1, i + 1, j, j + 1)):
+        if not ((a0 == a1 and a0 in (0, 3)) or (b0 == b1 and b0 in (0, 3))):
+            continue
+        iso = surf.UIso(float(a0)) if a0 == a1 else surf.VIso(float(b0))
+        lo, hi = (b0, b1) if a0 == a1 else (a0, a1)
+        top = BRepBuilderAPI_MakeEdge(iso, float(lo), float(hi)).Edge()
+        p0, p1 = iso.Value(float(lo)), iso.Value(float(hi))
+        bot = BRepBuilderAPI_MakeEdge(gp_Pnt(p0.X(), p0.Y(), -depth),
+                                      gp_Pnt(p1.X(), p1.Y(), -depth)).Edge()
+        walls.append(static(BRepFill, "Face")(top, bot))
+    return walls
+
+
+def _patchwork_bottom(surf, depth: float):
+    """The patchwork's planar bottom at z = -depth: the polygon under the walls' lower edges."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakePolygon
+    from OCP.gp import gp_Pnt
     poly = BRepBuilderAPI_MakePolygon()
     rim = ((0, 0), (3, 0), (3, 3), (0, 3), (0, 0))
     for (u0, v0), (u1, v1) in zip(rim[:-1], rim[1:]):
@@ -246,18 +275,18 @@ def bspline_patchwork(skew: float = 0.5) -> Sample:
             q = surf.Value(u0 + (u1 - u0) * a / 3, v0 + (v1 - v0) * a / 3)
             poly.Add(gp_Pnt(q.X(), q.Y(), -depth))
     poly.Close()
-    faces.append(BRepBuilderAPI_MakeFace(poly.Wire(), True).Face())
+    return BRepBuilderAPI_MakeFace(poly.Wire(), True).Face()
 
-    def sewn(fs):
-        sew = BRepBuilderAPI_Sewing(1e-7)
-        for f in fs:
-            sew.Add(f)
-        sew.Perform()
-        return cq.Shape.cast(sew.SewedShape())
-    intact = cq.Solid.makeSolid(sewn(faces))
-    shell = sewn([f for f in faces if not f.IsSame(middle)])
-    return Sample("bspline_patchwork", shell, [[w] for w in _free_wires(shell)], [cq.Face(middle)],
-                  abs(intact.Volume()), "B-spline neighbours whose parameter lines meet the edges obliquely")
+
+def _sewn(fs: list):
+    """The faces sewn (tolerance 1e-7) into one shape, as a CadQuery shape."""
+    import cadquery as cq
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Sewing
+    sew = BRepBuilderAPI_Sewing(1e-7)
+    for f in fs:
+        sew.Add(f)
+    sew.Perform()
+    return cq.Shape.cast(sew.SewedShape())
 
 
 #: The samples, in the order the benchmark prints them.
