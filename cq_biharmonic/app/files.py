@@ -318,8 +318,7 @@ def _child_read(path: Path, fmt: str, tmp: str, r: int, w: int) -> NoReturn:
         os._exit(code)
 
 
-def _child_result(path: Path, status: Optional[int], message: bytes, timeout: Optional[float],
-                  tmp: str):
+def _child_result(path: Path, status: int | None, message: bytes, timeout: float | None, tmp: str):
     """The shape the child handed back in ``tmp``, from its wait status (None: timed out)
     and the message it wrote; a null shape when OCCT read a null shape.
 

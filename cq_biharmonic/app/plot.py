@@ -597,7 +597,7 @@ def _plot_profiles(ax2, result, profiles: list[EdgeProfile]) -> float:
     return peak
 
 
-def _figure_title(rep, title: Optional[str]) -> str:
+def _figure_title(rep, title: str | None) -> str:
     """The figure's title: ``title`` (or "biharmonic fill") and the report's summary."""
     head = title or "biharmonic fill"
     return (f"{head} — max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "

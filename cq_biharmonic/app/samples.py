@@ -223,6 +223,7 @@ def _patchwork_surface(skew: float) -> Callable[[], object]:
     the parameters [0, 3] (so piece (i, j) is [i, i + 1] x [j, j + 1])."""
     from OCP.Geom import Geom_BSplineSurface
     from OCP.gp import gp_Pnt
+
     from ..occt.compat import array1_int, array1_real, array2_pnt
     n, size, k = 7, 9.0, 4
     poles = array2_pnt(1, n, 1, n)
@@ -248,6 +249,7 @@ def _patchwork_walls(surf, i: int, j: int, depth: float) -> list:
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.BRepFill import BRepFill
     from OCP.gp import gp_Pnt
+
     from ..occt.compat import static
     walls = []
     for a0, a1, b0, b1 in ((i, i + 1, j, j), (i, i + 1, j + 1, j + 1), (i, i, j, j + 1),
