@@ -5,7 +5,8 @@ Nothing here knows about holes: it only unwraps the caller's objects into
 """
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from ..errors import FillError
 

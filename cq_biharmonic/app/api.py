@@ -10,18 +10,17 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from OCP.BRep import BRep_Tool
 from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 from OCP.TopAbs import TopAbs_FACE
 
-from OCP.BRep import BRep_Tool
-
-from ..occt.compat import downcast, shapes, static
-from .adapters import unwrap
 from ..errors import FillError
+from ..occt.compat import downcast, shapes, static
 from ..occt.face import assemble
 from ..occt.hole import HoleFill, Options, fill_hole_loops
 from ..occt.loops import Loop, Topology, find_loops, loop_wire, loops_of
 from ..occt.validate import check_holes, check_topology, faceless_edges, where
+from .adapters import unwrap
 
 
 @dataclass
@@ -135,7 +134,7 @@ class FillResult:
     def plot(self, path, **options):
         """Draw the fill's mean curvature and the normal angle along its edges into a PNG.
 
-        Delegates to :func:`cq_biharmonic.plot.plot_result` (same options: title, dpi,
+        Delegates to :func:`cq_biharmonic.app.plot.plot_result` (same options: title, dpi,
         size, cmap); needs matplotlib.  Returns the path written."""
         from .plot import plot_result
         return plot_result(self, path, **options)
@@ -159,10 +158,10 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
     if not isinstance(strict, (bool, np_bool())):
         raise FillError(f"option strict={strict!r} must be True or False")
     if isinstance(resolution, (bool, np_bool())) or not isinstance(resolution, numbers.Real) \
-            or not math.isfinite(resolution) or resolution != int(resolution):
+            or not math.isfinite(resolution) or not float(resolution).is_integer():
         raise FillError(f"option resolution={resolution!r} must be a whole number of mesh vertices "
                         f"(100 to {MAX_RESOLUTION})")
-    if resolution > MAX_RESOLUTION:
+    if float(resolution) > MAX_RESOLUTION:
         raise FillError(f"option resolution={resolution!r} exceeds the cap of {MAX_RESOLUTION} mesh vertices "
                         "per hole (time and memory grow with it: about a minute and 2 GB at the cap); "
                         "use a smaller resolution")
@@ -170,7 +169,7 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
         raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
     if not isinstance(cross, str) or cross not in ("auto", "perpendicular", "own"):
         raise FillError(f"option cross={cross!r} must be 'auto', 'perpendicular' or 'own'")
-    per_edge = {}
+    per_edge: dict[int, str] = {}
     if isinstance(continuity, str):
         cont = continuity.upper()
     else:
@@ -211,6 +210,7 @@ def _kind(x):
 def _loop_edges(item) -> list:
     """The TopoDS edges of one loop given as a wire, an edge or a list of edges."""
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_WIRE
+
     from ..occt.compat import unique
     if isinstance(item, (list, tuple)):
         edges = [_topods(e) for e in item]
@@ -235,7 +235,7 @@ def _hole_loops(topo: Topology, original: Topology, holes, copier) -> list[list[
         return [[lp] for lp in sorted(_all_loops(topo), key=lambda lp: -lp.length())]
     if not isinstance(holes, (list, tuple)):
         holes = [holes]
-    out = []
+    out: list[list[Loop]] = []
     for h in holes:
         many = isinstance(h, (list, tuple)) and len(h) > 0 and _kind(h[0]) != TopAbs_EDGE
         group = []
@@ -343,7 +343,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     holes that are filled together): it is filled G0, and ``report.notes`` names
     it; with ``strict=True`` and ``continuity="G1"`` that is an error instead.
 
-    The input is checked before anything is filled (:mod:`cq_biharmonic.validate`):
+    The input is checked before anything is filled (:mod:`cq_biharmonic.occt.validate`):
     edges on three faces (non-manifold), inconsistently oriented faces, edges or
     loops given twice, zero-length edges, and loops of one hole that are not
     nested as given (outer loop first, inner loops inside it) raise FillError

@@ -18,8 +18,8 @@ import math
 import os
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Callable, Optional, Sequence
 
 PROG = "cq-biharmonic"
 
@@ -52,11 +52,12 @@ def _surface_name(face) -> str:
     return name.replace("GeomAbs_", "").replace("SurfaceOf", "").lower()
 
 
-def _volume(shape, any_type: bool = False) -> Optional[float]:
+def _volume(shape, any_type: bool = False) -> float | None:
     """The volume of a solid (None for a shell, unless any_type)."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_SOLID
+
     from ..occt.compat import static
     if shape.ShapeType() != TopAbs_SOLID and not any_type:
         return None
@@ -68,6 +69,7 @@ def _volume(shape, any_type: bool = False) -> Optional[float]:
 def _bbox(shapes_) -> tuple[float, float, float]:
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
+
     from ..occt.compat import static
     box = Bnd_Box()
     for s in shapes_:
@@ -141,7 +143,7 @@ def _per_hole_progress(log: _Log, labels: list[str], timings: list[float]):
         api.fill_hole_loops = orig
 
 
-def _parse_hole_specs(specs: Optional[list[str]], count: int, src: str) -> Optional[list[list[int]]]:
+def _parse_hole_specs(specs: list[str] | None, count: int, src: str) -> list[list[int]] | None:
     """``--hole`` values -> groups of loop indices (``"2"`` or ``"0,1"``: outer loop first)."""
     from ..errors import FillError
     if not specs:
@@ -187,10 +189,11 @@ def _summary(res, labels: list[str], timings: list[float]) -> str:
 # --------------------------------------------------------------------------- commands
 
 def cmd_holes(args, log: _Log) -> int:
-    from .files import read_shape
-    from ..occt.loops import find_loops
-    from ..occt.compat import shapes
     from OCP.TopAbs import TopAbs_FACE
+
+    from ..occt.compat import shapes
+    from ..occt.loops import find_loops
+    from .files import read_shape
     log(f"reading {args.file} ...")
     shape = read_shape(args.file, timeout=args.read_timeout)
     loops = find_loops(shape)
@@ -215,7 +218,7 @@ def cmd_holes(args, log: _Log) -> int:
     return 0
 
 
-def _check_output(out: str, inp: Optional[str]) -> None:
+def _check_output(out: str, inp: str | None) -> None:
     from ..errors import FillError
     from .files import file_format, same_file
     file_format(out)
@@ -227,10 +230,10 @@ def _check_output(out: str, inp: Optional[str]) -> None:
 
 
 def cmd_fill(args, log: _Log) -> int:
-    from .api import fill_holes
     from ..errors import FillError
-    from .files import read_shape, same_file, write_shape
     from ..occt.loops import find_loops
+    from .api import fill_holes
+    from .files import read_shape, same_file, write_shape
     _check_output(args.output, args.file)
     for extra, what in ((args.report, "--report"), (args.png, "--png")):
         if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
@@ -317,7 +320,7 @@ def demo_shape():
     blend at (+x, +y, +z) removed (a 3-sided hole between three cylinders).
 
     Returns (TopoDS shell, intact solid's volume, description).  Uses
-    :func:`cq_biharmonic.samples.box_corner` with CadQuery, plain OCP without it.
+    :func:`cq_biharmonic.app.samples.box_corner` with CadQuery, plain OCP without it.
     """
     try:
         import cadquery  # noqa: F401
@@ -333,10 +336,11 @@ def _demo_shape_ocp():
     from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
     from OCP.BRepGProp import BRepGProp
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Pnt
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
     from OCP.TopoDS import TopoDS_Shell
-    from OCP.gp import gp_Pnt
+
     from ..occt.compat import shapes, static, unique
     box = BRepPrimAPI_MakeBox(gp_Pnt(-5, -5, -5), 10.0, 10.0, 10.0).Shape()
     mk = BRepFilletAPI_MakeFillet(box)
@@ -357,10 +361,10 @@ def _demo_shape_ocp():
 
 
 def cmd_demo(args, log: _Log) -> int:
-    from .api import fill_holes
     from ..errors import FillError
-    from .files import write_shape
     from ..occt.loops import find_loops
+    from .api import fill_holes
+    from .files import write_shape
     out_dir = Path(args.out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -524,7 +528,7 @@ def _add_demo_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
     d.set_defaults(func=cmd_demo)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (the console script exits with it)."""
     parser = build_parser()
     args = parser.parse_args(argv)

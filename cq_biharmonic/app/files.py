@@ -24,12 +24,12 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import NoReturn, Optional, Union
+from typing import NoReturn, Union
 
 from OCP.TopAbs import TopAbs_FACE
 
-from ..occt.compat import shapes, static
 from ..errors import FillError
+from ..occt.compat import shapes, static
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -213,7 +213,7 @@ def _status_name(status) -> str:
     return getattr(status, "name", str(status))
 
 
-def read_shape(path: PathLike, *, isolated: Optional[bool] = None, timeout: Optional[float] = None):
+def read_shape(path: PathLike, *, isolated: bool | None = None, timeout: float | None = None):
     """Read a STEP or BREP file into one ``TopoDS_Shape`` (a compound if the file holds several).
 
     The format comes from the extension (``.step``, ``.stp``, ``.brep``,
@@ -259,10 +259,11 @@ _CAN_FORK = hasattr(os, "fork") and sys.platform.startswith("linux")
 _MESSAGE_BYTES = 4000
 
 
-def _read_isolated(path: Path, fmt: str, timeout: Optional[float]):
+def _read_isolated(path: Path, fmt: str, timeout: float | None):
     """Read in a forked child, which writes the shape as a binary BREP file for this process.
     A null shape comes back null, for :func:`read_shape` to refuse."""
     import warnings
+
     from OCP.BinTools import BinTools  # noqa: F401  (loaded before the fork, for the child too)
     fd, tmp = tempfile.mkstemp(prefix="cq_biharmonic-read-", suffix=".bin")
     os.close(fd)
@@ -351,7 +352,7 @@ def _child_result(path: Path, status: int | None, message: bytes, timeout: float
     return shape
 
 
-def _wait(pid: int, timeout: Optional[float]):
+def _wait(pid: int, timeout: float | None):
     """The child's wait status, or None after killing it when ``timeout`` ran out.
 
     A signal handler in the caller that raises (a test's alarm) stops the child too."""
@@ -386,7 +387,7 @@ def same_file(a: PathLike, b: PathLike) -> bool:
     return os.path.normcase(os.path.realpath(pa)) == os.path.normcase(os.path.realpath(pb))
 
 
-def write_shape(shape, path: PathLike, *, input_path: Optional[PathLike] = None) -> Path:
+def write_shape(shape, path: PathLike, *, input_path: PathLike | None = None) -> Path:
     """Write a shape as STEP or BREP (by the extension of ``path``), atomically.
 
     Args:

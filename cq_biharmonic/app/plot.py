@@ -21,9 +21,9 @@ canvas; no window, no pyplot state):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Sequence
 
 import numpy as np
 
@@ -90,6 +90,7 @@ def _topods(x):
 def _oriented_like(face, shape):
     """The face as it sits in ``shape`` (orientation included), or the face itself."""
     from OCP.TopAbs import TopAbs_FACE
+
     from ..occt.compat import shapes
     for f in shapes(shape, TopAbs_FACE):
         if f.IsSame(face):
@@ -98,8 +99,8 @@ def _oriented_like(face, shape):
 
 
 def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflection: float = 0.2,
-                   max_edge: Optional[float] = None,
-                   region: Optional[tuple[np.ndarray, float]] = None) -> Optional[CurvatureMesh]:
+                   max_edge: float | None = None,
+                   region: tuple[np.ndarray, float] | None = None) -> CurvatureMesh | None:
     """Triangulate a face (a copy: the caller's face gains no mesh) and evaluate H per vertex.
 
     Args:
@@ -147,6 +148,7 @@ def _meshed_copy(face, deflection: float, angular_deflection: float):
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
     from OCP.BRepMesh import BRepMesh_IncrementalMesh
     from OCP.TopLoc import TopLoc_Location
+
     from ..occt.compat import downcast, static
     cp = downcast(BRepBuilderAPI_Copy(face, True, False).Shape())
     BRepMesh_IncrementalMesh(cp, deflection, False, angular_deflection, True)
@@ -258,7 +260,7 @@ def _refine(V, UV, N, H, F, max_edge: float, evaluate, passes: int = 10):
     return V, UV, N, H, F
 
 
-def _normal(surf, uv_curve, t: float) -> Optional[np.ndarray]:
+def _normal(surf, uv_curve, t: float) -> np.ndarray | None:
     from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
     uv = gp_Pnt2d()
     uv_curve.D0(t, uv)
@@ -280,6 +282,7 @@ def angle_profiles(result, samples: int = PROFILE_SAMPLES) -> list[EdgeProfile]:
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.GCPnts import GCPnts_AbscissaPoint
     from OCP.gp import gp_Pnt
+
     from ..occt.compat import static
     length = static(GCPnts_AbscissaPoint, "Length")
     out = []
@@ -425,7 +428,7 @@ def _colour_range(h: np.ndarray, isfill: np.ndarray) -> tuple[float, float]:
     return float(lo - pad), float(hi + pad)
 
 
-def plot_result(result, path, *, title: Optional[str] = None, dpi: int = 110,
+def plot_result(result, path, *, title: str | None = None, dpi: int = 110,
                 cmap: str = "RdYlBu_r", size: Sequence[float] = (13.0, 5.6),
                 max_triangles: int = 60000) -> Path:
     """Draw the mean-curvature map and the normal-angle profile of a fill into a PNG.

@@ -8,8 +8,8 @@ Needs CadQuery.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 
 @dataclass
@@ -52,6 +52,7 @@ def cut(name: str, solid, tool, notes: str = "", one_hole: bool = False) -> Samp
     one_hole: all boundary loops bound one multiply connected hole (else one hole per loop)."""
     import cadquery as cq
     from OCP.BOPAlgo import BOPAlgo_Splitter
+
     from ..occt.compat import shape_list
     faces = []
     for sh in solid.Shells():

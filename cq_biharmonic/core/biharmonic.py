@@ -92,7 +92,7 @@ class BiharmonicSolver:
             )
 
     @classmethod
-    def from_mesh(cls, mesh: Mesh) -> "BiharmonicSolver":
+    def from_mesh(cls, mesh: Mesh) -> BiharmonicSolver:
         """Solver with L, M, N computed from the mesh."""
         return cls(
             mesh,

@@ -30,8 +30,8 @@ tangent plane is imposed, and the harmonic one is the smoothest there is).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 

@@ -29,8 +29,8 @@ mirroring the plane when needed (reported as ``mirrored``).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

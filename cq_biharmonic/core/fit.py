@@ -24,7 +24,7 @@ tolerances are halved, degree unchanged) until the measured gap and normal
 angle at the samples and at check points between them meet the tolerances,
 or the refinement budget is spent.
 
-Pure numpy/scipy; :mod:`cq_biharmonic.face` turns the result into OCCT geometry.
+Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geometry.
 """
 from __future__ import annotations
 
@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-
 
 #: The interior data are held with weight min(1, d / (TAPER h0))^2 at distance d from the
 #: boundary, h0 the starting knot span (kept through the refinements).
@@ -159,15 +158,15 @@ def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3, breaks: list[int
         cuts.append(len(x) - 1)
         if len(cuts) > 2:
             pieces = [interpolate_curve(x[a:b + 1], P[a:b + 1], k) for a, b in zip(cuts[:-1], cuts[1:])]
-            t = [np.full(k + 1, x[0])]
-            c = [pieces[0].c]
+            tp = [np.full(k + 1, x[0])]
+            cp = [pieces[0].c]
             for pc in pieces:
-                t.append(pc.t[k + 1:-(k + 1)])
-                t.append(np.full(k, pc.t[-1]))
-            t[-1] = np.full(k + 1, x[-1])
+                tp.append(pc.t[k + 1:-(k + 1)])
+                tp.append(np.full(k, pc.t[-1]))
+            tp[-1] = np.full(k + 1, x[-1])
             for pc in pieces[1:]:
-                c.append(pc.c[1:])          # the shared end point once
-            return Curve(np.concatenate(t), np.vstack(c), k)
+                cp.append(pc.c[1:])          # the shared end point once
+            return Curve(np.concatenate(tp), np.vstack(cp), k)
     if k > 1:
         h = (k + 1) // 2
         t = np.concatenate((np.full(k + 1, x[0]), x[h:-h], np.full(k + 1, x[-1])))
@@ -327,7 +326,7 @@ def _gram_1d(t: np.ndarray, k: int, d: int) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
 
-def _thin_plate_gram(S: "Surface") -> sp.csr_matrix:
+def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
     """The thin-plate energy of S over its whole parameter box as a quadratic form in the
     control points: integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 = P^T T P, with T built from
     1D Gram matrices (tensor-product B-splines: T = G2u x G0v + 2 G1u x G1v + G0u x G2v)."""
@@ -509,6 +508,7 @@ def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmat
     a quadratic form in the control points (its weight: a curvature of 1/size over the
     domain costs like the interior's sigma); the terms added one by one, in order."""
     d = st.data
+    assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
     W = sp.diags(np.sqrt(d.quad_w) * we)
@@ -590,6 +590,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         # local refinement: halve the knot spans that hold bad points
         tu = _split_spans(tu, st.pts[bad, 0], k, st.bu, 0.5 * A["h"])
         tv = _split_spans(tv, st.pts[bad, 1], k, st.bv, 0.5 * A["h"])
+    assert best is not None
     return best
 
 
@@ -606,6 +607,7 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
         if best is not None and best[0] <= 1.0:
             break
         best = _refine(st, margins, cache, best)
+    assert best is not None
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
     return S, rep

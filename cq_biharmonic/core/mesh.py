@@ -12,8 +12,8 @@ Meshing is done by Shewchuk's Triangle through the ``triangle`` package.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 import triangle as tr

@@ -12,7 +12,7 @@ discrete Laplacian of f is  -M^{-1} L f  at interior vertices.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -98,7 +98,7 @@ def massmatrix(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
         ]
     )
     obtuse = C < 0  # cot < 0  <=>  angle > 90 degrees
-    any_obtuse = obtuse.any(axis=1)
+    any_obtuse = np.asarray(obtuse.any(axis=1), dtype=bool)
     share = np.where(obtuse, 0.5, 0.25) * A[:, None]
     W = np.where(any_obtuse[:, None], share, voronoi)
     m = np.bincount(F.ravel(), weights=W.ravel(), minlength=n)

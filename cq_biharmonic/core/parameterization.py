@@ -10,8 +10,8 @@ d0 = ds_i/dn dR_i/ds + dh_i/dn dR_i/dh.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp

@@ -13,15 +13,23 @@ numpy and scipy only.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Callable, Sequence
 
 import numpy as np
 
 from . import domain as _domain
 from .biharmonic import BiharmonicSolver
-from .boundary import (BoundaryLoop, Interior, SideRibbon, SideWeights, corner_weights, loop_sides,
-                       side_derivative, side_starts)
+from .boundary import (
+    BoundaryLoop,
+    Interior,
+    SideRibbon,
+    SideWeights,
+    corner_weights,
+    loop_sides,
+    side_derivative,
+    side_starts,
+)
 from .domain import Domain
 from .fit import FitData, FitOptions, FitReport, Surface, fit_surface
 from .mesh import default_max_area, triangulate
@@ -83,7 +91,11 @@ class Patch:
             [lp.X for lp in self.loops], [lp.N for lp in self.loops], method)
         fem = [P[lp.vertices] for P, lp in zip(self.domain.loops, self.loops)]
         self.interior = interior if interior is not None and len(interior) else None
-        pts, polys, self.uf = self.interior.held() if self.interior else (None, [], None)
+        self.uf: np.ndarray | None = None
+        pts: np.ndarray | None = None
+        polys: list[np.ndarray] = []
+        if self.interior:
+            pts, polys, self.uf = self.interior.held()
         self.mesh = triangulate(fem, max_area=default_max_area(fem, resolution), points=pts, curves=polys)
         mesh = self.mesh
         self.L = cotmatrix(mesh.V, mesh.F)
@@ -126,7 +138,7 @@ class Patch:
         w = corner_weights(pos, len(self.boundary))
         d0 = np.zeros((len(self.boundary), 3))
         self.weights = []
-        for sd, lpar, rib, gi, wi in zip(self.sides, self.params, ribbons, pos, w):
+        for lpar, rib, gi, wi in zip(self.params, ribbons, pos, w):
             length = float(np.linalg.norm(np.diff(mesh.V[self.boundary[gi]], axis=0), axis=1).sum())
             d, a, b = side_derivative(rib, lpar, length)
             if d_harm is not None:

@@ -10,15 +10,24 @@ static methods through :func:`static`, and downcasts through :func:`downcast`.
 """
 from __future__ import annotations
 
-from functools import lru_cache
-from typing import Any, Callable
+from collections.abc import Callable
+from functools import cache
+from typing import Any
 
-from OCP.TopAbs import (TopAbs_COMPOUND, TopAbs_COMPSOLID, TopAbs_EDGE, TopAbs_FACE,
-                        TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE)
+from OCP.TopAbs import (
+    TopAbs_COMPOUND,
+    TopAbs_COMPSOLID,
+    TopAbs_EDGE,
+    TopAbs_FACE,
+    TopAbs_SHELL,
+    TopAbs_SOLID,
+    TopAbs_VERTEX,
+    TopAbs_WIRE,
+)
 from OCP.TopoDS import TopoDS
 
 
-@lru_cache(maxsize=None)
+@cache
 def static(cls: type, name: str) -> Callable[..., Any]:
     """The static method ``cls.name`` under either binding's spelling."""
     fn = getattr(cls, name + "_s", None) or getattr(cls, name, None)
@@ -64,7 +73,7 @@ def ancestors(shape, kind, parent_kind):
     return m
 
 
-@lru_cache(maxsize=None)
+@cache
 def _array_class(old_module: str, old_name: str, new_name: str):
     """OCP 7.9 names NCollection arrays per module (``TColgp_Array1OfPnt2d``); OCP 8 has
     them in ``OCP.collections`` by element type (``Array1_gp_Pnt2d``)."""

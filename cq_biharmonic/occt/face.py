@@ -22,13 +22,13 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.Geom import Geom_BSplineSurface
 from OCP.Geom2d import Geom2d_BSplineCurve
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
-from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
-from .compat import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
 from ..core.fit import Surface
+from .compat import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
 from .loops import Loop
 
 
@@ -50,7 +50,7 @@ def _knots(t: np.ndarray):
 
 
 def bspline_surface(S: Surface) -> Geom_BSplineSurface:
-    """The OCCT surface of a fitted :class:`~cq_biharmonic.fit.Surface` (same knots and poles)."""
+    """The OCCT surface of a fitted :class:`~cq_biharmonic.core.fit.Surface` (same knots and poles)."""
     nu, nv, _ = S.P.shape
     poles = array2_pnt(1, nu, 1, nv)
     for i in range(nu):
@@ -159,6 +159,7 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
     between S's normal there and N (signed: a fold shows as ~180 degrees)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)
     out = []

@@ -15,27 +15,35 @@ direction, scaled so the patch is isometric to its domain at the boundary
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
 from ..core.boundary import BoundaryLoop, Interior, SideRibbon
 from ..core.domain import Domain, inside
+from ..core.fit import Curve, FitOptions, FitReport, interpolate_curve
 from ..core.locate import closest_points, smooth_track
 from ..core.operators import triangle_areas
-from ..core.fit import Curve, FitOptions, FitReport, interpolate_curve
 from ..core.patch import BoundaryRows, Patch
 from ..errors import FillError
-from .face import (EdgeFigures, ThroughFigures, bspline_curve2d, bspline_surface, make_face, measure_edges,
-                   measure_points, settle_tolerances)
+from .face import (
+    EdgeFigures,
+    ThroughFigures,
+    bspline_curve2d,
+    bspline_surface,
+    make_face,
+    measure_edges,
+    measure_points,
+    settle_tolerances,
+)
 from .loops import Loop
 from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, is_ribbon_edge, sample_edge, smooth_speed
 
 
 @dataclass
 class Options:
-    """What the caller can set (validated by :func:`cq_biharmonic.api.fill_holes`).
+    """What the caller can set (validated by :func:`cq_biharmonic.app.api.fill_holes`).
 
     Attributes:
         continuity: "G1" or "G0" for every edge, or per edge index overrides in ``per_edge``.
@@ -43,8 +51,8 @@ class Options:
         tolerance: largest allowed gap between an edge and the fill (model units).
         angle_tolerance: largest allowed normal angle along G1 edges (degrees).
         resolution: about how many vertices the domain mesh has.
-        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.domain`).
-        cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.api.fill_holes`).
+        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.core.domain`).
+        cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.app.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
     """
     continuity: str = "G1"

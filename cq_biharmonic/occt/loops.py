@@ -14,18 +14,17 @@ edges that start a new side of the patch.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Optional, Sequence
 
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_WIRE
-from OCP.TopExp import TopExp
 from OCP.gp import gp_Pnt, gp_Vec
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_WIRE
+from OCP.TopExp import TopExp
 
-from .compat import ancestors, downcast, indexed_shape_map, shapes, static, unique
 from ..errors import FillError
+from .compat import ancestors, downcast, indexed_shape_map, shapes, static, unique
 
 #: Junctions whose tangents turn by less than this (degrees) are not corners.
 CORNER_ANGLE_DEG = 5.0
@@ -44,7 +43,7 @@ class LoopEdge:
         index: the edge's index in the shape's edge map (1-based, TopExp order).
     """
     edge: object
-    face: Optional[object]
+    face: object | None
     reversed: bool
     index: int
 

@@ -12,7 +12,7 @@ For every edge of a loop, at sampled parameters t of the edge's 3D curve:
 
 The ribbon of a side is R(s, h) = C(s) + h w(s) T(s): its position row is the
 boundary and its first cross derivative is w T.  The scale w only shapes the
-patch (continuity is fixed by the direction of T); :mod:`cq_biharmonic.fill`
+patch (continuity is fixed by the direction of T); :mod:`cq_biharmonic.occt.hole`
 chooses it so that the patch is isometric to the domain at the boundary, times
 the user's ``tension``.  Every OCCT surface type is handled the same way,
 through the edge's own pcurve on the adjacent face and the face's surface
@@ -37,8 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
-from OCP.TopAbs import TopAbs_REVERSED
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
+from OCP.TopAbs import TopAbs_REVERSED
 
 from .loops import LoopEdge
 
@@ -172,6 +172,7 @@ def _surface_projector(face):
     """A ``ShapeAnalysis_Surface`` of the face's surface, to find (u, v) of a 3D point."""
     from OCP.BRep import BRep_Tool
     from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+
     from .compat import static
     return ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(face))
 
@@ -217,6 +218,7 @@ def _own_parameterisation(surf) -> bool:
 def arc_lengths(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     """Arc length of the edge's 3D curve from t[0] to each of the increasing parameters t: (#t,)."""
     from OCP.GCPnts import GCPnts_AbscissaPoint
+
     from .compat import static
     length = static(GCPnts_AbscissaPoint, "Length")
     crv = BRepAdaptor_Curve(le.edge)
@@ -261,6 +263,7 @@ def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     edge's parameter range; GCPnts_UniformAbscissa gives the same to 1e-8 but costs
     ten times as much, one integration per sample)."""
     from OCP.GeomAbs import GeomAbs_BSplineCurve, GeomAbs_Circle, GeomAbs_Line
+
     from ..core.fit import interpolate_curve
     t0, t1 = crv.FirstParameter(), crv.LastParameter()
     kind = crv.GetType()

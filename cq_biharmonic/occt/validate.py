@@ -22,7 +22,8 @@ then the caller's choice.
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from OCP.BRep import BRep_Tool
@@ -30,10 +31,10 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_
 from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 
-from .compat import static
 from ..core.domain import inside
-from ..errors import FillError
 from ..core.mesh import signed_area
+from ..errors import FillError
+from .compat import static
 
 #: Nesting is only judged when every neighbour's normal is within this angle of the mean normal.
 NESTING_MAX_ANGLE_DEG = 80.0
@@ -63,7 +64,7 @@ def where(edge) -> str:
 def check_topology(topo) -> None:
     """Refuse non-manifold edges and inconsistently oriented neighbouring faces.
 
-    ``topo`` is a :class:`cq_biharmonic.loops.Topology`.
+    ``topo`` is a :class:`cq_biharmonic.occt.loops.Topology`.
 
     Raises:
         FillError: an edge borders three or more faces, or two faces use an edge
@@ -96,13 +97,14 @@ def check_topology(topo) -> None:
 
 def _vertex_tol(edge) -> float:
     from OCP.TopAbs import TopAbs_VERTEX
+
     from .compat import shapes
     tol = static(BRep_Tool, "Tolerance")
     return max([tol(v) for v in shapes(edge, TopAbs_VERTEX)] + [tol(edge)])
 
 
 def check_holes(groups: Sequence[Sequence], others: Sequence = ()) -> None:
-    """Check the loops of every hole (``groups[h]`` a list of :class:`~cq_biharmonic.loops.Loop`).
+    """Check the loops of every hole (``groups[h]`` a list of :class:`~cq_biharmonic.occt.loops.Loop`).
 
     ``others``: every free loop of the shape, to name the outer loop of an island
     given as a hole of its own.
@@ -176,7 +178,7 @@ def _check_islands(singles: Sequence[tuple[int, object]], others: Sequence,
     bound one multiply connected hole."""
     for h, lp in singles:
         X, N = samples(lp)
-        for k, other in enumerate(others):
+        for other in others:
             if other.edges[0].index == lp.edges[0].index or \
                     any(o.index == lp.edges[0].index for o in other.edges):
                 continue
@@ -229,7 +231,7 @@ def _sample_loop(lp):
     return np.array(X), np.array(N)
 
 
-def _mean_normal(Xs, Ns) -> Optional[np.ndarray]:
+def _mean_normal(Xs, Ns) -> np.ndarray | None:
     """The mean normal of the loops' neighbours, or None when no plane sees them all from one side."""
     allN = np.vstack(Ns)
     good = np.isfinite(allN).all(axis=1)
@@ -286,7 +288,7 @@ def _check_nesting(h: int, loops, samples) -> None:
                                 f"{j}); an inner loop must lie in the hole, outside the other inner loops")
 
 
-def faceless_edges(groups) -> list[tuple[int, int, object]]:
+def faceless_edges(groups) -> list[tuple[int, int, Any]]:
     """(hole, loop, LoopEdge) of every hole edge that borders no face."""
     return [(h, k, le) for h, g in enumerate(groups) for k, lp in enumerate(g)
             for le in lp.edges if le.face is None]

@@ -25,7 +25,7 @@ mapped to the ribbon's own parameter by the monotone cubic through the
 boundary samples, as the biharmonic patch's chain factor ds/dsigma does.
 
 It runs on the domain, mesh and harmonic local parameterisations of a
-:class:`cq_biharmonic.patch.BiharmonicPatch` (the same ribbons, the same
+:class:`cq_biharmonic.patches.patch.BiharmonicPatch` (the same ribbons, the same
 ``parameterization`` module), evaluated at the mesh vertices.
 """
 from __future__ import annotations
@@ -87,7 +87,7 @@ class GBSPatch:
         for t, sd in enumerate(sides):
             per_loop.setdefault(sd.loop, []).append(t)
         H = [np.clip(lp.h, 0.0, 1.0) for lp in bp.params]
-        for k, ts in per_loop.items():
+        for ts in per_loop.values():
             m = len(ts)
             for a, t in enumerate(ts):
                 sd, lp = sides[t], bp.params[t]
@@ -151,7 +151,7 @@ class GBSPatch:
 
     def to_face(self, tolerance: float | None = None, angle_tolerance: float = ANGLE_TOL_DEG):
         """The GBS patch as a trimmed B-spline face, fitted as the biharmonic patch's
-        :meth:`~cq_biharmonic.patch.BiharmonicPatch.to_face` is (the same domain,
+        :meth:`~cq_biharmonic.patches.patch.BiharmonicPatch.to_face` is (the same domain,
         pcurves, edges and bars, the ribbons' boundaries and tangent planes imposed), to
         this patch's points, with the fairness energy over the domain at FIT_FAIRNESS of
         the biharmonic fit's and FIT_CELLS starting knot spans (the GBS points are exact

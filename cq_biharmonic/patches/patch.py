@@ -36,9 +36,9 @@ ribbons' normals (ribbons pointing out of the patch, or into an inner loop's hol
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -103,7 +103,7 @@ class BiharmonicPatch:
         loops: per loop its ribbons (:class:`Ribbon`, or ``RibbonNet``), consecutive
             ribbons sharing their corners; at least 3 per loop.  Or a ribbon file path.
         resolution: about how many vertices the domain mesh has.
-        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.domain`).
+        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.core.domain`).
         orient: "auto" (inner loops whose ribbon normals oppose the outer loop's are
             traversed backwards) or a list of booleans, one per loop, True to traverse
             that loop backwards.  Either way the loops are then checked (see
@@ -114,7 +114,7 @@ class BiharmonicPatch:
     Attributes:
         loops: the ribbons as given.
         mesh: the domain mesh (V #V by 2, F, boundary loops).
-        domain: the :class:`~cq_biharmonic.domain.Domain` of the loops.
+        domain: the :class:`~cq_biharmonic.core.domain.Domain` of the loops.
         params: one LocalParam per side (in traversal order).
         solver: the factorised BiharmonicSolver.
         vertices: #V by 3 patch points at the mesh vertices (the direct solve).
@@ -506,7 +506,7 @@ class BiharmonicPatch:
             angle_tolerance: float = ANGLE_TOL_DEG, rows: int | None = None,
             max_refinements: int = FIT_REFINEMENTS, cells: int | None = None,
             fairness: float = 1.0):
-        """The bicubic B-spline fit (:func:`cq_biharmonic.fit.fit_surface`) of the patch over
+        """The bicubic B-spline fit (:func:`cq_biharmonic.core.fit.fit_surface`) of the patch over
         the domain, with the ribbons' boundaries and tangent planes imposed.
 
         Args:
@@ -526,7 +526,7 @@ class BiharmonicPatch:
                 twist-incompatible corners the refinement's outcome depends on where the
                 knots fall).
             fairness: factor on the fit's fairness energy over the domain (see
-                :func:`cq_biharmonic.fit.fit_surface`).
+                :func:`cq_biharmonic.core.fit.fit_surface`).
 
         Returns (fit.Surface, FitReport, per-side samples (side, s, pcurve)).
         """
@@ -584,13 +584,14 @@ class BiharmonicPatch:
         fit misses a bar, :meth:`fit` starts again from finer spans (RETRY_CELLS).
 
         ``vertices`` (#V by 3, default the patch's own) are other patch points on the same
-        mesh to fit instead (:meth:`cq_biharmonic.gbs.GBSPatch.to_face` passes its own,
+        mesh to fit instead (:meth:`cq_biharmonic.patches.gbs.GBSPatch.to_face` passes its own,
         with a lighter ``fairness`` and finer starting ``cells``, see :meth:`fit`).
 
         Returns (face, report) where report holds the fit's figures and, per ribbon, the
         gap and normal angle measured on the face (``SideContinuity``)."""
         from OCP.BRep import BRep_Builder
         from OCP.BRepCheck import BRepCheck_Analyzer
+
         from ..occt.face import bspline_surface, make_face
         surf, rep, per_side = self.fit(vertices, tolerance=tolerance, angle_tolerance=angle_tolerance,
                                        fairness=fairness, cells=cells)
@@ -617,8 +618,8 @@ class BiharmonicPatch:
     def _corner_vertices(self, bld, k: int, mine: list) -> list:
         """Loop k's corner vertices, one after each side in ``mine`` (traversal order): the
         mean of the two ribbons' corners, its tolerance covering both."""
-        from OCP.TopoDS import TopoDS_Vertex
         from OCP.gp import gp_Pnt
+        from OCP.TopoDS import TopoDS_Vertex
         corners = []
         for a, b in zip(mine, mine[1:] + mine[:1]):
             ra, rb = self.loops[k][a[0].rib], self.loops[k][b[0].rib]
@@ -635,6 +636,7 @@ class BiharmonicPatch:
         surface at the samples s (``SideContinuity``); the edge's tolerance covers twice
         the gap."""
         from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+
         from ..occt.face import bspline_curve2d
         r = self.loops[sd.loop][sd.rib]
         if sd.reversed:

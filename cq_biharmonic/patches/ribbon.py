@@ -6,6 +6,8 @@ for blending functions, as sparse linear maps from its control points.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -103,7 +105,7 @@ class Ribbon:
     # -- construction -------------------------------------------------------------------
     @classmethod
     def from_control_net(cls, points: np.ndarray, s_knots: np.ndarray | None = None,
-                         s_degree: int | None = None, h_degree: int | None = None) -> "Ribbon":
+                         s_degree: int | None = None, h_degree: int | None = None) -> Ribbon:
         """A ribbon from its control rows.
 
         Args:
@@ -115,6 +117,7 @@ class Ribbon:
         """
         from OCP.Geom import Geom_BSplineSurface
         from OCP.gp import gp_Pnt
+
         from ..occt.compat import array2_pnt
         P = np.asarray(points, float)
         if P.ndim != 3 or P.shape[2] != 3 or P.shape[0] < 2 or P.shape[1] < 2:
@@ -143,8 +146,8 @@ class Ribbon:
         return cls(surf, q if h_degree is None else h_degree)
 
     @classmethod
-    def from_net(cls, net: RibbonNet) -> "Ribbon":
-        """A ribbon from a :class:`~cq_biharmonic.ribbonfiles.RibbonNet` (a file's ribbon)."""
+    def from_net(cls, net: RibbonNet) -> Ribbon:
+        """A ribbon from a :class:`~cq_biharmonic.patches.ribbonfiles.RibbonNet` (a file's ribbon)."""
         return cls.from_control_net(net.points, net.knots, net.s_degree, net.h_degree)
 
     # -- evaluation (OCCT) --------------------------------------------------------------

@@ -23,7 +23,7 @@ row inward, and so on; ``layers`` is the number of rows.
 Whatever follows the last ribbon (weights, flags, resolutions) is kept as
 ``RibbonFile.trailer`` and not interpreted.  Nothing here assumes how the loops
 are oriented: the inner loops of ``threeloops.mlp`` run the same way as the
-outer one, and :class:`cq_biharmonic.patch.BiharmonicPatch` sorts that out.
+outer one, and :class:`cq_biharmonic.patches.patch.BiharmonicPatch` sorts that out.
 
 Every malformed file raises :class:`cq_biharmonic.FillError` naming the file
 and the line at fault.  Pure numpy.
@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Iterator
 
 import numpy as np
 
@@ -101,7 +100,7 @@ class _Tokens:
     def __init__(self, path: str):
         self.path = str(path)
         try:
-            with open(path, "r", encoding="utf-8", errors="replace") as f:
+            with open(path, encoding="utf-8", errors="replace") as f:
                 text = f.read()
         except OSError as e:
             raise FillError(f"cannot read ribbon file {path}: {e.strerror or e}") from e
