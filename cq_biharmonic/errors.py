@@ -7,3 +7,12 @@ class FillError(ValueError):
     The message names the shape, loop, edge or option at fault and what to do
     about it.  It is a ``ValueError``, so ``except ValueError`` also catches it.
     """
+
+
+class FillWarning(UserWarning):
+    """A fill was made but misses a tolerance asked of it (with ``strict=False``).
+
+    The message names the hole, the edge or constraint and the figures; filter it
+    with ``warnings.simplefilter("error", FillWarning)`` to make it an error, or pass
+    ``strict=True``.
+    """

@@ -122,14 +122,14 @@ def _per_hole_progress(log: _Log, labels: list[str], timings: list[float]):
         return
     n = len(labels)
 
-    def wrapped(loops, opts):
+    def wrapped(loops, opts, *rest):
         i = len(timings)
         label = labels[i] if i < n else f"hole {i}"
         ne = sum(len(lp.edges) for lp in loops)
         log(f"[{i + 1}/{n}] {label}: {len(loops)} loop{'s' if len(loops) > 1 else ''}, "
             f"{ne} edge{'s' if ne > 1 else ''}: filling ...")
         t0 = time.perf_counter()
-        h = orig(loops, opts)
+        h = orig(loops, opts, *rest)
         dt = time.perf_counter() - t0
         timings.append(dt)
         log(f"[{i + 1}/{n}] {label}: done in {dt:.2f} s ({h.mesh_vertices} mesh vertices, "

@@ -1,0 +1,201 @@
+"""The calls CadQuery and build123d users make today, on this package's fill.
+
+==========================================================  ==========================================
+OCCT's filler, as called today                              this package, the same call
+==========================================================  ==========================================
+``cadquery.occ_impl.shapes.cap(s, ctx, constraints)``       ``cq_biharmonic.cap(s, ctx, constraints)``
+``cadquery.occ_impl.shapes.fill(s, constraints)``           ``cq_biharmonic.fill(s, constraints)``
+``build123d.Face.make_surface_patch(edge_face_constraints,  ``cq_biharmonic.make_surface_patch(...)``
+edge_constraints, point_constraints)``                      (same keywords)
+==========================================================  ==========================================
+
+Each returns the new face alone, in the caller's library (CadQuery in, CadQuery out;
+build123d in, build123d out; ``TopoDS`` in, ``TopoDS_Face`` out), bounded by the
+caller's own edges (they gain the face's pcurves, and their tolerances may be raised
+to cover the fill's gap), so the face sews to the caller's faces as it is.  The fill
+is the ribbon-based biharmonic patch: tangent (G1) to the given faces, only meeting
+the edges that have none (G0, where the cross-boundary derivative is the normal
+derivative of the harmonic extension of the boundary: the natural one, no tangent
+plane imposed).  Points and curves in ``constraints`` are passed through (as
+``through=`` of :func:`~cq_biharmonic.fill_holes`).  Every option of
+:func:`~cq_biharmonic.fill_holes` (tolerance, resolution, ...) may be given as a
+keyword.  A tolerance missed is a :class:`~cq_biharmonic.errors.FillWarning`
+(a :class:`~cq_biharmonic.FillError` with ``strict=True``).
+"""
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from ..errors import FillError, FillWarning
+from .adapters import unwrap
+
+_LEVELS = {"C0": "G0", "G0": "G0", "C1": "G1", "G1": "G1", "C2": "G2", "G2": "G2"}
+
+
+def _edges(ts: Any) -> list:
+    from OCP.TopAbs import TopAbs_EDGE
+
+    from ..occt.compat import unique
+    return unique(ts, TopAbs_EDGE)
+
+
+def _level(k: int, c: Any) -> str:
+    """A build123d ``ContinuityLevel`` (or "C0"/"C1"/"G0"/"G1") as this package's continuity."""
+    name = getattr(c, "name", c)
+    level = _LEVELS.get(str(name).upper()) if isinstance(name, str) else None
+    if level is None:
+        raise FillError(f"edge_face_constraints[{k}]: continuity {c!r} must be a ContinuityLevel "
+                        "(C0, C1) or 'G0'/'G1'")
+    if level == "G2":
+        raise FillError(f"edge_face_constraints[{k}]: curvature continuity (C2) is not available yet; "
+                        "use ContinuityLevel.C1 (tangent) or C0")
+    return level
+
+
+def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any], per_edge: dict[int, str],
+           options: dict[str, Any]) -> Any:
+    """Fill one hole from (TopoDS edge, face or None) pairs in groups, and wrap its face."""
+    from ..occt.constraints import through_items
+    from ..occt.given import given_loops
+    from ..occt.hole import fill_hole_loops
+    from ..occt.validate import check_holes
+    from .api import _options, _plain
+    strict = bool(options.get("strict", False))
+    opts = _options(options.pop("continuity", "G1"), options.pop("tension", 1.0), options.pop("tolerance", 1e-6),
+                    options.pop("angle_tolerance", 0.01), options.pop("resolution", 1500),
+                    options.pop("domain", "auto"), options.pop("strict", False), options.pop("cross", "auto"))
+    if options:
+        raise FillError(f"unknown option(s) {', '.join(sorted(options))}; see cq_biharmonic.fill_holes")
+    through = through_items([_plain(c) for c in (constraints or ())])
+    loops = given_loops(groups)
+    check_holes([loops])
+    opts.per_edge = {le.index: per_edge.get(le.index, opts.continuity if le.face is not None else "G0")
+                     for lp in loops for le in lp.edges}
+    hf = fill_hole_loops(loops, opts, through)
+    _check(hf, opts, strict)
+    return wrap(hf.face)
+
+
+def _check(hf, opts, strict: bool) -> None:
+    """Warn (or with ``strict`` raise) when an edge or constraint misses a tolerance."""
+    bad = [f"edge {f.edge} of loop {f.loop} (gap {f.gap:.2e}" +
+           (f", angle {f.angle_deg:.4f} deg)" if f.continuity == "G1" else ")") for f in hf.figures
+           if f.gap > opts.tolerance or (f.continuity == "G1" and f.angle_deg > opts.angle_tolerance)]
+    bad += [f"{t.label} (gap {t.gap:.2e})" for t in hf.through if t.gap > opts.tolerance]
+    if bad:
+        msg = (f"the fill misses the tolerances (gap {opts.tolerance:g}, angle {opts.angle_tolerance:g} deg) "
+               f"at {len(bad)} place(s): {'; '.join(bad[:4])}; raise resolution or relax the tolerances")
+        if strict:
+            raise FillError(msg)
+        warnings.warn(msg, FillWarning, stacklevel=3)
+
+
+def cap(s: Any, ctx: Any, constraints: Sequence[Any] = (), **options: Any) -> Any:
+    """Fill the hole bounded by the edges of ``s``, tangent (G1) to their faces in ``ctx``.
+
+    The same call as CadQuery's ``cap(s, ctx, constraints)`` (``cadquery.occ_impl.shapes``),
+    which runs OCCT's plate filler.
+
+    Args:
+        s: the hole's edges: an edge, a wire, or a shape or Workplane holding them
+            (several loops: an annular hole, its longest loop the outer one).
+        ctx: the shape whose faces border the hole: each edge of ``s`` must border
+            exactly one face of it.
+        constraints: points ((x, y, z), Vectors, vertices) and curves (edges, wires) the
+            fill must pass through; ``(point, normal)`` pairs also fix the normal there.
+        **options: options of :func:`cq_biharmonic.fill_holes` (continuity, tolerance,
+            angle_tolerance, resolution, tension, domain, cross, strict).
+
+    Returns:
+        The new face (``cq.Face`` for CadQuery input), bounded by the edges of ``s``.
+
+    Raises:
+        FillError: an edge with no face or two faces in ``ctx``, edges that do not close,
+            a constraint outside the hole, or (strict) a missed tolerance.
+    """
+    from ..occt.loops import Topology
+    from ..occt.validate import where
+    ts, wrap = unwrap(s, "edges to cap")
+    tctx, _ = unwrap(ctx, "context shape")
+    topo = Topology(tctx)
+    pairs = []
+    for k, e in enumerate(_edges(ts)):
+        i = topo.index(e)
+        uses = topo.orient.get(i, []) if i else []
+        if len(uses) != 1:
+            raise FillError(f"edge {k} of s ({where(e)}) borders {len(uses)} faces of ctx; cap needs each edge to "
+                            "border exactly one (the face the fill is tangent to): pass the hole's free edges")
+        pairs.append((e, uses[0][0]))
+    if not pairs:
+        raise FillError("cap: s holds no edges")
+    return _patch([pairs], wrap, constraints, {}, options)
+
+
+def fill(s: Any, constraints: Sequence[Any] = (), **options: Any) -> Any:
+    """Fill a closed wire (or edges, or several wires) that borders no face: a G0 fill.
+
+    The same call as CadQuery's ``fill(s, constraints)`` (``cadquery.occ_impl.shapes``).
+    The fill meets the edges; across them it is the biharmonic surface with natural
+    cross-boundary derivatives (those of the harmonic extension of the boundary).
+
+    Args:
+        s: a closed wire, a shape or Workplane holding the edges of one closed loop, or
+            a list of wires, outer loop first, for a face with holes.
+        constraints: points and curves the fill passes through, as for :func:`cap`.
+        **options: options of :func:`cq_biharmonic.fill_holes`.
+
+    Returns:
+        The new face, in the caller's library, bounded by the caller's edges.
+    """
+    items = list(s) if isinstance(s, (list, tuple)) else [s]
+    groups, wrap = [], None
+    for k, item in enumerate(items):
+        ts, w = unwrap(item, f"wire {k}")
+        wrap = wrap or w
+        groups.append([(e, None) for e in _edges(ts)])
+        if not groups[-1]:
+            raise FillError(f"fill: wire {k} holds no edges")
+    if not groups:
+        raise FillError("fill: no wire given")
+    return _patch(groups, wrap, constraints, {}, options)
+
+
+def make_surface_patch(edge_face_constraints: Iterable[tuple[Any, Any, Any]] | None = None,
+                       edge_constraints: Iterable[Any] | None = None,
+                       point_constraints: Iterable[Any] | None = None, **options: Any) -> Any:
+    """A face bounded by the given edges, tangent to their faces where asked.
+
+    The same call as build123d's ``Face.make_surface_patch(edge_face_constraints,
+    edge_constraints, point_constraints)``.
+
+    Args:
+        edge_face_constraints: (edge, face, ContinuityLevel) triples: the fill meets the
+            edge (C0) or is also tangent to the face across it (C1); C2 (curvature) raises
+            FillError until curvature continuity exists.
+        edge_constraints: edges without a face (filled C0).
+        point_constraints: points the fill passes through.
+        **options: options of :func:`cq_biharmonic.fill_holes`.
+
+    Returns:
+        The new face (a build123d ``Face`` for build123d input).
+    """
+    pairs, per_edge, wrap = [], {}, None
+    for k, triple in enumerate(edge_face_constraints or ()):
+        try:
+            edge, face, level = triple
+        except (TypeError, ValueError):
+            raise FillError(f"edge_face_constraints[{k}] must be an (edge, face, ContinuityLevel) triple") from None
+        te, w = unwrap(edge, f"edge of edge_face_constraints[{k}]")
+        tf, _ = unwrap(face, f"face of edge_face_constraints[{k}]")
+        wrap = wrap or w
+        per_edge[len(pairs) + 1] = _level(k, level)
+        pairs.append((te, tf))
+    for k, edge in enumerate(edge_constraints or ()):
+        te, w = unwrap(edge, f"edge_constraints[{k}]")
+        wrap = wrap or w
+        pairs.append((te, None))
+    if not pairs:
+        raise FillError("make_surface_patch: no edges given (edge_face_constraints or edge_constraints)")
+    return _patch([pairs], wrap, list(point_constraints or ()), per_edge, options)
