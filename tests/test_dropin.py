@@ -133,16 +133,11 @@ def test_cap_refuses_edges_not_on_one_face_of_the_context():
 # -- CadQuery's fill and bare wires -------------------------------------------------------------
 
 def _spline(points):
-    """A TopoDS_Edge: the interpolating B-spline through points (#,3)."""
+    """A TopoDS_Edge: the circular arc through three points (#3,3)."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
-    from OCP.GeomAPI import GeomAPI_Interpolate
-    from OCP.TColgp import TColgp_HArray1OfPnt
-    arr = TColgp_HArray1OfPnt(1, len(points))
-    for i, p in enumerate(points, 1):
-        arr.SetValue(i, gp_Pnt(*map(float, p)))
-    it = GeomAPI_Interpolate(arr, False, 1e-9)
-    it.Perform()
-    return BRepBuilderAPI_MakeEdge(it.Curve()).Edge()
+    from OCP.GC import GC_MakeArcOfCircle
+    a, m, b = (gp_Pnt(*map(float, p)) for p in points)
+    return BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(a, m, b).Value()).Edge()
 
 
 def _wire(edges):
