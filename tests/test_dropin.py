@@ -293,3 +293,35 @@ def test_make_surface_patch_refuses_c2_until_it_exists():
     with pytest.raises(cqb.FillError, match="C2"):
         cqb.make_surface_patch(edge_face_constraints=[(quad.edges()[0], box.faces()[0], bd.ContinuityLevel.C2)],
                                edge_constraints=quad.edges()[1:])
+
+
+def _tilted(p, deg=30.0):
+    """The normal tilted by ``deg`` away from +z, outward from the z axis, at p."""
+    r = np.array([p[0], p[1], 0.0])
+    r /= np.linalg.norm(r)
+    return math.sin(math.radians(deg)) * r + math.cos(math.radians(deg)) * np.array([0.0, 0.0, 1.0])
+
+
+def test_fill_of_a_bare_wire_with_the_normals_given_along_it():
+    """fill(circle, normals=f): tangent to the planes the normals give, so a dome (its
+    top 1.25 above the circle's plane for 30 degrees at r = 5) where the G0 fill is flat."""
+    wire, edges = circle_wire(5.0)
+    flat = cqb.fill(wire)
+    dome = cqb.fill(wire, normals=_tilted)
+    pts = edge_points(edges[0])
+    d, n = project(dome, pts)
+    want = np.array([_tilted(p) for p in pts])
+    assert d.max() <= GAP
+    assert np.degrees(np.arccos(np.clip(np.abs((n * want).sum(1)), 0.0, 1.0))).max() <= ANGLE
+    assert project(flat, [(0, 0, 0)])[0][0] < 1e-9 and project(dome, [(0, 0, 0)])[0][0] > 0.5
+    # the same normals as a list along the edge (every 10 degrees), by edge
+    c = BRepAdaptor_Curve(edges[0])
+    ts = np.linspace(c.FirstParameter(), c.LastParameter(), 37)
+    listed = [_tilted((c.Value(t).X(), c.Value(t).Y(), 0.0)) for t in ts]
+    dome2 = cqb.fill(wire, normals={edges[0]: listed})
+    d2, n2 = project(dome2, pts)
+    assert d2.max() <= GAP
+    # the fill follows the listed normals interpolated along the edge (within 0.01 degrees,
+    # or the FillWarning would fail this test); those stray from the exact ones by up to
+    # 0.09 degrees between list entries 5 degrees apart (measured)
+    assert np.degrees(np.arccos(np.clip(np.abs((n2 * want).sum(1)), 0.0, 1.0))).max() <= 0.12

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 from test_dropin import GAP, edge_points, project
+
 from test_fill import assert_g1, boundary_figures, check_closed_valid_solid
 
 cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")

@@ -71,7 +71,8 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     through = through_items([_plain(c) for c in (constraints or ())])
     loops = given_loops(groups)
     check_holes([loops])
-    opts.per_edge = {le.index: per_edge.get(le.index, opts.continuity if le.face is not None else "G0")
+    opts.per_edge = {le.index: per_edge.get(le.index, opts.continuity if le.face is not None or
+                                            le.normals is not None else "G0")
                      for lp in loops for le in lp.edges}
     hf = fill_hole_loops(loops, opts, through)
     _check(hf, opts, strict)
@@ -133,17 +134,24 @@ def cap(s: Any, ctx: Any, constraints: Sequence[Any] = (), **options: Any) -> An
     return _patch([pairs], wrap, constraints, {}, options)
 
 
-def fill(s: Any, constraints: Sequence[Any] = (), **options: Any) -> Any:
-    """Fill a closed wire (or edges, or several wires) that borders no face: a G0 fill.
+def fill(s: Any, constraints: Sequence[Any] = (), normals: Any = None, **options: Any) -> Any:
+    """Fill a closed wire (or edges, or several wires) that borders no face.
 
     The same call as CadQuery's ``fill(s, constraints)`` (``cadquery.occ_impl.shapes``).
-    The fill meets the edges; across them it is the biharmonic surface with natural
-    cross-boundary derivatives (those of the harmonic extension of the boundary).
+    Without ``normals`` the fill meets the edges (G0); across them it is the biharmonic
+    surface with natural cross-boundary derivatives (those of the harmonic extension
+    of the boundary).  With ``normals`` it is also tangent to the planes they give
+    (G1), its cross-boundary direction the normal crossed with the edge's tangent.
 
     Args:
         s: a closed wire, a shape or Workplane holding the edges of one closed loop, or
             a list of wires, outer loop first, for a face with holes.
         constraints: points and curves the fill passes through, as for :func:`cap`.
+        normals: the fill's normals along the edges: a function of a point (x, y, z)
+            giving the normal there (for every edge), or a dict {edge: function or list
+            of normals} (a list gives normals at equal steps of the edge's parameter,
+            first to last, interpolated between); edges left out are G0.  The normals
+            also say which side of the wire the fill faces.
         **options: options of :func:`cq_biharmonic.fill_holes`.
 
     Returns:
@@ -154,12 +162,63 @@ def fill(s: Any, constraints: Sequence[Any] = (), **options: Any) -> Any:
     for k, item in enumerate(items):
         ts, w = unwrap(item, f"wire {k}")
         wrap = wrap or w
-        groups.append([(e, None) for e in _edges(ts)])
+        groups.append([(e, None, _normals_for(e, normals)) for e in _edges(ts)])
         if not groups[-1]:
             raise FillError(f"fill: wire {k} holds no edges")
     if not groups:
         raise FillError("fill: no wire given")
     return _patch(groups, wrap, constraints, {}, options)
+
+
+def _normals_for(edge: Any, spec: Any):
+    """The normals function of one edge from ``fill``'s ``normals`` (see there), or None."""
+    if spec is None:
+        return None
+    if isinstance(spec, dict):
+        for key, val in spec.items():
+            ke, _ = unwrap(key, "edge of normals")
+            if ke.IsSame(edge):
+                return _as_normals(edge, val)
+        return None
+    return _as_normals(edge, spec)
+
+
+def _as_normals(edge: Any, val: Any):
+    """A function of points (#m,3) on ``edge`` giving unit normals (#m,3), from a function
+    of one point or a list of normals at equal parameter steps along the edge."""
+    import numpy as np
+    if callable(val):
+        def f(X):
+            N = np.array([np.asarray(val(tuple(map(float, p))), float).reshape(3) for p in X])
+            if not np.all(np.isfinite(N)) or np.any(np.linalg.norm(N, axis=1) < 1e-12):
+                raise FillError("normals: the function gave a zero or non-finite normal along an edge")
+            return N
+        return f
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    L = np.asarray(val, float)
+    if L.ndim != 2 or L.shape[1] != 3 or len(L) < 2 or not np.all(np.isfinite(L)):
+        raise FillError(f"normals: a list of normals must be (#k >= 2, 3) finite values, got shape {L.shape}")
+    c = BRepAdaptor_Curve(edge)
+    t = np.linspace(c.FirstParameter(), c.LastParameter(), 401)
+    dense = np.array([(p.X(), p.Y(), p.Z()) for p in map(c.Value, t.tolist())])
+    def g(X):
+        # each point's position along the edge: its foot on the dense polyline, as a
+        # fraction of the parameter range
+        j = np.argmin(np.linalg.norm(X[:, None, :] - dense[None], axis=2), axis=1)
+        a = np.clip(j - 1, 0, 399)
+        seg = dense[a + 1] - dense[a]
+        u = np.clip(((X - dense[a]) * seg).sum(1) / np.maximum((seg * seg).sum(1), 1e-300), 0.0, 1.0)
+        b = np.clip(j, 0, 399)
+        seg2 = dense[b + 1] - dense[b]
+        u2 = np.clip(((X - dense[b]) * seg2).sum(1) / np.maximum((seg2 * seg2).sum(1), 1e-300), 0.0, 1.0)
+        d1 = np.linalg.norm(dense[a] + u[:, None] * seg - X, axis=1)
+        d2 = np.linalg.norm(dense[b] + u2[:, None] * seg2 - X, axis=1)
+        pos = np.where(d1 <= d2, a + u, b + u2)
+        s = pos / 400.0 * (len(L) - 1)
+        i = np.minimum(s.astype(int), len(L) - 2)
+        w = (s - i)[:, None]
+        return (1 - w) * L[i] + w * L[i + 1]
+    return g
 
 
 def make_surface_patch(edge_face_constraints: Iterable[tuple[Any, Any, Any]] | None = None,

@@ -194,7 +194,7 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                     c2.D0(t, uv)
                     fs.D0(uv.X(), uv.Y(), q)
                     gap = max(gap, p.Distance(q))
-            has = le.face is not None and np.isfinite(N).all()
+            has = (le.face is not None or le.normals is not None) and np.isfinite(N).all()
             ang = float("nan")
             if has:
                 nf = np.cross(np.array(Su), np.array(Sv))

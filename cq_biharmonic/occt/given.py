@@ -35,12 +35,14 @@ class _Given:
         return self.edges[i - 1]
 
 
-def _loop_edge(k: int, edge: Any, face: Any | None) -> LoopEdge:
+def _loop_edge(k: int, edge: Any, face: Any | None, normals=None) -> LoopEdge:
     """The k-th (from 1) given edge with its face: traversed against its orientation in
-    the face; the face's own (oriented) use of the edge must exist."""
+    the face; the face's own (oriented) use of the edge must exist.  Without a face,
+    ``normals`` (a function of points (#m,3) giving normals (#m,3)) may give the fill's
+    tangent planes along the edge."""
     e = downcast(edge).Oriented(TopAbs_FORWARD)
     if face is None:
-        return LoopEdge(downcast(e), None, False, k)
+        return LoopEdge(downcast(e), None, False, k, normals)
     face = downcast(face)
     for fe in shapes(face, TopAbs_EDGE):
         if fe.IsSame(e):
@@ -63,17 +65,21 @@ def _samples(lp: Loop, n: int = 24) -> np.ndarray:
 
 def _reverse(lp: Loop) -> Loop:
     """The loop traversed the other way (only for loops without faces)."""
-    edges = [LoopEdge(le.edge, le.face, not le.reversed, le.index) for le in reversed(lp.edges)]
+    edges = [LoopEdge(le.edge, le.face, not le.reversed, le.index, le.normals) for le in reversed(lp.edges)]
     return Loop(edges, _corners(edges))
 
 
 def _orient_bare(loops: list[Loop]) -> list[Loop]:
     """Loops without faces oriented about the outer loop's best-fit plane: outer
-    counter-clockwise, inner clockwise (as the mesh wants them)."""
+    counter-clockwise, inner clockwise (as the mesh wants them); where normals are
+    given along some edges, about the side of the plane they point to."""
     X0 = _samples(loops[0])
     c = X0.mean(axis=0)
-    n = np.linalg.svd(X0 - c)[2][2]
-    e1 = np.linalg.svd(X0 - c)[2][0]
+    axes = np.linalg.svd(X0 - c)[2]
+    e1, n = axes[0], axes[2]
+    given = [le.normals(_samples(Loop([le], []))) for lp in loops for le in lp.edges if le.normals is not None]
+    if given and float(np.vstack(given).sum(axis=0) @ n) < 0:
+        n = -n
     e2 = np.cross(n, e1)
     out = []
     for k, lp in enumerate(loops):
@@ -83,8 +89,8 @@ def _orient_bare(loops: list[Loop]) -> list[Loop]:
     return out
 
 
-def given_loops(wires: Sequence[Sequence[tuple[Any, Any | None]]]) -> list[Loop]:
-    """The loops of one hole from the caller's (edge, face or None) pairs, in groups
+def given_loops(wires: Sequence[Sequence[tuple]]) -> list[Loop]:
+    """The loops of one hole from the caller's (edge, face or None[, normals]) tuples, in groups
     (e.g. one group per wire given, outer first): each group's edges are chained into
     closed loops, a group's loops longest first.
 
@@ -94,10 +100,10 @@ def given_loops(wires: Sequence[Sequence[tuple[Any, Any | None]]]) -> list[Loop]
     """
     loops, k = [], 1
     for pairs in wires:
-        les = [_loop_edge(k + j, e, f) for j, (e, f) in enumerate(pairs)]
+        les = [_loop_edge(k + j, *pair) for j, pair in enumerate(pairs)]
         k += len(les)
         got = chain(_Given([None] * (les[0].index - 1) + les), [le.index for le in les], what="edges")
         loops += sorted(got, key=lambda lp: -lp.length())
-    if all(le.face is None for lp in loops for le in lp.edges):
+    if all(le.face is None for lp in loops for le in lp.edges):   # nothing fixes the direction
         loops = _orient_bare(loops)
     return loops

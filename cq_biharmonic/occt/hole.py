@@ -82,7 +82,7 @@ class HoleFill:
 
 def _continuity(le, opts: Options) -> str:
     c = opts.per_edge.get(le.index, opts.continuity)
-    return "G0" if le.face is None else c
+    return "G0" if le.face is None and le.normals is None else c
 
 
 #: Sub-intervals per fit-sample interval of the pcurve of a curve whose speed varies.

@@ -14,9 +14,10 @@ edges that start a new side of the patch.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.gp import gp_Pnt, gp_Vec
@@ -37,15 +38,20 @@ class LoopEdge:
     Attributes:
         edge: the shape's own ``TopoDS_Edge``, oriented FORWARD.
         face: its one adjacent face in the shape (oriented as in the shell), or
-            None when the edge has no face (then only G0 is possible).
+            None when the edge has no face (then only G0 is possible, unless
+            ``normals`` gives the tangent planes).
         reversed: True when the fill traverses the edge from its last parameter
             to its first.
         index: the edge's index in the shape's edge map (1-based, TopExp order).
+        normals: for an edge without a face, the unit normals the fill must have
+            along it: a function of points (#m,3) on the edge giving (#m,3) normals
+            (the fill lies to the left of the traversal about them); None for none.
     """
     edge: object
     face: object | None
     reversed: bool
     index: int
+    normals: Callable[[np.ndarray], np.ndarray] | None = None
 
     @property
     def range(self) -> tuple[float, float]:

@@ -94,6 +94,9 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
     own_dir: list[tuple[float, float, float]] = []
     if le.face is not None:
         N, own_dir = _face_samples(le, t, X, own)
+    elif le.normals is not None:
+        N = np.asarray(le.normals(X), float).reshape(m, 3)
+        N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
     tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
     T = np.cross(N, tang)
     T /= np.linalg.norm(T, axis=1, keepdims=True)

@@ -291,4 +291,4 @@ def _check_nesting(h: int, loops, samples) -> None:
 def faceless_edges(groups) -> list[tuple[int, int, Any]]:
     """(hole, loop, LoopEdge) of every hole edge that borders no face."""
     return [(h, k, le) for h, g in enumerate(groups) for k, lp in enumerate(g)
-            for le in lp.edges if le.face is None]
+            for le in lp.edges if le.face is None and le.normals is None]
