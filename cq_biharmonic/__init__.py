@@ -32,10 +32,10 @@ import importlib
 import sys
 from typing import Any
 
-from .errors import FillError, FillWarning
+from .errors import FillError, FillWarning, ReadWarning
 
 __version__ = "0.1.0"
-__all__ = ["FillError", "FillWarning", "FillResult", "Report", "EdgeReport", "find_holes", "fill_holes",
+__all__ = ["FillError", "FillWarning", "ReadWarning", "FillResult", "Report", "EdgeReport", "find_holes", "fill_holes",
            "fill_hole", "cap", "fill", "make_surface_patch", "Ribbon", "BiharmonicPatch", "SideContinuity",
            "ribbons_from_file", "GBSPatch", "read_ribbons", "RibbonFile", "RibbonNet"]
 

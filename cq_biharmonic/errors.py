@@ -16,3 +16,11 @@ class FillWarning(UserWarning):
     with ``warnings.simplefilter("error", FillWarning)`` to make it an error, or pass
     ``strict=True``.
     """
+
+
+class ReadWarning(UserWarning):
+    """A file was read, but OCCT skipped part of it (entities it failed to load).
+
+    The message names the file, how many entities were skipped and the first reason;
+    the shape is what OCCT transferred from the rest.
+    """

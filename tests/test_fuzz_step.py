@@ -61,12 +61,16 @@ def run(argv, capsys):
 
 
 def assert_clean_failure(rc, err, name):
+    """Exit 1 with a one-line error naming the file -- or, where OCCT read the file but
+    skipped damaged entities (said in a warning naming the file), an error about what
+    was left."""
     assert rc == 1, (rc, err)
     assert "Traceback" not in err
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert lines and lines[-1].startswith("cq-biharmonic: error: "), err
     assert "unexpected" not in lines[-1], lines[-1]
-    assert name in lines[-1], lines[-1]
+    skipped = any(name in ln and "failed to load and" in ln for ln in lines[:-1])
+    assert name in lines[-1] or skipped, lines
 
 
 def sha(path) -> str:
@@ -230,7 +234,7 @@ def test_a_crash_of_occts_reader_is_a_clean_failure(step, tmp_path, capsys, monk
         pytest.skip("the isolated read needs os.fork (Linux)")
     src = tmp_path / "part.step"
     src.write_bytes(step)
-    monkeypatch.setattr(files, "_read_step", lambda path: os.kill(os.getpid(), signal.SIGSEGV))
+    monkeypatch.setattr(files, "_read_step", lambda path, notes=None: os.kill(os.getpid(), signal.SIGSEGV))
     out = tmp_path / "o.step"
     rc, _, err = run(["fill", src, "-o", out, "-q"], capsys)
     assert_clean_failure(rc, err, src.name)
@@ -243,7 +247,7 @@ def test_a_hang_of_occts_reader_is_stopped(step, tmp_path, capsys, monkeypatch):
         pytest.skip("the isolated read needs os.fork (Linux)")
     src = tmp_path / "part.step"
     src.write_bytes(step)
-    monkeypatch.setattr(files, "_read_step", lambda path: time.sleep(600))
+    monkeypatch.setattr(files, "_read_step", lambda path, notes=None: time.sleep(600))
     rc, _, err = run(["holes", src, "-q", "--read-timeout", "0.5"], capsys)
     assert_clean_failure(rc, err, src.name)
     assert "did not finish within 0.5 s" in err, err

@@ -188,14 +188,30 @@ def _summary(res, labels: list[str], timings: list[float]) -> str:
 
 # --------------------------------------------------------------------------- commands
 
+def _read(path, timeout):
+    """read_shape, with what OCCT skipped in the file said on stderr (one line each)."""
+    import warnings
+
+    from ..errors import ReadWarning
+    from .files import read_shape
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ReadWarning)
+        shape = read_shape(path, timeout=timeout)
+    for w in caught:
+        if issubclass(w.category, ReadWarning):
+            print(f"cq-biharmonic: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return shape
+
+
 def cmd_holes(args, log: _Log) -> int:
     from OCP.TopAbs import TopAbs_FACE
 
     from ..occt.compat import shapes
     from ..occt.loops import find_loops
-    from .files import read_shape
     log(f"reading {args.file} ...")
-    shape = read_shape(args.file, timeout=args.read_timeout)
+    shape = _read(args.file, args.read_timeout)
     loops = find_loops(shape)
     rows = _hole_rows(loops)
     if args.json:
@@ -233,7 +249,7 @@ def cmd_fill(args, log: _Log) -> int:
     from ..errors import FillError
     from ..occt.loops import find_loops
     from .api import fill_holes
-    from .files import read_shape, same_file, write_shape
+    from .files import same_file, write_shape
     _check_output(args.output, args.file)
     for extra, what in ((args.report, "--report"), (args.png, "--png")):
         if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
@@ -242,7 +258,7 @@ def cmd_fill(args, log: _Log) -> int:
         from .plot import require_matplotlib
         require_matplotlib()
     log(f"reading {args.file} ...")
-    shape = read_shape(args.file, timeout=args.read_timeout)
+    shape = _read(args.file, args.read_timeout)
     loops = find_loops(shape)
     if not loops:
         raise FillError(f"{args.file}: the shape has no holes (every edge borders two faces)")

@@ -28,7 +28,7 @@ from typing import NoReturn, Union
 
 from OCP.TopAbs import TopAbs_FACE
 
-from ..errors import FillError
+from ..errors import FillError, ReadWarning
 from ..occt.compat import shapes, static
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -128,7 +128,10 @@ def _check_step_text(path: Path) -> None:
                     f"column {col} (STEP files are plain text); re-export it from its source")
 
 
-def _read_step(path: Path):
+def _read_step(path: Path, notes: list[str] | None = None):
+    """The shape of a STEP file.  Entities OCCT fails to load are skipped when the rest
+    transfers into a shape with faces (what OCCT itself reads), and said in ``notes``;
+    otherwise the file is refused as corrupted."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPControl import STEPControl_Reader
     with open(path, "rb") as fh:
@@ -147,17 +150,27 @@ def _read_step(path: Path):
     if model is None or model.NbEntities() == 0:
         raise FillError(f"{path}: the STEP file holds no entities (an empty DATA section)")
     fails = _load_fails(reader)
-    if fails:
+
+    def corrupted() -> FillError:
+        assert fails is not None
         n, first = fails
-        raise FillError(f"{path}: the STEP file is corrupted: {n} entit{'y' if n == 1 else 'ies'} "
-                        f"fail{'s' if n == 1 else ''} to load (first: {first})")
+        return FillError(f"{path}: the STEP file is corrupted: {n} entit{'y' if n == 1 else 'ies'} "
+                         f"fail{'s' if n == 1 else ''} to load (first: {first})")
     if reader.NbRootsForTransfer() == 0:
-        raise FillError(f"{path}: the STEP file holds no shape to transfer")
+        raise corrupted() if fails else FillError(f"{path}: the STEP file holds no shape to transfer")
     with _quiet():
         reader.TransferRoots()
     if reader.NbShapes() == 0:
-        raise FillError(f"{path}: OCCT transferred no shape from this STEP file")
+        raise corrupted() if fails else FillError(f"{path}: OCCT transferred no shape from this STEP file")
     shape = reader.OneShape()
+    if fails:
+        if shape is None or shape.IsNull() or not shapes(shape, TopAbs_FACE):
+            raise corrupted()
+        n, first = fails
+        if notes is not None:
+            notes.append(f"{path}: {n} entit{'y' if n == 1 else 'ies'} of the STEP file failed to load and "
+                         f"{'was' if n == 1 else 'were'} skipped (first: {first}); the shape is what OCCT "
+                         "transferred from the rest")
     return shape
 
 
@@ -170,7 +183,12 @@ def _brep_complete(path: Path) -> bool:
     if b"CASCADE Topology" not in data[:512] or b"\nTShapes " not in data:
         return False
     lines = data.rstrip().splitlines()
-    return bool(lines) and re.fullmatch(rb"[+\-ie]\d+\s+\d+", lines[-1].strip()) is not None
+    # the root shape's line ends the file; OCCT's own tools may add a line of integers
+    # after it (a trailing "0")
+    tail = [ln.strip() for ln in lines[-3:]]
+    while tail and re.fullmatch(rb"\d+", tail[-1]):
+        tail.pop()
+    return bool(tail) and re.fullmatch(rb"[+\-ie]\d+\s+\d+", tail[-1]) is not None
 
 
 def _load_fails(reader):
@@ -244,14 +262,18 @@ def read_shape(path: PathLike, *, isolated: bool | None = None, timeout: float |
         isolated = _CAN_FORK
     if timeout is not None and not (timeout > 0):
         raise FillError(f"timeout must be a positive number of seconds or None, not {timeout!r}")
+    notes: list[str] = []
     if isolated:
-        shape = _read_isolated(p, fmt, timeout)
+        shape = _read_isolated(p, fmt, timeout, notes)
     else:
-        shape = _read_step(p) if fmt == "step" else _read_brep(p)
+        shape = _read_step(p, notes) if fmt == "step" else _read_brep(p)
     if shape is None or shape.IsNull():
         raise FillError(f"{p}: the file holds no shape (OCCT returned a null shape)")
     if not shapes(shape, TopAbs_FACE):
         raise FillError(f"{p}: the shape in the file has no faces (nothing to fill)")
+    import warnings
+    for note in notes:
+        warnings.warn(note, ReadWarning, stacklevel=2)
     return shape
 
 
@@ -259,7 +281,7 @@ _CAN_FORK = hasattr(os, "fork") and sys.platform.startswith("linux")
 _MESSAGE_BYTES = 4000
 
 
-def _read_isolated(path: Path, fmt: str, timeout: float | None):
+def _read_isolated(path: Path, fmt: str, timeout: float | None, notes: list[str]):
     """Read in a forked child, which writes the shape as a binary BREP file for this process.
     A null shape comes back null, for :func:`read_shape` to refuse."""
     import warnings
@@ -282,7 +304,10 @@ def _read_isolated(path: Path, fmt: str, timeout: float | None):
         message = b""
         while chunk := os.read(r, 65536):
             message += chunk
-        return _child_result(path, status, message, timeout, tmp)
+        shape = _child_result(path, status, message, timeout, tmp)
+        if message and os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
+            notes += message.decode("utf-8", "replace").split("\x00")
+        return shape
     finally:
         for f in (r, w):
             if f >= 0:
@@ -295,9 +320,10 @@ def _child_read(path: Path, fmt: str, tmp: str, r: int, w: int) -> NoReturn:
     """The forked child's work: read the file, write the shape to ``tmp`` as binary BREP
     and exit, never returning into the caller's code.
 
-    Exit status 0: written; 3: OCCT read a null shape; 4: the binary write failed;
-    1: the reader failed, with the message (at most ``_MESSAGE_BYTES``) on the pipe
-    end ``w`` (``r`` is the parent's end, closed here)."""
+    Exit status 0: written (what the reader skipped on the pipe end ``w``, notes
+    separated by NUL); 3: OCCT read a null shape; 4: the binary write failed; 1: the
+    reader failed, with the message (at most ``_MESSAGE_BYTES``) on the pipe (``r`` is
+    the parent's end, closed here)."""
     from OCP.BinTools import BinTools
     code = 1
     try:
@@ -305,11 +331,14 @@ def _child_read(path: Path, fmt: str, tmp: str, r: int, w: int) -> NoReturn:
         import faulthandler
         faulthandler.disable()   # a crash here is the parent's to report, in one line
         try:
-            shape = _read_step(path) if fmt == "step" else _read_brep(path)
+            notes: list[str] = []
+            shape = _read_step(path, notes) if fmt == "step" else _read_brep(path)
             if shape is None or shape.IsNull():
                 code = 3
             else:
                 code = 0 if static(BinTools, "Write")(shape, tmp) else 4
+                if code == 0 and notes:
+                    os.write(w, "\x00".join(notes).encode("utf-8", "replace")[:_MESSAGE_BYTES])
         except FillError as e:
             os.write(w, str(e).encode("utf-8", "replace")[:_MESSAGE_BYTES])
         except BaseException as e:  # OCCT's Standard_Failure and the like
