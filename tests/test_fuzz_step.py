@@ -212,13 +212,21 @@ def test_not_a_step_file_by_extension(tmp_path, capsys):
 
 
 def test_subprocess_corrupted_step_exits_1_without_traceback(step, tmp_path):
+    """A garbage line in the data: refused in one line naming the file -- or, where OCCT
+    still transfers the shape from the rest (OCP 8 skips just the entity the line broke),
+    filled with a warning naming the file and what was skipped, the output a valid solid."""
     bad = tmp_path / "bad.step"
     bad.write_bytes(step[: len(step) // 3] + b"#9999 = (((;\n" + step[len(step) // 3:])
     out = tmp_path / "o.step"
     p = subprocess.run([sys.executable, "-m", "cq_biharmonic", "fill", str(bad), "-o", str(out)],
                        capture_output=True, text=True, timeout=300)
-    assert p.returncode == 1, p.stderr
     assert "Traceback" not in p.stderr
+    if p.returncode == 0:
+        assert "cq-biharmonic: warning: " in p.stderr and "bad.step" in p.stderr and "skipped" in p.stderr
+        from OCP.BRepCheck import BRepCheck_Analyzer
+        assert BRepCheck_Analyzer(files.read_shape(out)).IsValid()
+        return
+    assert p.returncode == 1, p.stderr
     assert p.stderr.strip().splitlines()[-1].startswith("cq-biharmonic: error: ")
     assert "bad.step" in p.stderr
     assert not out.exists()
