@@ -228,11 +228,20 @@ def _loop_edges(item) -> list:
     return edges
 
 
-def _hole_loops(topo: Topology, original: Topology, holes, copier) -> list[list[Loop]]:
-    """Resolve the caller's ``holes`` argument into loops of the private copy."""
+def _hole_loops(topo: Topology, original: Topology, holes, copier,
+                notes: list[str] | None = None) -> list[list[Loop]]:
+    """Resolve the caller's ``holes`` argument into loops of the private copy.  For None,
+    one hole per loop, except loops on separate pieces of the shell that only a fill of
+    both together can join (:func:`~cq_biharmonic.occt.loops.group_by_pieces`; why is
+    added to ``notes``)."""
     from OCP.TopAbs import TopAbs_EDGE
+
+    from ..occt.loops import group_by_pieces
     if holes is None:
-        return [[lp] for lp in sorted(_all_loops(topo), key=lambda lp: -lp.length())]
+        groups, why = group_by_pieces(topo, sorted(_all_loops(topo), key=lambda lp: -lp.length()))
+        if notes is not None:
+            notes += why
+        return groups
     if not isinstance(holes, (list, tuple)):
         holes = [holes]
     out: list[list[Loop]] = []
@@ -278,21 +287,28 @@ def _all_loops(topo: Topology) -> list[Loop]:
 
 
 def find_holes(shape) -> list[list]:
-    """The open boundary loops of a shape, one hole per loop, longest first.
+    """The holes of a shape as :func:`fill_holes` fills them by default, longest first.
+
+    Every open boundary loop is its own hole, except loops that lie on separate pieces
+    of the shell and only a fill of both together can join (a band left between two
+    pieces, e.g. a cylinder whose top fillet was removed): those are one multiply
+    connected hole, its longest loop first.  Any other grouping is the caller's to
+    pass to :func:`fill_holes`.
 
     Args:
         shape: a CadQuery or build123d shape (or Workplane), or a TopoDS_Shape.
 
     Returns:
-        A list of holes, each a list of wires (here one wire per hole: which
-        loops bound one multiply connected hole is the caller's choice, see
-        :func:`fill_holes`), in the caller's library, edges in fill order.
+        A list of holes, each a list of wires (outer loop first), in the caller's
+        library, edges in fill order.
 
     Raises:
         FillError: if the shape is not a shape, or its free edges do not close up.
     """
+    from ..occt.loops import group_by_pieces
     ts, wrap = unwrap(shape)
-    return [[wrap(loop_wire(lp))] for lp in find_loops(ts)]
+    groups, _ = group_by_pieces(Topology(ts), find_loops(ts))
+    return [[wrap(loop_wire(lp)) for lp in g] for g in groups]
 
 
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
@@ -357,9 +373,10 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     """
     opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
     ts, wrap = unwrap(shape)
-    work, groups = _checked_holes(ts, holes, g0_edges, opts)
+    grouping: list[str] = []
+    work, groups = _checked_holes(ts, holes, g0_edges, opts, grouping)
     per_hole = _through(through, len(groups))
-    pre_notes = _faceless_notes(groups, opts, strict)
+    pre_notes = grouping + _faceless_notes(groups, opts, strict)
     fills = [fill_hole_loops(g, opts, t) for g, t in zip(groups, per_hole)]
     solid, closed, valid = assemble(work, [h.face for h in fills])
     report = _report(fills, opts, closed, valid, pre_notes, strict)
@@ -397,10 +414,12 @@ def _through(through, n_holes: int) -> list[list]:
     return [through_items([_plain(x) for x in items])] * n_holes
 
 
-def _checked_holes(ts, holes, g0_edges, opts: Options) -> tuple[Any, list[list[Loop]]]:
+def _checked_holes(ts, holes, g0_edges, opts: Options,
+                   notes: list[str] | None = None) -> tuple[Any, list[list[Loop]]]:
     """Copy the shape and resolve and check the holes to fill in the copy.
 
-    Adds the caller's ``g0_edges`` to ``opts.per_edge``.
+    Adds the caller's ``g0_edges`` to ``opts.per_edge``, and how loops were grouped
+    (where the default grouping joined loops) to ``notes``.
 
     Returns:
         (work, groups): the private copy of the ``TopoDS_Shape`` ``ts``, and per
@@ -418,7 +437,7 @@ def _checked_holes(ts, holes, g0_edges, opts: Options) -> tuple[Any, list[list[L
     work, copier = _copy(ts)
     topo = Topology(work)
     check_topology(topo)
-    groups = _hole_loops(topo, Topology(ts) if holes is not None else topo, holes, copier)
+    groups = _hole_loops(topo, Topology(ts) if holes is not None else topo, holes, copier, notes)
     if not groups:
         raise FillError("the shape has no holes: it has no free edges (every edge borders two faces)")
     check_holes(groups, _all_loops(topo) if any(len(g) == 1 for g in groups) else ())

@@ -275,3 +275,82 @@ def loop_wire(loop: Loop):
             b.Add(w, le.edge.Reversed() if le.reversed else le.edge)
         return w
     return mk.Wire()
+
+
+def _pieces(topo: Topology) -> tuple[dict[int, int], object]:
+    """The connected piece (an index) of every face of the shape, keyed by the face's
+    index in the face map that comes with it: faces sharing an edge are in one piece."""
+    fmap = indexed_shape_map()
+    for f in shapes(topo.shape, TopAbs_FACE):
+        fmap.Add(f)
+    parent = list(range(fmap.Size() + 1))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    for uses in topo.orient.values():
+        ids = [fmap.FindIndex(f) for f, _ in uses]
+        for a in ids[1:]:
+            parent[find(a)] = find(ids[0])
+    return {i: find(i) for i in range(1, fmap.Size() + 1)}, fmap
+
+
+def _loop_points(lp: Loop, n: int = 16) -> np.ndarray:
+    """(#,3) points along a loop (n per edge)."""
+    out = []
+    for le in lp.edges:
+        c = BRepAdaptor_Curve(le.edge)
+        for t in np.linspace(c.FirstParameter(), c.LastParameter(), n).tolist():
+            p = c.Value(t)
+            out.append((p.X(), p.Y(), p.Z()))
+    return np.array(out)
+
+
+def group_by_pieces(topo: Topology, loops: list[Loop]) -> tuple[list[list[Loop]], list[str]]:
+    """Holes from loops (longest first), one per loop -- except where the shell falls
+    into several connected pieces, which no fill of one loop can join: then the loops of
+    different pieces that lie nearest each other are filled together, as one multiply
+    connected hole (its longest loop the outer one), until the pieces are joined
+    (Kruskal's order over the loop pairs' distances).  Loops further apart than half the
+    smaller one's diameter are not joined (separate parts, each closed by its own fills).
+
+    Returns (holes, notes saying which loops were joined and why)."""
+    piece_of, fmap = _pieces(topo)
+
+    def piece(lp: Loop) -> int | None:
+        f = next((le.face for le in lp.edges if le.face is not None), None)
+        return None if f is None else piece_of[fmap.FindIndex(f)]
+    pieces = [piece(lp) for lp in loops]
+    if len({p for p in pieces if p is not None}) < 2:
+        return [[lp] for lp in loops], []
+    pts = [_loop_points(lp) for lp in loops]
+    size = [float(np.ptp(p, axis=0).max()) for p in pts]
+    pairs = sorted((d, i, j) for i in range(len(loops)) for j in range(i + 1, len(loops))
+                   if pieces[i] is not None and pieces[j] is not None and pieces[i] != pieces[j]
+                   for d in [float(np.min(np.linalg.norm(pts[i][:, None] - pts[j][None], axis=2)))]
+                   if d < 0.5 * min(size[i], size[j]))
+    comp = {p: p for p in pieces if p is not None}
+    hole_of = list(range(len(loops)))
+
+    def root(p: int) -> int:
+        while comp[p] != p:
+            p = comp[p]
+        return p
+    joined = []
+    for _, i, j in pairs:
+        a, b = root(pieces[i]), root(pieces[j])
+        if a != b:
+            comp[b] = a
+            hi, hj = hole_of[i], hole_of[j]
+            hole_of = [hi if h == hj else h for h in hole_of]
+            joined.append((i, j))
+    groups: dict[int, list[Loop]] = {}
+    for k, h in enumerate(hole_of):
+        groups.setdefault(h, []).append(loops[k])
+    holes = [sorted(g, key=lambda lp: -lp.length()) for g in groups.values()]
+    holes.sort(key=lambda g: -g[0].length())
+    notes = [f"loops {i} and {j} lie on separate pieces of the shell, which only a fill of both together "
+             "can join: they are filled as one hole" for i, j in joined]
+    return holes, notes
