@@ -35,12 +35,12 @@ from typing import Any
 from .errors import FillError, FillWarning
 
 __version__ = "0.1.0"
-__all__ = ["FillError", "FillWarning", "FillResult", "Report", "EdgeReport", "find_holes", "fill_holes",
-           "fill_hole", "cap", "fill", "make_surface_patch", "Ribbon", "BiharmonicPatch", "SideContinuity",
-           "ribbons_from_file", "GBSPatch", "read_ribbons", "RibbonFile", "RibbonNet"]
+__all__ = ["FillError", "FillWarning", "FillResult", "Report", "EdgeReport", "HoleProgress", "find_holes",
+           "fill_holes", "fill_hole", "cap", "fill", "make_surface_patch", "Ribbon", "BiharmonicPatch",
+           "SideContinuity", "ribbons_from_file", "GBSPatch", "read_ribbons", "RibbonFile", "RibbonNet"]
 
 # public name -> the module that holds it, imported on first use
-_LAZY = {"FillResult": "app.api", "Report": "app.api", "EdgeReport": "app.api",
+_LAZY = {"FillResult": "app.api", "Report": "app.api", "EdgeReport": "app.api", "HoleProgress": "app.api",
          "find_holes": "app.api", "fill_holes": "app.api", "fill_hole": "app.api",
          "cap": "app.dropin", "fill": "app.dropin", "make_surface_patch": "app.dropin",
          "Ribbon": "patches.patch", "BiharmonicPatch": "patches.patch",

@@ -7,6 +7,7 @@ shape is never modified, whether the fill succeeds or not.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -298,7 +299,7 @@ def find_holes(shape) -> list[list]:
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
                domain: str = "auto", strict: bool = False, cross: str = "auto",
-               g0_edges=None, through=None) -> FillResult:
+               g0_edges=None, through=None, progress=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
     Args:
@@ -338,6 +339,12 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             it comes nearest, then held in the solve and the fit; one whose nearest
             point on the fill is at the hole's edge (outside the hole) is a FillError
             naming it.
+        progress: None, or a callable ``progress(done, total, info)`` called after
+            each hole is filled (``done`` = 1, 2, ... ``total``, the number of holes
+            being filled), e.g. to drive a progress bar in a notebook; ``info`` is a
+            :class:`HoleProgress` (the hole's index, loops and edges, its max gap and
+            angle, whether it meets the tolerances, seconds, mesh size).  An
+            exception it raises stops the fill and propagates to the caller.
 
     A hole edge may border no face (a loose edge of the shape, e.g. between two
     holes that are filled together): it is filled G0, and ``report.notes`` names
@@ -356,11 +363,13 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
     """
     opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
+    if progress is not None and not callable(progress):
+        raise FillError(f"option progress={progress!r:.60} must be None or a callable progress(done, total, info)")
     ts, wrap = unwrap(shape)
     work, groups = _checked_holes(ts, holes, g0_edges, opts)
     per_hole = _through(through, len(groups))
     pre_notes = _faceless_notes(groups, opts, strict)
-    fills = [fill_hole_loops(g, opts, t) for g, t in zip(groups, per_hole)]
+    fills = _fill_groups(groups, per_hole, opts, progress)
     solid, closed, valid = assemble(work, [h.face for h in fills])
     report = _report(fills, opts, closed, valid, pre_notes, strict)
     return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
@@ -395,6 +404,59 @@ def _through(through, n_holes: int) -> list[list]:
         raise FillError(f"through: {n_holes} holes are being filled; give one list of points and curves per hole "
                         "(a list of lists, or a dict {hole index: list})")
     return [through_items([_plain(x) for x in items])] * n_holes
+
+
+@dataclass(frozen=True)
+class HoleProgress:
+    """What ``fill_holes(..., progress=...)`` is told after each hole.
+
+    Attributes:
+        hole: the hole's index (the order of ``holes``, as in the report's ``hole``).
+        loops, edges: its number of boundary loops and of edges.
+        max_gap: largest gap between its edges and the fill (model units).
+        max_angle_deg: largest normal angle along its G1 edges (degrees; 0 with none).
+        ok: every edge (and point or curve of ``through``) within the tolerances.
+        seconds: time taken by this hole's fill.
+        mesh_vertices: vertices of its domain mesh.
+        domain: how its loops were mapped to the plane ("project" or "develop").
+    """
+    hole: int
+    loops: int
+    edges: int
+    max_gap: float
+    max_angle_deg: float
+    ok: bool
+    seconds: float
+    mesh_vertices: int
+    domain: str
+
+
+def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, progress) -> list[HoleFill]:
+    """Fill the holes one after the other (each with its ``through`` constraints), telling
+    ``progress`` (if given) after each."""
+    fills: list[HoleFill] = []
+    for g, t in zip(groups, per_hole):
+        t0 = time.perf_counter()
+        h = fill_hole_loops(g, opts, t)
+        fills.append(h)
+        if progress is not None:
+            angles = [f.angle_deg for f in h.figures if f.continuity == "G1" and not math.isnan(f.angle_deg)]
+            ok = all(_edge_ok(f, opts) for f in h.figures) and all(_through_ok(c, opts) for c in h.through)
+            progress(len(fills), len(groups), HoleProgress(
+                hole=len(fills) - 1, loops=len(g), edges=len(h.figures),
+                max_gap=max((f.gap for f in h.figures), default=0.0), max_angle_deg=max(angles, default=0.0),
+                ok=ok, seconds=time.perf_counter() - t0, mesh_vertices=h.mesh_vertices, domain=h.domain_method))
+    return fills
+
+
+def _edge_ok(f, opts: Options) -> bool:
+    """Whether one edge's figures meet the tolerances (the angle only along G1 edges)."""
+    return f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
+
+
+def _through_ok(t, opts: Options) -> bool:
+    """Whether a point or curve the fill passes through is met (the angle where a normal was given)."""
+    return t.gap <= opts.tolerance and (math.isnan(t.angle_deg) or t.angle_deg <= opts.angle_tolerance)
 
 
 def _checked_holes(ts, holes, g0_edges, opts: Options) -> tuple[Any, list[list[Loop]]]:
@@ -455,12 +517,10 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     edges = []
     for hi, h in enumerate(fills):
         for f in h.figures:
-            ok = f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
-            edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, ok))
+            edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, _edge_ok(f, opts)))
     notes = pre_notes + [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
-    through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, t.gap <= opts.tolerance and (
-        math.isnan(t.angle_deg) or t.angle_deg <= opts.angle_tolerance)) for hi, h in enumerate(fills)
-        for t in h.through]
+    through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, _through_ok(t, opts)) for hi, h in enumerate(fills)
+               for t in h.through]
     report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes, through)
     if strict and not report.ok:
         missed = [t for t in through if not t.ok]
