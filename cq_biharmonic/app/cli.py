@@ -2,6 +2,7 @@
 
     cq-biharmonic holes part.step
     cq-biharmonic fill part.step -o filled.step [--hole N ...] [--report r.json] [--png p.png]
+    cq-biharmonic fill parts/*.step -o out/ [--jobs N] [--format step|brep] [--report batch.json]
     cq-biharmonic demo [--out-dir DIR]
 
 Progress goes to stderr, results to stdout.  Exit status: 0 success, 1 failure
@@ -18,8 +19,10 @@ import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 PROG = "cq-biharmonic"
 
@@ -88,6 +91,18 @@ def _json_safe(x):
     return x
 
 
+def _error_message(e: BaseException) -> str:
+    """The one-line reason the command line gives for a failure (after 'cq-biharmonic: error: ')."""
+    from ..errors import FillError
+    if isinstance(e, FillError):
+        return _one_line(e)
+    if isinstance(e, OSError):
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        return f"{where}{e.strerror or _one_line(e)}"
+    return (f"unexpected {type(e).__name__}: {_one_line(e) or 'no message'} "
+            "(rerun with --debug for the traceback and please report it)")
+
+
 def _hole_rows(loops) -> list[dict]:
     """Per loop (= hole of the listing): edges, corners, length, size, adjacent surface types."""
     rows = []
@@ -107,40 +122,37 @@ def _adjacent_text(types: dict) -> str:
     return ", ".join(f"{k} x{v}" if v > 1 else k for k, v in sorted(types.items()))
 
 
-@contextlib.contextmanager
-def _per_hole_progress(log: _Log, labels: list[str], timings: list[float]):
-    """Report each hole as the fill reaches it.
+class _HoleLog:
+    """The per-hole progress lines of one fill, told by :func:`cq_biharmonic.fill_holes`'
+    ``progress`` callback (an instance is that callback); collects each hole's seconds.
 
-    :func:`cq_biharmonic.fill_holes` fills its holes one after the other
-    through ``api.fill_hole_loops``; that call is wrapped here for the
-    duration of one fill (no progress lines if the name ever goes away).
+    ``sizes`` holds per hole its number of loops and of edges.  :meth:`start` announces
+    the first hole; each call announces the end of one hole and the start of the next.
     """
-    from . import api
-    orig = getattr(api, "fill_hole_loops", None)
-    if orig is None:
-        yield
-        return
-    n = len(labels)
 
-    def wrapped(loops, opts, *rest):
-        i = len(timings)
-        label = labels[i] if i < n else f"hole {i}"
-        ne = sum(len(lp.edges) for lp in loops)
-        log(f"[{i + 1}/{n}] {label}: {len(loops)} loop{'s' if len(loops) > 1 else ''}, "
-            f"{ne} edge{'s' if ne > 1 else ''}: filling ...")
-        t0 = time.perf_counter()
-        h = orig(loops, opts, *rest)
-        dt = time.perf_counter() - t0
-        timings.append(dt)
-        log(f"[{i + 1}/{n}] {label}: done in {dt:.2f} s ({h.mesh_vertices} mesh vertices, "
-            f"domain by {h.domain_method})")
-        return h
+    def __init__(self, log: _Log, labels: list[str], sizes: list[tuple[int, int]]):
+        self.log, self.labels, self.sizes = log, labels, sizes
+        self.timings: list[float] = []
 
-    api.fill_hole_loops = wrapped
-    try:
-        yield
-    finally:
-        api.fill_hole_loops = orig
+    def _line(self, i: int, what: str) -> None:
+        n = len(self.labels)
+        label = self.labels[i] if i < n else f"hole {i}"
+        self.log(f"[{i + 1}/{n}] {label}: {what}")
+
+    def _filling(self, i: int) -> None:
+        nl, ne = self.sizes[i] if i < len(self.sizes) else (1, 0)
+        self._line(i, f"{nl} loop{'s' if nl > 1 else ''}, {ne} edge{'s' if ne > 1 else ''}: filling ...")
+
+    def start(self) -> None:
+        if self.labels:
+            self._filling(0)
+
+    def __call__(self, done: int, total: int, info) -> None:
+        self.timings.append(info.seconds)
+        self._line(done - 1, f"done in {info.seconds:.2f} s ({info.mesh_vertices} mesh vertices, "
+                             f"domain by {info.domain})")
+        if done < total:
+            self._filling(done)
 
 
 def _parse_hole_specs(specs: list[str] | None, count: int, src: str) -> list[list[int]] | None:
@@ -230,53 +242,45 @@ def _check_output(out: str, inp: str | None) -> None:
 
 
 def cmd_fill(args, log: _Log) -> int:
+    """``fill``: one file into the file OUT (below), or several files or folders into the
+    folder OUT (:mod:`cq_biharmonic.app.batch`)."""
+    from .batch import batch_form, cmd_batch
+    if batch_form(args):
+        return cmd_batch(args, log)
+    args.file = args.inputs[0]
+    return _fill_single(args, log)
+
+
+def _fill_single(args, log: _Log) -> int:
     from ..errors import FillError
-    from ..occt.loops import find_loops
-    from .api import fill_holes
-    from .files import read_shape, same_file, write_shape
+    from .files import file_format, same_file
     _check_output(args.output, args.file)
+    if args.format is not None and file_format(args.output) != args.format:
+        args.parser.error(f"--format {args.format}: the output {args.output} is "
+                          f"{file_format(args.output).upper()} by its extension (--format is for a folder OUT)")
     for extra, what in ((args.report, "--report"), (args.png, "--png")):
         if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
             raise FillError(f"{what} {extra}: would overwrite the input or the output file")
     if args.png is not None:
         from .plot import require_matplotlib
         require_matplotlib()
-    log(f"reading {args.file} ...")
-    shape = read_shape(args.file, timeout=args.read_timeout)
-    loops = find_loops(shape)
-    if not loops:
-        raise FillError(f"{args.file}: the shape has no holes (every edge borders two faces)")
-    groups = _parse_hole_specs(args.hole, len(loops), str(args.file))
-    if groups is None:
-        groups = [[i] for i in range(len(loops))]
-    labels = [f"hole {'+'.join(map(str, g))}" for g in groups]
-    holes = [[[le.edge for le in loops[i].edges] for i in g] for g in groups]
-    log(f"{len(loops)} hole{'s' if len(loops) > 1 else ''} in the file; filling {len(groups)}")
-    timings: list[float] = []
-    t0 = time.perf_counter()
-    with _per_hole_progress(log, labels, timings):
-        res = fill_holes(shape, holes, continuity=args.continuity, tension=args.tension,
-                         tolerance=args.tolerance, angle_tolerance=args.angle_tolerance,
-                         resolution=args.resolution, domain=args.domain, strict=args.strict,
-                         cross=args.cross)
-    total = time.perf_counter() - t0
-    log(f"writing {args.output} ...")
-    write_shape(res.shape, args.output, input_path=args.file)
-    vol = _volume(res.shape)
+    f = _read_and_fill(args.file, args.output, _fill_options(args), args.hole, args.read_timeout, log)
+    res, groups = f.res, f.groups
     if args.report is not None:
-        _write_report(args, res, groups, labels, timings, vol)
+        _write_json(args.report, _report_doc(args.file, args.output, _fill_options(args), f), "report")
         log(f"wrote {args.report}")
     if args.png is not None:
         from .plot import plot_result
         log(f"drawing {args.png} ...")
         plot_result(res, args.png, title=f"{Path(args.file).name} filled")
         log(f"wrote {args.png}")
-    print(_summary(res, labels, timings))
+    print(_summary(res, f.labels, f.timings))
     if args.verbose:
         print(res.report)
+    vol = f.volume
     kind = "solid" if vol is not None else "shell"
     print(f"wrote {args.output}: one {kind}" + (f", volume {vol:.6g}" if vol is not None else "") +
-          f"; {len(groups)} hole{'s' if len(groups) > 1 else ''} filled in {total:.2f} s")
+          f"; {len(groups)} hole{'s' if len(groups) > 1 else ''} filled in {f.seconds:.2f} s")
     if not res.report.ok:
         bad = sum(not e.ok for e in res.report.edges)
         why = "the result is not a valid solid" if not res.report.valid else \
@@ -285,11 +289,76 @@ def cmd_fill(args, log: _Log) -> int:
     return 0
 
 
-def _write_report(args, res, groups, labels, timings, vol) -> None:
+def _fill_options(args) -> dict:
+    """The keyword options of :func:`cq_biharmonic.fill_holes` given on the command line."""
+    return dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
+                angle_tolerance=args.angle_tolerance, resolution=args.resolution, domain=args.domain,
+                strict=args.strict, cross=args.cross)
+
+
+@dataclass
+class _Filled:
+    """One file's fill: the result, the holes filled (loop indices per hole) and their
+    labels, each hole's seconds, the result's volume (None for a shell) and the fill's
+    seconds (from the first hole to the last)."""
+    res: Any
+    groups: list[list[int]]
+    labels: list[str]
+    timings: list[float]
+    volume: float | None
+    seconds: float
+
+
+def _read_and_fill(src, out, options: dict, hole_specs: list[str] | None, read_timeout: float, log: _Log,
+                   on_holes: Callable[[int], None] | None = None, progress: Callable | None = None) -> _Filled:
+    """Read ``src``, fill its holes (all, or those of ``--hole`` specs) with ``options``,
+    write the result to ``out``; progress lines through ``log``.
+
+    ``on_holes(n)`` is told how many holes will be filled once the file is read, and
+    ``progress`` is passed on to :func:`cq_biharmonic.fill_holes` (after the lines).
+
+    Raises:
+        FillError: unreadable file, no holes, bad ``--hole``, a fill or write failure.
+    """
     from ..errors import FillError
+    from ..occt.loops import find_loops
+    from .api import fill_holes
+    from .files import read_shape, write_shape
+    log(f"reading {src} ...")
+    shape = read_shape(src, timeout=read_timeout)
+    loops = find_loops(shape)
+    if not loops:
+        raise FillError(f"{src}: the shape has no holes (every edge borders two faces)")
+    groups = _parse_hole_specs(hole_specs, len(loops), str(src))
+    if groups is None:
+        groups = [[i] for i in range(len(loops))]
+    labels = [f"hole {'+'.join(map(str, g))}" for g in groups]
+    holes = [[[le.edge for le in loops[i].edges] for i in g] for g in groups]
+    log(f"{len(loops)} hole{'s' if len(loops) > 1 else ''} in the file; filling {len(groups)}")
+    if on_holes is not None:
+        on_holes(len(groups))
+    lines = _HoleLog(log, labels, [(len(g), sum(len(loops[i].edges) for i in g)) for g in groups])
+
+    def tell(done: int, total: int, info) -> None:
+        lines(done, total, info)
+        if progress is not None:
+            progress(done, total, info)
+    t0 = time.perf_counter()
+    lines.start()
+    res = fill_holes(shape, holes, **options, progress=tell)
+    seconds = time.perf_counter() - t0
+    log(f"writing {out} ...")
+    write_shape(res.shape, out, input_path=src)
+    return _Filled(res, groups, labels, lines.timings, _volume(res.shape), seconds)
+
+
+def _report_doc(src, out, options: dict, f: _Filled) -> dict:
+    """The JSON report of one file's fill: input, output, options, volume, per-hole
+    figures, then the continuity report (:meth:`Report.to_dict`)."""
+    res = f.res
     rep = res.report.to_dict()
     holes = []
-    for hi, (g, label) in enumerate(zip(groups, labels)):
+    for hi, (g, label) in enumerate(zip(f.groups, f.labels)):
         es = [e for e in res.report.edges if e.hole == hi]
         h = res.holes[hi]
         angs = [e.angle_deg for e in es if e.continuity == "G1" and not math.isnan(e.angle_deg)]
@@ -297,22 +366,23 @@ def _write_report(args, res, groups, labels, timings, vol) -> None:
                           max_gap=max((e.gap for e in es), default=0.0),
                           max_angle_deg=max(angs, default=0.0), ok=all(e.ok for e in es),
                           mesh_vertices=h.mesh_vertices, domain=h.domain_method,
-                          seconds=timings[hi] if hi < len(timings) else None))
-    doc = dict(input=str(args.file), output=str(args.output),
-               options=dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
-                            angle_tolerance=args.angle_tolerance, resolution=args.resolution,
-                            domain=args.domain, strict=args.strict, cross=args.cross),
-               volume=vol, holes=holes, **rep)
-    tmp = f"{args.report}.tmp{os.getpid()}"
+                          seconds=f.timings[hi] if hi < len(f.timings) else None))
+    return dict(input=str(src), output=str(out), options=dict(options), volume=f.volume, holes=holes, **rep)
+
+
+def _write_json(path, doc: dict, what: str) -> None:
+    """Write ``doc`` as JSON (non-finite numbers as null) atomically: a temporary file, then renamed."""
+    from ..errors import FillError
+    tmp = f"{path}.tmp{os.getpid()}"
     try:
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(_json_safe(doc), fh, indent=2)
             fh.write("\n")
-        os.replace(tmp, args.report)
+        os.replace(tmp, path)
     except OSError as e:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
-        raise FillError(f"{args.report}: cannot write the report ({e.strerror or e})") from None
+        raise FillError(f"{path}: cannot write the {what} ({e.strerror or e})") from None
 
 
 def demo_shape():
@@ -376,10 +446,9 @@ def cmd_demo(args, log: _Log) -> int:
     shell, intact, how = demo_shape()
     loops = find_loops(shell)
     log(f"shape: {how}; {len(loops)} hole, {sum(len(lp.edges) for lp in loops)} edges")
-    labels = [f"hole {i}" for i in range(len(loops))]
-    timings: list[float] = []
-    with _per_hole_progress(log, labels, timings):
-        res = fill_holes(shell)
+    lines = _HoleLog(log, [f"hole {i}" for i in range(len(loops))], [(1, len(lp.edges)) for lp in loops])
+    lines.start()
+    res = fill_holes(shell, progress=lines)
     write_shape(res.shape, step)
     log(f"wrote {step}")
     try:
@@ -413,6 +482,17 @@ def _seconds(text: str) -> float:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not v > 0:
         raise argparse.ArgumentTypeError(f"must be a positive number of seconds, not {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {text!r}")
     return v
 
 
@@ -464,15 +544,25 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
         "fill", parents=[common], help="fill holes of a STEP/BREP file and write the result",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Fill all holes of FILE (or those given with --hole) and write the result to OUT, "
-                    "STEP or BREP by OUT's extension.  OUT is written atomically and never over FILE.",
+                    "STEP or BREP by OUT's extension.  OUT is written atomically and never over FILE.  "
+                    "With several files or a folder, OUT is a folder: each file is filled on its own "
+                    "(--jobs at a time, in worker processes) and written there under its own name; a "
+                    "file that fails does not stop the others, and a table of the files is printed.",
         epilog="examples:\n"
                f"  {PROG} fill part.step -o filled.step\n"
                f"  {PROG} fill part.step -o filled.step --hole 1 --png fill.png --report fill.json\n"
                f"  {PROG} fill tube.brep -o tube_filled.brep --hole 0,1   # one hole bounded by loops 0 and 1\n"
-               "exit status: 0 written (a missed tolerance is a warning unless --strict), 1 failure.")
-    f.add_argument("file", metavar="FILE", help="input STEP (.step, .stp) or BREP (.brep, .brp) file")
+               f"  {PROG} fill parts/*.step -o out/ --jobs 4 --report batch.json\n"
+               f"  {PROG} fill parts/ -o out/ --format brep            # every STEP/BREP file of parts/\n"
+               "exit status: 0 written (a missed tolerance is a warning unless --strict), 1 failure "
+               "(several inputs: any file failed), 2 bad command line.")
+    f.add_argument("inputs", metavar="FILE", nargs="+",
+                   help="input STEP (.step, .stp) or BREP (.brep, .brp) file; several files, or a folder "
+                        "(its STEP and BREP files, sorted), fill each into the folder OUT")
     f.add_argument("-o", "--output", metavar="OUT", required=True,
-                   help="output file: .step/.stp writes STEP, .brep/.brp writes BREP; must differ from FILE")
+                   help="output file: .step/.stp writes STEP, .brep/.brp writes BREP; must differ from FILE.  "
+                        "With several inputs or a folder: the output folder (created if missing), each "
+                        "output named as its input")
     f.add_argument("--hole", metavar="N", action="append",
                    help="fill hole N (the numbers of 'holes FILE'); repeat for several holes; N,M,... "
                         "fills loops N, M, ... as one multiply connected hole, outer loop first "
@@ -480,15 +570,20 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
     _add_fill_options(f)
     f.add_argument("--report", metavar="JSON",
                    help="write the continuity report (per edge: gap, normal angle, ok) and per-hole "
-                        "figures as JSON")
+                        "figures as JSON (several inputs: the whole batch, per file the same or its error)")
     f.add_argument("--png", metavar="PNG",
                    help="draw the mean curvature of the fill and its neighbouring faces and the normal "
-                        "angle along the hole edges into a PNG (needs matplotlib)")
+                        "angle along the hole edges into a PNG (needs matplotlib; several inputs: a folder, "
+                        "one NAME.png per file)")
+    f.add_argument("-j", "--jobs", type=_positive_int, default=1, metavar="N",
+                   help="several inputs: fill N files at a time, each in a worker process (default: %(default)s)")
+    f.add_argument("--format", choices=["step", "brep"], type=str.lower,
+                   help="several inputs: write every output as STEP or BREP (default: the input's format)")
     f.add_argument("--strict", action="store_true",
                    help="fail (exit status 1, nothing written) when a tolerance is missed or the result "
                         "is not a valid solid, instead of warning")
     f.add_argument("-v", "--verbose", action="store_true", help="also print the per-edge report")
-    f.set_defaults(func=cmd_fill)
+    f.set_defaults(func=cmd_fill, parser=f)
 
 
 def _add_fill_options(f: argparse.ArgumentParser) -> None:
@@ -536,28 +631,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     log = _Log(args.quiet)
-    from ..errors import FillError
     try:
         return args.func(args, log)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
-    except FillError as e:
+    except Exception as e:  # FillError, OSError, a bug or an OCCT failure: one line, the traceback on request
         if args.debug:
             raise
-        print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
-        return 1
-    except OSError as e:
-        if args.debug:
-            raise
-        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
-        print(f"{PROG}: error: {where}{e.strerror or _one_line(e)}", file=sys.stderr)
-        return 1
-    except Exception as e:  # a bug or an OCCT failure: still one line, the traceback on request
-        if args.debug:
-            raise
-        print(f"{PROG}: error: unexpected {type(e).__name__}: {_one_line(e) or 'no message'} "
-              "(rerun with --debug for the traceback and please report it)", file=sys.stderr)
+        print(f"{PROG}: error: {_error_message(e)}", file=sys.stderr)
         return 1
 
 
