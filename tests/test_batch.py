@@ -353,6 +353,24 @@ def test_batch_missed_tolerance_and_strict(parts, tmp_path):
     assert list((tmp_path / "b").iterdir()) == []
 
 
+def test_batch_through_the_real_entry_point(parts, tmp_path):
+    """``python -m cq_biharmonic fill A B BROKEN -o OUT -v``: the workers start from the real
+    entry point; the table and the per-edge reports on stdout, one error line last on stderr."""
+    import subprocess
+    folder, _ = parts
+    p = subprocess.run([sys.executable, "-m", "cq_biharmonic", "fill", folder / "box_ppp.step",
+                        folder / "sphere_cap.brep", folder / "broken.step", "-o", tmp_path / "out", "-v",
+                        "--jobs", "2", "--resolution", RESOLUTION], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 1, p.stderr
+    assert "Traceback" not in p.stderr
+    assert p.stderr.strip().splitlines()[-1] == ("cq-biharmonic: error: 1 of 3 files failed (broken.step); "
+                                                 "see the table")
+    rows = _rows(p.stdout.split("\n\n")[0])
+    assert [rows[n][0] for n in ("box_ppp.step", "broken.step", "sphere_cap.brep")] == ["ok", "FAILED", "ok"]
+    assert "\nbox_ppp.step:\nhole loop edge" in p.stdout and "\nsphere_cap.brep:\nhole loop edge" in p.stdout
+    assert sorted(q.name for q in (tmp_path / "out").iterdir()) == ["box_ppp.step", "sphere_cap.brep"]
+
+
 def _usage_error(argv, capsys) -> str:
     with pytest.raises(SystemExit) as e:
         cli.main([str(a) for a in argv])
