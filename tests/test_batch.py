@@ -342,7 +342,7 @@ def test_batch_missed_tolerance_and_strict(parts, tmp_path):
     """A missed tolerance is written and counted (exit 0, a warning); with --strict the file fails."""
     folder, _ = parts
     args = ["fill", folder / "box_ppp.step", folder / "box_mmm.step", "--tolerance", "1e-7", "-q",   # gap ~2.4e-7
-            "--resolution", RESOLUTION, "--jobs", "2"]
+            "--resolution", RESOLUTION]
     rc, out, err = _main([*args, "-o", tmp_path / "a"])
     assert rc == 0
     assert "2 files: 0 ok, 2 missed tolerance" in out and "warning: 2 of 2 files miss the tolerances" in err
