@@ -621,3 +621,15 @@ def test_faceless_edges_named_in_g0_edges_pass_strict(split_hole):
     res = cqb.fill_holes(shape, [ha, hb], strict=True, g0_edges=mid)
     assert res.report.ok
     assert sum("borders no face" in n for n in res.report.notes) == 2 * len(mid)
+
+
+def test_a_missed_tolerance_is_a_warning_without_strict(pentagon):
+    """A tolerance the fill cannot meet: the result comes back with a FillWarning naming
+    the edges (a FillError with strict=True), never silently."""
+    with pytest.warns(cqb.FillWarning, match=r"miss the tolerances \(gap 1e-10.*hole 0 loop 0 edge \d+"):
+        res = cqb.fill_holes(pentagon, tolerance=1e-10)
+    assert not res.report.ok and res.report.max_gap > 1e-10
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                       # within the tolerances: no warning at all
+        assert cqb.fill_holes(pentagon).report.ok

@@ -530,6 +530,9 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     """The continuity report of the fills: one :class:`EdgeReport` per hole edge, the
     notes ``pre_notes`` then each fill's own.
 
+    Without ``strict``, a missed tolerance or an invalid shape is a
+    :class:`~cq_biharmonic.errors.FillWarning` (the result is still returned).
+
     Raises:
         FillError: with ``strict``, an edge misses a tolerance or the shape is not valid.
     """
@@ -541,6 +544,8 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, _through_ok(t, opts)) for hi, h in enumerate(fills)
                for t in h.through]
     report = Report(edges, opts.tolerance, opts.angle_tolerance, closed, valid, notes, through)
+    if not strict and not report.ok:
+        _warn_missed(report)
     if strict and not report.ok:
         missed = [t for t in through if not t.ok]
         if missed and all(e.ok for e in edges) and valid:
@@ -554,6 +559,21 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
                         f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
                         "tolerance/angle_tolerance")
     return report
+
+
+def _warn_missed(report: Report) -> None:
+    """A FillWarning naming what misses the tolerances (at most five places)."""
+    import warnings
+
+    from ..errors import FillWarning
+    bad = [f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
+           (f", angle {e.angle_deg:.4f} deg)" if e.continuity == "G1" else ")") for e in report.edges if not e.ok]
+    bad += [f"hole {t.hole}: {t.label} (gap {t.gap:.2e})" for t in report.through if not t.ok]
+    what = (["the filled shape is not valid"] if not report.valid else []) + (
+        [f"{len(bad)} place(s) miss the tolerances (gap {report.tolerance:g}, angle {report.angle_tolerance:g} "
+         f"deg): {'; '.join(bad[:5])}"] if bad else [])
+    warnings.warn("; ".join(what) + "; the result is returned as it is (strict=True raises instead); raise "
+                  "resolution or relax tolerance/angle_tolerance", FillWarning, stacklevel=4)
 
 
 def fill_hole(shape, loops=None, **options) -> FillResult:

@@ -370,7 +370,12 @@ def _read_and_fill(src, out, options: dict, hole_specs: list[str] | None, read_t
             progress(done, total, info)
     t0 = time.perf_counter()
     lines.start()
-    res = fill_holes(shape, holes, **options, progress=tell)
+    import warnings
+
+    from ..errors import FillWarning
+    with warnings.catch_warnings():   # a missed tolerance is said by the command line in its own words
+        warnings.simplefilter("ignore", FillWarning)
+        res = fill_holes(shape, holes, **options, progress=tell)
     seconds = time.perf_counter() - t0
     log(f"writing {out} ...")
     write_shape(res.shape, out, input_path=src)
