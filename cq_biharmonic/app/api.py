@@ -321,10 +321,8 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     Args:
         shape: a CadQuery or build123d shape (or Workplane), or a TopoDS_Shape,
             whose faces leave one or more holes.
-        holes: None (every open loop is its own hole), or a list with one item
-            per hole: a wire, or a list of wires (outer loop first) for a
-            multiply connected hole.  Wires may come from :func:`find_holes` or
-            from the shape itself.
+        holes: None (the holes of :func:`find_holes`), or one item per hole: a
+            wire, or a list of wires (outer loop first) for a multiply connected hole.
         continuity: "G1" (tangent to the faces around the hole) or "G0".
         tension: scale of the cross-boundary derivatives; 1 makes the patch
             isometric to its domain at the boundary, larger values make it bulge.
@@ -335,42 +333,22 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         domain: "auto", "project" or "develop" (how loops are mapped to the plane).
         strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
             asked along a hole edge that borders no face (True or False).
-        cross: the cross-boundary direction of the ribbons.  "auto" (default):
-            where the adjacent face is a real B-spline ribbon (a B-spline or Bezier
-            face whose edge along the hole is one of its parameter lines), the
-            direction the face's other parameter lines leave the edge, as the
-            paper's ribbons do; elsewhere the face's tangent perpendicular to the
-            edge.  "perpendicular": the perpendicular tangent on every edge.
-            "own": the face's own parameter direction on every B-spline or Bezier
-            edge, even one trimmed across the face's parameter lines (where it
-            skews the patch, see the README).
-        g0_edges: edges of the shape (a list of edges, or a wire) along which the
-            fill is only G0 (meets the edge, not the face's tangent plane), whatever
-            ``continuity`` says; each must bound a hole being filled.
-        through: points and curves inside the hole the fill must pass through: a
-            list of points ((x, y, z), a Vector, a vertex), ``(point, normal)`` pairs
-            (the fill's normal there too) and curves (edges or wires), for a single
-            hole; with several holes, a list with one such list per hole, or a dict
-            {hole index: list}.  Each is placed over the hole where the fill without
-            it comes nearest, then held in the solve and the fit; one whose nearest
-            point on the fill is at the hole's edge (outside the hole) is a FillError
-            naming it.
-        progress: None, or a callable ``progress(done, total, info)`` called after
-            each hole is filled (``done`` = 1, 2, ... ``total``, the number of holes
-            being filled), e.g. to drive a progress bar in a notebook; ``info`` is a
-            :class:`HoleProgress` (the hole's index, loops and edges, its max gap and
-            angle, whether it meets the tolerances, seconds, mesh size).  An
-            exception it raises stops the fill and propagates to the caller.
+        cross: the ribbons' cross-boundary direction: "auto" (a B-spline face's own
+            parameter direction where the edge is one of its parameter lines, the
+            perpendicular tangent elsewhere), "perpendicular" or "own" (README, Options).
+        g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0.
+        through: points, ``(point, normal)`` pairs and curves (edges, wires) the fill
+            passes through; with several holes one list per hole, or a dict {hole: list}.
+            One outside the hole is a FillError naming it (README, "Points and curves").
+        progress: None, or ``progress(done, total, info)`` called after each hole
+            (``info`` a :class:`HoleProgress`); an exception it raises stops the fill.
 
-    A hole edge may border no face (a loose edge of the shape, e.g. between two
-    holes that are filled together): it is filled G0, and ``report.notes`` names
-    it; with ``strict=True`` and ``continuity="G1"`` that is an error instead.
-
-    The input is checked before anything is filled (:mod:`cq_biharmonic.occt.validate`):
-    edges on three faces (non-manifold), inconsistently oriented faces, edges or
-    loops given twice, zero-length edges, and loops of one hole that are not
-    nested as given (outer loop first, inner loops inside it) raise FillError
-    naming the edge or loop.
+    A hole edge that borders no face is filled G0 (``report.notes`` names it; with
+    ``strict`` and G1 asked, a FillError).  The input is checked before anything is
+    filled (:mod:`cq_biharmonic.occt.validate`): non-manifold edges, inconsistently
+    oriented faces, repeated edges or loops, zero-length edges, loops not nested as
+    given raise FillError naming the edge or loop.  A missed tolerance without
+    ``strict`` is a :class:`~cq_biharmonic.errors.FillWarning`.
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
