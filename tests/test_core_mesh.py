@@ -1,11 +1,29 @@
-"""Tests of cq_biharmonic.core.mesh: boundary kept, quality, holes, errors."""
+"""Tests of cq_biharmonic.core.mesh: boundary kept, quality, holes, errors.
+
+Every test runs with each mesher (Triangle where the package triangle is installed, and
+the package's own "scipy" mesher), selected as a user does, by core.mesh.MESHER.
+"""
+
+import importlib.util
 
 import numpy as np
 import pytest
 from matplotlib.path import Path
 
+from cq_biharmonic.core import mesh as mesh_module
 from cq_biharmonic.core.mesh import default_max_area, interior_point, signed_area, triangulate
 from cq_biharmonic.errors import FillError
+
+HAVE_TRIANGLE = importlib.util.find_spec("triangle") is not None
+
+
+@pytest.fixture(autouse=True, params=[
+    pytest.param("triangle", marks=pytest.mark.skipif(not HAVE_TRIANGLE, reason="triangle not installed")),
+    "scipy",
+])
+def mesher(request, monkeypatch):
+    monkeypatch.setattr(mesh_module, "MESHER", request.param)
+    return request.param
 
 
 def circle(n, r=1.0, center=(0.0, 0.0), cw=False):

@@ -7,21 +7,39 @@ the given order, so values sampled on the loops (positions, cross-boundary
 derivatives) attach to vertices one to one.  Points and open polylines inside
 the domain (where the patch must pass through given points and curves) become
 vertices and segments of the mesh too, right after the boundary vertices.
-Meshing is done by Shewchuk's Triangle through the ``triangle`` package.
+
+Two meshers meet that contract (:data:`MESHER` selects one): Shewchuk's Triangle
+through the ``triangle`` package (the default where it is installed; its licence
+allows research and non-commercial use only), and ``"scipy"``, this package's own
+constrained Delaunay refinement on scipy's Qhull (:mod:`cq_biharmonic.core.refine`),
+for users who cannot accept Triangle's terms.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import triangle as tr
 
 from ..errors import FillError
+from .refine import refine
+
+#: The meshers :func:`triangulate` knows.
+MESHERS = ("triangle", "scipy")
+#: The mesher :func:`triangulate` uses when none is named, and so the one every fill
+#: uses: "triangle" where the package triangle is installed, else "scipy".  Set it
+#: (``cq_biharmonic.core.mesh.MESHER = "scipy"``) or the environment variable
+#: CQ_BIHARMONIC_MESHER (read at import) to choose.
+MESHER: str = os.environ.get("CQ_BIHARMONIC_MESHER", "").strip() or (
+    "triangle" if importlib.util.find_spec("triangle") is not None else "scipy")
 
 # Triangle is known to terminate for angle bounds up to about 34 degrees.
 _MAX_MIN_ANGLE = 34.0
+# The largest angle bound the scipy mesher accepts (see core.refine).
+_MAX_MIN_ANGLE_SCIPY = 33.0
 # Fraction of ``max_area`` that Triangle's quality triangles average; found by
 # meshing disks and squares (see ``default_max_area``).
 _AREA_FILL = 0.62
@@ -133,12 +151,13 @@ def triangulate(
     min_angle: float = 28.0,
     points: np.ndarray | None = None,
     curves: Sequence[np.ndarray] = (),
+    mesher: str | None = None,
 ) -> Mesh:
     """Quality triangulation of the domain bounded by ``loops``.
 
     The boundary is not refined: vertices 0..B-1 are the input points in the
     given order (loop 0 first, then loop 1, ...), and they are the only
-    boundary vertices.  Near sharp boundary corners Triangle may then miss
+    boundary vertices.  Near sharp boundary corners the mesher may then miss
     the angle bound, and triangles touching a boundary sampled more coarsely
     than ``max_area`` asks may exceed it: sample the loops at about the
     spacing wanted inside.
@@ -149,13 +168,16 @@ def triangulate(
             others bound holes (clockwise).
         max_area: largest triangle area, or None for no area bound (the mesh
             is then as coarse as the boundary sampling and angle bound allow).
-        min_angle: smallest triangle angle in degrees asked of Triangle
-            (0 for none, at most 34).
+        min_angle: smallest triangle angle in degrees asked of the mesher
+            (0 for none, at most 34 for Triangle and 30 for "scipy").
         points: (#p,2) points strictly inside the domain that must be mesh
             vertices (None: none).
         curves: open polylines strictly inside the domain, each (#k,2), whose
             points must be mesh vertices and whose segments mesh edges (Triangle
             may split a segment further; the split points are ordinary vertices).
+        mesher: "triangle" (Shewchuk's Triangle) or "scipy" (this package's own
+            constrained Delaunay refinement, :mod:`cq_biharmonic.core.refine`);
+            None for :data:`MESHER`.
 
     Returns:
         The mesh; ``mesh.loops[k]`` is the index range of loop k, ``mesh.inner``
@@ -163,14 +185,19 @@ def triangulate(
 
     Raises:
         FillError: a loop is degenerate or wrongly oriented, loops cross or
-            touch, an option is out of range, or Triangle fails.
+            touch, an option is out of range, or the mesher fails.
     """
+    mesher = _check_mesher(MESHER if mesher is None else mesher)
     P = _check_loops(loops)
-    _check_options(max_area, min_angle)
+    _check_options(max_area, min_angle, _MAX_MIN_ANGLE if mesher == "triangle" else _MAX_MIN_ANGLE_SCIPY)
     pslg, index_loops = _pslg(P)
     loop_segments = pslg["segments"]
     inner = _add_inner(pslg, points, curves)
-    V, F = _run_triangle(pslg, _triangle_options(max_area, min_angle))
+    if mesher == "triangle":
+        V, F = _run_triangle(pslg, _triangle_options(max_area, min_angle))
+    else:
+        V, F = refine(pslg["vertices"], loop_segments, pslg["segments"][len(loop_segments):],
+                      max_area, min_angle)
     _check_boundary_kept(V, F, pslg, loop_segments)
     _orient_counter_clockwise(V, F)
     return Mesh(V=V, F=F, loops=index_loops, inner=inner)
@@ -203,10 +230,21 @@ def _add_inner(pslg: dict[str, np.ndarray], points: np.ndarray | None,
     return np.arange(first, first + len(X))
 
 
-def _check_options(max_area: float | None, min_angle: float) -> None:
-    """Raise FillError unless ``triangulate``'s options are in range."""
-    if not 0.0 <= min_angle <= _MAX_MIN_ANGLE:
-        raise FillError(f"min_angle must be in [0, {_MAX_MIN_ANGLE}] degrees, got {min_angle}")
+def _check_mesher(mesher: str) -> str:
+    """The mesher's name, checked: known, and for "triangle" the package installed."""
+    if mesher not in MESHERS:
+        raise FillError(f"unknown mesher {mesher!r}: use one of {', '.join(map(repr, MESHERS))}")
+    if mesher == "triangle" and importlib.util.find_spec("triangle") is None:
+        raise FillError("the mesher 'triangle' needs the package triangle (pip install triangle), "
+                        "or set cq_biharmonic.core.mesh.MESHER = 'scipy'")
+    return mesher
+
+
+def _check_options(max_area: float | None, min_angle: float, largest_angle: float) -> None:
+    """Raise FillError unless ``triangulate``'s options are in range (min_angle at most
+    ``largest_angle`` degrees)."""
+    if not 0.0 <= min_angle <= largest_angle:
+        raise FillError(f"min_angle must be in [0, {largest_angle:g}] degrees, got {min_angle}")
     if max_area is not None and not (np.isfinite(max_area) and max_area > 0):
         raise FillError(f"max_area must be a positive number, got {max_area}")
 
@@ -249,6 +287,8 @@ def _run_triangle(pslg: dict[str, np.ndarray], opts: str) -> tuple[np.ndarray, n
     Raises:
         FillError: Triangle fails or produces no triangles.
     """
+    import triangle as tr  # optional: only this mesher needs it
+
     try:
         out = tr.triangulate(pslg, opts)
     except Exception as exc:  # Triangle reports failures as assorted errors
@@ -270,7 +310,7 @@ def _check_boundary_kept(V: np.ndarray, F: np.ndarray, pslg: dict[str, np.ndarra
     """
     B = pslg["vertices"].shape[0]
     if V.shape[0] < B or not np.array_equal(V[:B], pslg["vertices"]):
-        raise FillError("Triangle did not keep the boundary points: loops may overlap")
+        raise FillError("the mesher did not keep the boundary points: loops may overlap")
     expected = np.unique(np.sort(loop_segments, axis=1), axis=0)
     if not np.array_equal(_boundary_edges(F), expected):
         raise FillError(
