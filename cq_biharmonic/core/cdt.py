@@ -56,7 +56,7 @@ class _Triangulation:
         self.n = len(V)
         self.vt = np.full(self.n, -1, np.intp)
         self.vt[T.ravel()] = np.repeat(np.arange(len(T)), 3)
-        self.flips = 0
+        self.alive = np.ones(len(T), bool)
 
     def code(self, u: int, v: int) -> int:
         return min(u, v) * self.n + max(u, v)
@@ -111,7 +111,6 @@ class _Triangulation:
             N[B, list(N[B]).index(t)] = s
         self.vt[[w1, p, w2]] = t
         self.vt[q] = s
-        self.flips += 1
         return w1, w2
 
     def convex(self, t: int, i: int) -> bool:
@@ -124,6 +123,62 @@ class _Triangulation:
         w1, p, q = int(T[t, i]), int(T[t, (i + 1) % 3]), int(T[t, (i + 2) % 3])
         w2 = int(T[s, list(self.N[s]).index(t)])
         return self.orient(w1, p, w2) > 0 and self.orient(w2, q, w1) > 0
+
+    def flat(self, t: int) -> int:
+        """For a triangle t of zero area, the local index of its middle vertex (the one
+        between the other two); -1 for a proper triangle."""
+        P = self.V[self.T[t]]
+        L2 = float(np.max(np.sum((P[[1, 2, 0]] - P) ** 2, axis=1)))
+        if abs(float(orient(P[0], P[1], P[2]))) > 1e-13 * L2:
+            return -1
+        dots = [float(np.dot(P[(k + 1) % 3] - P[k], P[(k + 2) % 3] - P[k])) for k in range(3)]
+        return int(np.argmin(dots))
+
+    def remove(self, t: int) -> None:
+        """Remove triangle t from the hull (a flat triangle whose long edge is a hull edge)."""
+        for i in range(3):
+            s = int(self.N[t, i])
+            if s >= 0:
+                self.N[s, list(self.N[s]).index(t)] = -1
+                for v in self.T[s]:
+                    self.vt[v] = s
+        self.alive[t] = False
+        if np.any(self.vt[self.T[t]] == t):
+            raise FillError("the points are degenerate: all of them lie on one line")
+
+    def unflatten(self, flats: np.ndarray) -> list[tuple[int, int]]:
+        """Remove Qhull's zero-area triangles (along collinear hull points): flip the long
+        edge where a proper triangle lies across it, drop the triangle where it is a hull
+        edge.  Returns the edges the flips made."""
+        queue = deque(int(t) for t in flats)
+        made: list[tuple[int, int]] = []
+        stall = 0
+        while queue and stall <= len(queue):
+            t = queue.popleft()
+            i = self.flat(t) if self.alive[t] else -1
+            if i < 0:
+                continue
+            s = int(self.N[t, i])
+            if s < 0:
+                self.remove(t)
+            elif self.convex(t, i):
+                made.append(self.flip(t, i))
+                queue.extend((t, s))
+            else:
+                queue.append(t)
+                stall += 1
+                continue
+            stall = 0
+        if queue:
+            raise FillError("the points are degenerate: Qhull's triangulation has zero-area triangles left")
+        return made
+
+    def compact(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T, N) of the live triangles, renumbered."""
+        new = np.cumsum(self.alive) - 1
+        new = np.append(new, -1)           # index -1 stays -1
+        N = self.N[self.alive]
+        return self.T[self.alive], np.where(N >= 0, new[N], -1)
 
     def incircle(self, t: int, i: int) -> bool:
         """Whether the vertex across the edge opposite T[t, i] lies strictly inside the
@@ -245,6 +300,33 @@ def constrained_delaunay(V: np.ndarray, segments: np.ndarray) -> tuple[np.ndarra
     Raises:
         FillError: duplicate points, or segments that cross or pass through a vertex.
     """
+    T, N, flats = _qhull(V)
+    n = len(V)
+    codes = edge_codes(segments, n)
+    tr = _Triangulation(V, T, N, set(codes.tolist()))
+    made = tr.unflatten(flats) if flats.size else []
+    if flats.size:
+        T, N = tr.compact()
+        tr = _Triangulation(V, T, N, tr.fixed)
+    have = edge_codes(_edges_among(T, segments, n), n)
+    for k in np.flatnonzero(~np.isin(codes, have)):
+        made += tr.recover(int(segments[k, 0]), int(segments[k, 1]))
+    tr.lawson(made)
+    return T, N
+
+
+def _edges_among(T: np.ndarray, segments: np.ndarray, n: int) -> np.ndarray:
+    """The edges of triangles T (#T by 3) whose both ends are ends of segments (#S by 2), as
+    #E by 2 vertex pairs (each interior edge twice): the only edges that can be segments."""
+    mark = np.zeros(n, bool)
+    mark[segments.ravel()] = True
+    E = np.vstack([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    return E[mark[E[:, 0]] & mark[E[:, 1]]]
+
+
+def _qhull(V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Qhull's Delaunay triangulation of V (#V by 2): triangles (#T by 3, counter-clockwise),
+    neighbours (#T by 3) and the indices of its zero-area triangles."""
     try:
         tri = Delaunay(V)
     except Exception as exc:  # QhullError and friends
@@ -253,20 +335,13 @@ def constrained_delaunay(V: np.ndarray, segments: np.ndarray) -> tuple[np.ndarra
         raise FillError("two mesh points coincide: a point lies on the boundary or repeats another")
     T = tri.simplices.astype(np.intp)
     N = tri.neighbors.astype(np.intp)
-    cw = orient(V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]) < 0
+    P = V[T]
+    o = orient(P[:, 0], P[:, 1], P[:, 2])
+    cw = o < 0
     T[cw] = T[cw][:, [0, 2, 1]]
     N[cw] = N[cw][:, [0, 2, 1]]
-    n = len(V)
-    have = np.unique(edge_codes(np.vstack([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), n))
-    codes = edge_codes(segments, n)
-    missing = np.flatnonzero(~np.isin(codes, have))
-    if missing.size:
-        tr = _Triangulation(V, T, N, set(codes.tolist()))
-        made: list[tuple[int, int]] = []
-        for k in missing:
-            made += tr.recover(int(segments[k, 0]), int(segments[k, 1]))
-        tr.lawson(made)
-    return T, N
+    L2 = np.max(np.sum((P[:, [1, 2, 0]] - P) ** 2, axis=2), axis=1)
+    return T, N, np.flatnonzero(np.abs(o) <= 1e-13 * L2)
 
 
 def inside(T: np.ndarray, N: np.ndarray, loop_segments: np.ndarray, n: int) -> np.ndarray:
@@ -305,7 +380,11 @@ def inside(T: np.ndarray, N: np.ndarray, loop_segments: np.ndarray, n: int) -> n
     t = np.repeat(np.arange(nt), 3)
     s = N.ravel()
     e = np.column_stack([T[:, [1, 2, 0]].ravel(), T[:, [2, 0, 1]].ravel()])
-    keep = (s >= 0) & ~np.isin(edge_codes(e, n), edge_codes(loop_segments, n))
+    mark = np.zeros(n, bool)
+    mark[loop_segments.ravel()] = True
+    keep = s >= 0
+    maybe = np.flatnonzero(keep & mark[e[:, 0]] & mark[e[:, 1]])
+    keep[maybe] = ~np.isin(edge_codes(e[maybe], n), edge_codes(loop_segments, n))
     graph = sp.coo_matrix((np.ones(int(keep.sum())), (t[keep], s[keep])), shape=(nt, nt))
     _, label = connected_components(graph, directed=False)
     good = np.zeros(label.max() + 1, bool)

@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FillError
-from .refine import refine
 
 #: The meshers :func:`triangulate` knows.
 MESHERS = ("triangle", "scipy")
@@ -196,6 +195,8 @@ def triangulate(
     if mesher == "triangle":
         V, F = _run_triangle(pslg, _triangle_options(max_area, min_angle))
     else:
+        from .refine import refine  # scipy.spatial: imported only when this mesher runs
+
         V, F = refine(pslg["vertices"], loop_segments, pslg["segments"][len(loop_segments):],
                       max_area, min_angle)
     _check_boundary_kept(V, F, pslg, loop_segments)

@@ -7,9 +7,10 @@ contract: the given points are the first vertices, unchanged and in order; no po
 added on a boundary loop (Triangle's switch Y); interior polylines are kept as chains
 of edges (split where a new point would encroach on them); holes; an area bound.
 
-The interior starts as a triangular lattice of the spacing whose equilateral triangles
-average the same fraction of ``max_area`` as Triangle's (so ``default_max_area`` gives
-about the same vertex count), kept a little away from the constraints.  Then, round by
+The interior starts as a triangular lattice whose equilateral triangles have a fixed
+fraction of ``max_area`` (so that ``default_max_area`` gives about the vertex count
+asked), kept about a spacing (or a segment's length, where the boundary is sampled more
+coarsely) away from the constraints.  Then, round by
 round, the constrained Delaunay triangulation of all points is built
 (:mod:`cq_biharmonic.core.cdt`, on Qhull), and a new point is put into every triangle
 that is too large or has an angle below the bound (Ungor's off-centre: the
@@ -18,7 +19,8 @@ unless the point is hidden from its triangle by a segment, lies next to an accep
 point of the same round, or the small angle is one between two segments (an input
 angle, which no point can improve).  A point that encroaches on an interior polyline
 (lies in the diametral circle of one of its segments) splits that segment at its
-midpoint instead.  It stops when no triangle is bad, or no new point can be placed.
+midpoint instead.  It stops when no triangle is bad, no new point can be placed, or
+(after a dozen rounds) a round would add under 0.1% more points.
 """
 
 from __future__ import annotations
@@ -29,14 +31,21 @@ from scipy.spatial import cKDTree
 from ..errors import FillError
 from .cdt import constrained_delaunay, edge_codes, inside, orient
 
-# Fraction of max_area that the lattice's equilateral triangles have: Triangle's
-# (mesh._AREA_FILL), so default_max_area gives about the same vertex count.
-AREA_FILL = 0.62
+# Fraction of max_area that the lattice's equilateral triangles have, a little above
+# Triangle's (mesh._AREA_FILL) for the points the refinement adds near the boundary: with
+# it default_max_area(loops, 1500) gives 1488-1523 vertices on the sample holes.
+AREA_FILL = 0.645
 # Lattice points closer than this many spacings to a segment or interior point are left out.
 _CLEARANCE = 0.75
 # Candidates closer than this fraction of their size to an accepted one wait a round.
 _CONFLICT = 0.75
 _MAX_ROUNDS = 60
+# From this round on, a round that would add fewer than 0.1% more vertices ends it (a few
+# unfixable triangles at small input angles would otherwise cost a Qhull run each).
+_LATE = 12
+# Off-centres are placed for a bound this many degrees above the one asked, so that the
+# triangles they make do not fall just short of it (which starts chains of refinement).
+_MARGIN = 2.0
 
 
 def refine(P: np.ndarray, loop_segments: np.ndarray, curve_segments: np.ndarray,
@@ -60,7 +69,7 @@ def refine(P: np.ndarray, loop_segments: np.ndarray, curve_segments: np.ndarray,
     h = None if max_area is None else float(np.sqrt(4.0 * AREA_FILL * max_area / np.sqrt(3.0)))
     V = np.vstack([P, _lattice(P, loop_segments, curve_segments, h)]) if h else P.copy()
     curves = np.asarray(curve_segments, np.intp).reshape(-1, 2)
-    for _ in range(_MAX_ROUNDS):
+    for rounds in range(_MAX_ROUNDS):
         segments = np.vstack([loop_segments, curves]).astype(np.intp)
         T, N = constrained_delaunay(V, segments)
         F = T[inside(T, N, loop_segments, len(V))]
@@ -69,8 +78,8 @@ def refine(P: np.ndarray, loop_segments: np.ndarray, curve_segments: np.ndarray,
         bad = _bad(V, F, segments, max_area, min_angle)
         if not bad.any():
             break
-        new, curves = _new_points(V, F[bad], segments, len(loop_segments), curves, min_angle)
-        if len(new) == 0:
+        new, curves = _new_points(V, F[bad], segments, len(loop_segments), curves, min_angle, h)
+        if len(new) == 0 or rounds >= _LATE and len(new) < 1e-3 * len(V):
             break
         V = np.vstack([V, new])
     return V, F
@@ -96,14 +105,13 @@ def _bad(V: np.ndarray, F: np.ndarray, segments: np.ndarray, max_area: float | N
     if min_angle > 0:
         A = _angles(V, F)
         c = np.argmin(A, axis=1)
-        r = np.arange(len(F))
-        sharp = A[r, c] < np.radians(min_angle)
-        apex, b1, b2 = F[r, c], F[r, (c + 1) % 3], F[r, (c + 2) % 3]
+        r = np.flatnonzero(A[np.arange(len(F)), c] < np.radians(min_angle) - 1e-9)  # 30-30-120: not bad
+        apex, b1, b2 = F[r, c[r]], F[r, (c[r] + 1) % 3], F[r, (c[r] + 2) % 3]
         n = len(V)
         seg = edge_codes(segments, n)
         both = (np.isin(edge_codes(np.column_stack([apex, b1]), n), seg)
                 & np.isin(edge_codes(np.column_stack([apex, b2]), n), seg))
-        bad |= sharp & ~both
+        bad[r[~both]] = True
     return bad
 
 
@@ -130,7 +138,7 @@ def _offcentres(V: np.ndarray, F: np.ndarray, min_angle: float) -> tuple[np.ndar
     to_c = centre - m
     dist = np.linalg.norm(to_c, axis=1)
     if min_angle > 0:
-        cos = np.cos(np.radians(min_angle))
+        cos = np.cos(np.radians(min_angle + _MARGIN))
         reach = 0.475 * np.sqrt((1.0 + cos) / (1.0 - cos)) * l
         far = dist > reach
         centre[far] = m[far] + to_c[far] * (reach[far] / dist[far])[:, None]
@@ -138,7 +146,7 @@ def _offcentres(V: np.ndarray, F: np.ndarray, min_angle: float) -> tuple[np.ndar
 
 
 def _new_points(V: np.ndarray, F: np.ndarray, segments: np.ndarray, n_loop: int, curves: np.ndarray,
-                min_angle: float) -> tuple[np.ndarray, np.ndarray]:
+                min_angle: float, h: float | None) -> tuple[np.ndarray, np.ndarray]:
     """The points to add for the bad triangles F (#F by 3), and the interior polylines'
     segments after the splits.
 
@@ -146,13 +154,16 @@ def _new_points(V: np.ndarray, F: np.ndarray, segments: np.ndarray, n_loop: int,
         V: #V by 2 vertices.
         segments: #S by 2 constrained segments, the n_loop loop segments first.
         curves: #C by 2 the interior polylines' segments (segments[n_loop:]).
+        h: the lattice spacing (None without an area bound); no point is placed closer
+            than 0.3 times the smaller of it and the shortest segment to its triangle's
+            corners, which ends the refinement at small input angles.
 
     Returns:
         (new, curves): #N by 2 points (vertices len(V), ...), and the #C' by 2 segments.
     """
     C, size = _offcentres(V, F, min_angle)
     L = np.linalg.norm(V[segments[:, 1]] - V[segments[:, 0]], axis=1)
-    ok = size > 0.3 * L.min()
+    ok = size > 0.3 * min(float(L.min()), h or np.inf)
     loops = segments[:n_loop]
     hit = _squeezed(V, loops, C, ok, min_angle)
     C[hit >= 0], size[hit >= 0] = _apexes(V, loops[hit[hit >= 0]])
@@ -291,14 +302,23 @@ def _lattice(P: np.ndarray, loop_segments: np.ndarray, curve_segments: np.ndarra
     X = np.vstack(out) if out else np.zeros((0, 2))
     if len(X) == 0:
         return X
-    d, _ = cKDTree(_samples(P, np.vstack([loop_segments, curve_segments]).astype(np.intp), h)).query(X)
-    return X[d >= _CLEARANCE * h]
+    S, L = _samples(P, np.vstack([loop_segments, curve_segments]).astype(np.intp), h)
+    reach = _CLEARANCE * max(h, float(L.max()))
+    d, j = cKDTree(S).query(X, distance_upper_bound=reach)   # inf beyond the bound
+    far = np.isinf(d)
+    far[~far] = d[~far] >= _CLEARANCE * np.maximum(h, L[j[~far]])
+    return X[far]
 
 
-def _samples(P: np.ndarray, segments: np.ndarray, h: float) -> np.ndarray:
-    """The given points P (#P by 2) and points every h/4 or closer along the segments (#S by 2)."""
+def _samples(P: np.ndarray, segments: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The given points P (#P by 2) and points every h/4 or closer along the segments
+    (#S by 2), and the local spacing at each: the longest segment at a given point (h
+    for a point on none), the segment's length along it.  Returns (#X by 2, (#X,))."""
     a, b = P[segments[:, 0]], P[segments[:, 1]]
-    n = np.maximum(1, np.ceil(4.0 * np.linalg.norm(b - a, axis=1) / h).astype(np.intp))
+    length = np.linalg.norm(b - a, axis=1)
+    n = np.maximum(1, np.ceil(4.0 * length / h).astype(np.intp))
     t = np.concatenate([np.arange(m) / m for m in n])
     s = np.repeat(np.arange(len(segments)), n)
-    return np.vstack([P, a[s] + t[:, None] * (b[s] - a[s])])
+    at_point = np.full(len(P), h)
+    np.maximum.at(at_point, segments.ravel(), np.repeat(length, 2))
+    return np.vstack([P, a[s] + t[:, None] * (b[s] - a[s])]), np.concatenate([at_point, length[s]])
