@@ -28,12 +28,22 @@ from ..errors import FillError
 
 #: The meshers :func:`triangulate` knows.
 MESHERS = ("triangle", "scipy")
+
+
+def have_triangle() -> bool:
+    """Whether the package triangle (Shewchuk's Triangle) can be imported."""
+    try:
+        return importlib.util.find_spec("triangle") is not None
+    except (ImportError, ValueError):
+        return False
+
+
 #: The mesher :func:`triangulate` uses when none is named, and so the one every fill
 #: uses: "triangle" where the package triangle is installed, else "scipy".  Set it
 #: (``cq_biharmonic.core.mesh.MESHER = "scipy"``) or the environment variable
 #: CQ_BIHARMONIC_MESHER (read at import) to choose.
 MESHER: str = os.environ.get("CQ_BIHARMONIC_MESHER", "").strip() or (
-    "triangle" if importlib.util.find_spec("triangle") is not None else "scipy")
+    "triangle" if have_triangle() else "scipy")
 
 # Triangle is known to terminate for angle bounds up to about 34 degrees.
 _MAX_MIN_ANGLE = 34.0
@@ -235,7 +245,7 @@ def _check_mesher(mesher: str) -> str:
     """The mesher's name, checked: known, and for "triangle" the package installed."""
     if mesher not in MESHERS:
         raise FillError(f"unknown mesher {mesher!r}: use one of {', '.join(map(repr, MESHERS))}")
-    if mesher == "triangle" and importlib.util.find_spec("triangle") is None:
+    if mesher == "triangle" and not have_triangle():
         raise FillError("the mesher 'triangle' needs the package triangle (pip install triangle), "
                         "or set cq_biharmonic.core.mesh.MESHER = 'scipy'")
     return mesher
