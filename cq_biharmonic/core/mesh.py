@@ -348,8 +348,10 @@ def default_max_area(loops: Sequence[np.ndarray], target_vertices: int) -> float
     A mesh of nearly equilateral triangles has about two triangles per
     vertex, and Triangle's quality triangles average a fixed fraction of the
     area bound, so the bound is that fraction's inverse times half the mean
-    area per vertex.  The boundary sampling should be about as fine as the
-    interior for the count to be met.
+    area per vertex.  The "scipy" mesher sizes its lattice so that the same
+    bound gives about the same count (:data:`cq_biharmonic.core.refine.AREA_FILL`).
+    The boundary sampling should be about as fine as the interior for the
+    count to be met.
 
     Args:
         loops: boundary loops as for ``triangulate``.
