@@ -11,7 +11,7 @@ Per size (about 1k, 4k, 16k and 64k vertices by default):
   of three biharmonic functions (x r^2, e^x cos y, y r^2 + x y);
 * re-solve: a solve through the kept factorisation with new boundary data (of
   x^4 - y^4, sin x sinh y, r^2 e^x cos y);
-* memory: peak RSS growth of the factorisation + first solve (ru_maxrss, each size
+* memory: peak RSS growth of the factorisation + first solve (VmHWM, reset just before; each size
   in a fresh process), tracemalloc's peak over the same step (numpy and
   Python allocations; SuperLU's own C allocations may not be traced), and the
   factors' size, SuperLU's own count of stored L + U entries (``SuperLU.nnz``;
@@ -99,6 +99,29 @@ def _rss_mb() -> float:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
 
 
+def _reset_peak() -> None:
+    """Reset this process's peak RSS (Linux: "5" into /proc/self/clear_refs), so the
+    factorisation's peak is its own: ru_maxrss starts at the parent's RSS at fork and
+    keeps it across exec (a parent that has loaded CadQuery would hide it)."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+    except OSError:
+        pass
+
+
+def _peak_mb() -> float:
+    """Peak RSS since the last reset (VmHWM), or ru_maxrss where /proc has none."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return _maxrss_mb()
+
+
 def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
 
@@ -122,13 +145,14 @@ def worker(target: int, repeat: int) -> dict:
             B = np.concatenate(mesh.loops)
             u0, d0 = boundary_data(data_first, mesh.V[B])
             u0b, d0b = boundary_data(data_second, mesh.V[B])
-            rss0, peak0 = _rss_mb(), _maxrss_mb()
+            _reset_peak()
+            rss0, peak0 = _rss_mb(), _peak_mb()
             t3 = time.perf_counter()
             solver = BiharmonicSolver(mesh, L, M, N)
             U = solver.solve(u0, d0)
             t4 = time.perf_counter()
-            if r == 0 and _maxrss_mb() > peak0:
-                rss_growth = _maxrss_mb() - rss0
+            if r == 0 and _peak_mb() > peak0:
+                rss_growth = _peak_mb() - rss0
             re = []
             for _ in range(max(3, repeat)):  # the re-solve is short: take more samples
                 t5 = time.perf_counter()
@@ -229,7 +253,7 @@ def main(argv=None) -> int:
                 "Unit disc; factor + 1st solve is `BiharmonicSolver(mesh, L, M, N)` (the reduced "
                 "system K = L_I M^-1 L_I and its SuperLU factorisation) plus one solve of 3 coordinates; "
                 "re-solve is one solve of 3 coordinates with new boundary data through the kept "
-                "factorisation. Peak RSS growth: ru_maxrss after the factorisation minus RSS before it, "
+                "factorisation. Peak RSS growth: the peak RSS (VmHWM, reset just before) after the factorisation minus RSS before it, "
                 "in a fresh process per size; tracemalloc peak: the same step, traced allocations only. "
                 "LU nnz: SuperLU's stored L + U entries (the re-solve's cost); LU [MB]: those at "
                 "12 bytes each, an upper bound (8-byte value, at most one 4-byte row index). "
