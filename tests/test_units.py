@@ -1,0 +1,188 @@
+"""Unit tests of stages that had none: the fit (core.fit), the domain (core.domain), the
+loops (occt.loops) and the edge ribbons (occt.ribbons), each against something
+independent of the code under test: exact polynomials and surfaces, isometries, OCCT's
+own evaluations."""
+import math
+
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
+from OCP.TopAbs import TopAbs_FACE
+
+from cq_biharmonic import FillError
+from cq_biharmonic.core import domain
+from cq_biharmonic.core.fit import FitData, FitOptions, basis, fit_surface, interpolate_curve, knot_vector
+from cq_biharmonic.occt.compat import shapes
+
+# -- fit -----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("k", [3, 5])
+def test_interpolate_curve_reproduces_polynomials_of_its_degree(k):
+    x = np.sort(np.random.default_rng(1).uniform(0, 2, 12))
+    x[0], x[-1] = 0.0, 2.0
+    P = np.column_stack([x ** k - 2 * x ** 2 + 1, np.sin(0 * x) + x])
+    c = interpolate_curve(x, P, k=k)
+    t = np.linspace(0, 2, 101)
+    np.testing.assert_allclose(c(t), np.column_stack([t ** k - 2 * t ** 2 + 1, t]), atol=1e-9)
+    np.testing.assert_allclose(c(t, 1)[:, 0], k * t ** (k - 1) - 4 * t, atol=1e-7)
+
+
+def test_basis_is_a_partition_of_unity_and_knot_breaks_lower_continuity():
+    t = knot_vector(np.linspace(0, 1, 6), 3, breaks=np.array([0.4]))
+    assert np.count_nonzero(np.isclose(t, 0.4)) == 2             # multiplicity k - 1: C1 there
+    x = np.linspace(0, 1, 57)
+    np.testing.assert_allclose(np.asarray(basis(x, t, 3).sum(axis=1)).ravel(), 1.0, atol=1e-14)
+
+
+def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
+    """Boundary positions and tangent planes of z = f(u, v) = 0.3 (u^2 - v^2) + 0.1 u v^2 on
+    the unit disc, interior points of the same surface: the fit meets the tolerances at
+    its check points and lies on f inside (a bicubic reproduces f up to the knot spacing)."""
+    f = lambda u, v: 0.3 * (u * u - v * v) + 0.1 * u * v * v          # noqa: E731
+    fu = lambda u, v: 0.6 * u + 0.1 * v * v                          # noqa: E731
+    fv = lambda u, v: -0.6 * v + 0.2 * u * v                         # noqa: E731
+
+    def pts(uv):
+        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
+
+    def normals(uv):
+        n = np.column_stack([-fu(uv[:, 0], uv[:, 1]), -fv(uv[:, 0], uv[:, 1]), np.ones(len(uv))])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+    a = 2 * np.pi * np.arange(400) / 400
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / 400), np.sin(a + np.pi / 400)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    S, rep = fit_surface(data, FitOptions(1e-6, 0.01))
+    assert rep.gap <= 1e-6 and rep.angle_deg <= 0.01, rep
+    # inside, the fitted points lie near the surface: the interior data are held loosely
+    # (to 1e-2 of the domain's size, against the fairness energy), so within 1e-4 of the
+    # size of 2 (measured 1.7e-4), while the boundary rows hold to 1e-6
+    X = S(inner[:200] * 0.95)
+    assert np.abs(X[:, 2] - f(X[:, 0], X[:, 1])).max() < 3e-4
+
+
+# -- domain --------------------------------------------------------------------------------------
+
+
+def _ellipse_loop(n=60, z=0.0, tilt=0.0):
+    a = 2 * np.pi * np.arange(n) / n
+    X = np.column_stack([2 * np.cos(a), np.sin(a), z + tilt * np.cos(a)])
+    N = np.tile([0.0, 0.0, 1.0], (n, 1))
+    return X, N
+
+
+def test_a_planar_loop_is_projected_isometrically():
+    """A planar loop's domain is the loop itself up to a rigid motion: pairwise distances kept."""
+    X, N = _ellipse_loop()
+    R = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))[0]
+    d = domain.flatten([X @ R.T + [1, 2, 3]], [N @ R.T], "project")
+    P = d.loops[0]
+    D3 = np.linalg.norm(X[:, None] - X[None], axis=2)
+    D2 = np.linalg.norm(P[:, None] - P[None], axis=2)
+    assert d.method == "project" and np.abs(D3 - D2).max() < 1e-9
+    assert domain.signed_area(P) > 0                                 # outer loop counter-clockwise
+
+
+def test_development_keeps_chord_lengths():
+    X, N = _ellipse_loop(tilt=0.8)
+    d = domain.flatten([X], [N], "develop")
+    P = d.loops[0]
+    chord3 = np.linalg.norm(np.roll(X, -1, axis=0) - X, axis=1)
+    chord2 = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
+    assert d.method == "develop"
+    np.testing.assert_allclose(chord2, chord3, rtol=0.05)
+
+
+def test_domain_check_names_what_is_wrong():
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])
+    bow = np.array([[0, 0], [4, 0], [4, 4], [0, 4], [0, 1], [2, 5], [0, 3.0]])   # a loop through its own side
+    assert domain.check([sq]) is None
+    assert "crosses itself" in domain.check([bow])
+    assert "not counter-clockwise" in domain.check([sq[::-1]])
+    assert "not inside" in domain.check([sq, (sq[::-1] + 5.0)])
+    with pytest.raises(FillError, match="domain method"):
+        domain.flatten([np.zeros((3, 3))], [np.zeros((3, 3))], "nope")
+
+
+# -- loops -----------------------------------------------------------------------------------------
+
+
+def _shell_without(shape, drop):
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Shell
+    b, sh = BRep_Builder(), TopoDS_Shell()
+    b.MakeShell(sh)
+    for k, f in enumerate(shapes(shape, TopAbs_FACE)):
+        if k not in drop:
+            b.Add(sh, f)
+    return sh
+
+
+def test_a_box_without_its_top_has_one_loop_of_four_edges_and_four_corners():
+    from cq_biharmonic.occt.loops import find_loops
+    shell = _shell_without(BRepPrimAPI_MakeBox(2.0, 3.0, 4.0).Shape(), {5})   # face 5: z = 4
+    (lp,) = find_loops(shell)
+    assert len(lp.edges) == 4 and lp.corners == [0, 1, 2, 3]
+    assert lp.length() == pytest.approx(10.0)
+    # head to tail in traversal order
+    ends = []
+    for le in lp.edges:
+        c = BRepAdaptor_Curve(le.edge)
+        t0, t1 = (c.LastParameter(), c.FirstParameter()) if le.reversed else (c.FirstParameter(), c.LastParameter())
+        ends.append((c.Value(t0), c.Value(t1)))
+    for (_, b), (a, _) in zip(ends, ends[1:] + ends[:1]):
+        assert a.Distance(b) < 1e-9
+
+
+def test_a_circle_split_by_a_seam_has_no_corner():
+    """A cylinder without its top: one loop, the circle (one edge, no corner); the seam's
+    two uses are not a hole."""
+    from cq_biharmonic.occt.loops import find_loops
+    cyl = BRepPrimAPI_MakeCylinder(1.0, 2.0).Shape()
+    top = max(range(3), key=lambda k: _face_z(shapes(cyl, TopAbs_FACE)[k]))
+    (lp,) = find_loops(_shell_without(cyl, {top}))
+    assert lp.corners == [] and lp.length() == pytest.approx(2 * math.pi)
+
+
+def _face_z(face):
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    from cq_biharmonic.occt.compat import static
+    p = GProp_GProps()
+    static(BRepGProp, "SurfaceProperties")(face, p)
+    return p.CentreOfMass().Z()
+
+
+# -- ribbons ------------------------------------------------------------------------------------
+
+
+def test_the_ribbon_of_a_cylinders_rim_is_its_surface_frame():
+    """Along the top circle of a cylinder without its top: X on the circle, D its derivative
+    (checked by finite differences), N the cylinder's outward normal (radial), T the unit
+    cross direction into the hole: in the cylinder's tangent plane, perpendicular to the
+    edge, pointing up (out of the cylinder's side, into the missing top)."""
+    from cq_biharmonic.occt.loops import find_loops
+    from cq_biharmonic.occt.ribbons import sample_edge
+    cyl = BRepPrimAPI_MakeCylinder(1.0, 2.0).Shape()
+    top = max(range(3), key=lambda k: _face_z(shapes(cyl, TopAbs_FACE)[k]))
+    (lp,) = find_loops(_shell_without(cyl, {top}))
+    le = lp.edges[0]
+    c = BRepAdaptor_Curve(le.edge)
+    t = np.linspace(c.FirstParameter(), c.LastParameter(), 17)
+    r = sample_edge(le, t)
+    np.testing.assert_allclose(np.linalg.norm(r.X[:, :2], axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(r.X[:, 2], 2.0, atol=1e-12)
+    h = 1e-6
+    sign = -1.0 if le.reversed else 1.0
+    fd = (sample_edge(le, t + h).X - sample_edge(le, t - h).X) / (2 * h)
+    np.testing.assert_allclose(r.D, sign * fd, atol=1e-6)
+    radial = np.column_stack([r.X[:, :2], np.zeros(len(t))])
+    np.testing.assert_allclose(r.N, radial, atol=1e-9)
+    np.testing.assert_allclose(r.T, np.tile([0.0, 0.0, 1.0], (len(t), 1)), atol=1e-9)
+    assert r.has_face
