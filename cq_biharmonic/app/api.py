@@ -432,7 +432,7 @@ def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, 
     fills: list[HoleFill] = []
     for g, t in zip(groups, per_hole):
         t0 = time.perf_counter()
-        h = fill_hole_loops(g, opts, t)
+        h = _fill_one(len(fills), g, opts, t)
         fills.append(h)
         if progress is not None:
             angles = [f.angle_deg for f in h.figures if f.continuity == "G1" and not math.isnan(f.angle_deg)]
@@ -442,6 +442,22 @@ def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, 
                 max_gap=max((f.gap for f in h.figures), default=0.0), max_angle_deg=max(angles, default=0.0),
                 ok=ok, seconds=time.perf_counter() - t0, mesh_vertices=h.mesh_vertices, domain=h.domain_method))
     return fills
+
+
+def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
+    """Fill hole ``hi``; a FillError from inside the fill is said with the hole's name and
+    where it is (its first edge, in model coordinates), and what to try."""
+    try:
+        return fill_hole_loops(loops, opts, through)
+    except FillError as e:
+        msg = str(e)
+        if msg.startswith("hole "):
+            raise
+        n = sum(len(lp.edges) for lp in loops)
+        hint = "" if "resolution" in msg or "domain" in msg else (
+            "; try a higher resolution (e.g. resolution=6000), domain='develop', or fill it in smaller holes")
+        raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
+                        f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
 
 
 def _edge_ok(f, opts: Options) -> bool:
