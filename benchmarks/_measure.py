@@ -33,11 +33,11 @@ def topods(x):
 
 def sub_shapes(shape, kind) -> list:
     """Sub-shapes of ``kind`` (a TopAbs enum), in explorer order, downcast."""
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_WIRE
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX, TopAbs_WIRE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
     cast = {TopAbs_EDGE: "Edge", TopAbs_FACE: "Face", TopAbs_SHELL: "Shell",
-            TopAbs_SOLID: "Solid", TopAbs_WIRE: "Wire"}[kind]
+            TopAbs_SOLID: "Solid", TopAbs_WIRE: "Wire", TopAbs_VERTEX: "Vertex"}[kind]
     down = static(TopoDS, cast)
     out = []
     ex = TopExp_Explorer(topods(shape), kind)
@@ -51,8 +51,12 @@ def edge_faces(shell):
     """Map from every edge of ``shell`` to its adjacent faces (indexed data map)."""
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
     from OCP.TopExp import TopExp
-    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
-    amap = TopTools_IndexedDataMapOfShapeListOfShape()
+    try:
+        from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape as DataMap
+    except ImportError:  # OCP 8 moved the NCollection instances to OCP.collections
+        from OCP import collections
+        DataMap = collections.IndexedDataMap_TopoDS_Shape_List_TopoDS_Shape_TopTools_ShapeMapHasher
+    amap = DataMap()
     static(TopExp, "MapShapesAndAncestors")(topods(shell), TopAbs_EDGE, TopAbs_FACE, amap)
     return amap
 
@@ -112,6 +116,111 @@ class _FillFace:
         tol = 1e-4 * max(u1 - u0, v1 - v0, 1e-9)
         state = BRepClass_FaceClassifier(self.face, gp_Pnt2d(u, v), tol).State()
         return d, u, v, state != TopAbs_OUT
+
+
+class _RobustFillFace(_FillFace):
+    """A fill face whose projection does not trust one search: Extrema's nearest point
+    (GeomAPI_ProjectPointOnSurf) is a local search that can miss the nearest point on
+    a large or wavy B-spline surface (seen on real holes: 0.1 reported where the surface
+    passes within 5e-4).  Every candidate below is a point of the surface, so each
+    distance bounds the true one from above:
+
+    Newton's method on the squared distance (second derivatives of the surface, steps
+    kept in the UV box +2%) from each of the 8 nearest points of a 41 x 41 lattice over
+    the face's UV box (+2%); of the points reached, the nearest inside the trimmed face
+    is taken.  Where the surface comes nearer outside the trimmed face (it may fold
+    beyond the face's boundary, or Newton may stop in a local minimum there), the nearest
+    point of the trimmed surface may be on its boundary: the surface along the face's
+    pcurves (400 points per edge: the surface's own boundary, not the edges' 3D curves)
+    is searched too, and taken when nearer.
+    """
+
+    N, SEEDS = 41, 8
+
+    def __init__(self, face):
+        super().__init__(face)
+        import numpy as np
+        u0, u1, v0, v1 = self.box
+        du, dv = 0.02 * (u1 - u0), 0.02 * (v1 - v0)
+        self.lo, self.hi = (u0 - du, v0 - dv), (u1 + du, v1 + dv)
+        us = np.linspace(u0 - du, u1 + du, self.N)
+        vs = np.linspace(v0 - dv, v1 + dv, self.N)
+        self.uv = np.array([(u, v) for u in us for v in vs])
+        pts = []
+        for u, v in self.uv:
+            q = self.surface.Value(float(u), float(v))
+            pts.append((q.X(), q.Y(), q.Z()))
+        self.xyz = np.array(pts)
+
+    def newton(self, p, u, v):
+        """(distance, u, v) of the surface point Newton's method reaches from (u, v)."""
+        from OCP.gp import gp_Pnt, gp_Vec
+        P, Su, Sv, Suu, Svv, Suv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+        for _ in range(40):
+            self.surface.D2(u, v, P, Su, Sv, Suu, Svv, Suv)
+            r = gp_Vec(p, P)
+            gu, gv = r.Dot(Su), r.Dot(Sv)
+            a, b, c = Su.Dot(Su) + r.Dot(Suu), Su.Dot(Sv) + r.Dot(Suv), Sv.Dot(Sv) + r.Dot(Svv)
+            det = a * c - b * b
+            if a <= 0 or det <= 1e-300 * (abs(a) + abs(c) + 1):   # not convex here: Gauss-Newton
+                a, b, c = Su.Dot(Su), Su.Dot(Sv), Sv.Dot(Sv)
+                det = a * c - b * b
+                if det <= 0:
+                    break
+            su, sv = -(c * gu - b * gv) / det, -(a * gv - b * gu) / det
+            nu = min(max(u + su, self.lo[0]), self.hi[0])
+            nv = min(max(v + sv, self.lo[1]), self.hi[1])
+            if abs(nu - u) <= 1e-15 * (1 + abs(u)) and abs(nv - v) <= 1e-15 * (1 + abs(v)):
+                break
+            u, v = nu, nv
+        return p.Distance(self.surface.Value(u, v)), u, v
+
+    def project(self, p):
+        import numpy as np
+        from OCP.BRepClass import BRepClass_FaceClassifier
+        from OCP.gp import gp_Pnt2d
+        from OCP.TopAbs import TopAbs_OUT
+        cands = []
+        d2 = np.sum((self.xyz - (p.X(), p.Y(), p.Z())) ** 2, axis=1)
+        for k in np.argsort(d2)[:self.SEEDS]:
+            cands.append(self.newton(p, float(self.uv[k, 0]), float(self.uv[k, 1])))
+        u0, u1, v0, v1 = self.box
+        tol = 1e-4 * max(u1 - u0, v1 - v0, 1e-9)
+        best = None
+        for d, u, v in sorted(cands):
+            inside = BRepClass_FaceClassifier(self.face, gp_Pnt2d(u, v), tol).State() != TopAbs_OUT
+            if best is None or (inside and not best[3]):
+                best = (d, u, v, inside)
+            if inside:
+                break
+        rim_uv, rim_xyz = self.rim()
+        if len(rim_xyz):
+            d2 = np.sum((rim_xyz - (p.X(), p.Y(), p.Z())) ** 2, axis=1)
+            k = int(np.argmin(d2))
+            d = math.sqrt(float(d2[k]))
+            if not best[3] or d < best[0]:
+                best = (d, float(rim_uv[k, 0]), float(rim_uv[k, 1]), True)
+        return best
+
+    def rim(self):
+        """(uv, xyz) of the surface along the face's pcurves, 400 points per edge."""
+        if getattr(self, "_rim", None) is None:
+            import numpy as np
+            from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+            from OCP.TopAbs import TopAbs_EDGE
+            uvs, xyz = [], []
+            for e in sub_shapes(self.face, TopAbs_EDGE):
+                if _degenerated(e):
+                    continue
+                c2 = BRepAdaptor_Curve2d(e, self.face)
+                t0, t1 = c2.FirstParameter(), c2.LastParameter()
+                for k in range(400):
+                    q = c2.Value(t0 + (t1 - t0) * k / 399)
+                    x = self.surface.Value(q.X(), q.Y())
+                    uvs.append((q.X(), q.Y()))
+                    xyz.append((x.X(), x.Y(), x.Z()))
+            self._rim = (np.array(uvs), np.array(xyz))
+        return self._rim
 
 
 def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
@@ -177,6 +286,236 @@ def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
         angles += [math.degrees(math.acos(max(-1.0, min(1.0, sign * c)))) for c in ds]
     return dict(max_gap=max(gaps), max_angle_deg=max(angles) if angles else float("nan"),
                 points=len(gaps), outside=outside)
+
+
+def _degenerated(edge) -> bool:
+    from OCP.BRep import BRep_Tool
+    return bool(static(BRep_Tool, "Degenerated")(edge))
+
+
+def edge_figures(fill_faces, shell, holes, n=50, body=None) -> list[dict]:
+    """Per hole edge: gap and normal angle against the fill faces, as
+    :func:`boundary_figures` measures them (n points per edge, ends excluded; each fill
+    face's orientation chosen once by the median normal dot product over its points),
+    with the edge's own tolerance and, given the intact ``body``, the intact model's own
+    angle across the edge (between the removed face and the kept one, at the same points).
+
+    Degenerated edges (a pole's edge) are skipped.
+
+    Returns:
+        one dict per edge: hole, loop, edge, gap, angle_deg, tolerance, input_angle_deg
+        (NaN without ``body``), outside (points whose nearest fill point lies outside every
+        trimmed fill face), points.
+    """
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+    ffs = [_RobustFillFace(topods(f)) for f in fill_faces]
+    amap = edge_faces(shell)
+    bmap = edge_faces(body) if body is not None else None
+    rows, dots = [], []   # dots: per point (row index, fill face index, dot)
+    for hi, hole in enumerate(holes):
+        for li, wire in enumerate(hole):
+            for ei, edge in enumerate(sub_shapes(wire, TopAbs_EDGE)):
+                if _degenerated(edge):
+                    continue
+                adj = adjacent_face(amap, edge)
+                removed = None
+                if bmap is not None and bmap.Contains(edge):
+                    others = [static(TopoDS, "Face")(f) for f in bmap.FindFromKey(edge) if not f.IsSame(adj)]
+                    removed = others[0] if others else None
+                c3 = BRepAdaptor_Curve(edge)
+                c2 = BRepAdaptor_Curve2d(edge, adj)
+                c2r = BRepAdaptor_Curve2d(edge, removed) if removed is not None else None
+                t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                row = dict(hole=hi, loop=li, edge=ei, gap=0.0, angle_deg=float("nan"),
+                           tolerance=static(BRep_Tool, "Tolerance")(edge), input_angle_deg=float("nan"),
+                           outside=0, points=n)
+                r = len(rows)
+                rows.append(row)
+                for k in range(n):
+                    t = t0 + (t1 - t0) * (k + 0.5) / n
+                    p = c3.Value(t)
+                    best = None
+                    for i, ff in enumerate(ffs):
+                        d, u, v, inside = ff.project(p)
+                        key = (not inside, d)
+                        if best is None or key < best[0]:
+                            best = (key, i, d, u, v, inside)
+                    _, i, d, u, v, inside = best
+                    row["gap"] = max(row["gap"], d)
+                    row["outside"] += not inside
+                    uv = c2.Value(t)
+                    na = _normal(adj, uv.X(), uv.Y())
+                    nf = _normal(ffs[i].face, u, v)
+                    if na is not None and nf is not None:
+                        dots.append((r, i, na.Dot(nf)))
+                    if c2r is not None:
+                        uvr = c2r.Value(t)
+                        nr = _normal(removed, uvr.X(), uvr.Y())
+                        if na is not None and nr is not None:
+                            a = math.degrees(na.Angle(nr))
+                            ia = row["input_angle_deg"]
+                            row["input_angle_deg"] = a if math.isnan(ia) else max(ia, a)
+    sign = {}
+    for i in range(len(ffs)):
+        ds = [c for _, j, c in dots if j == i]
+        sign[i] = 1.0 if not ds or statistics.median(ds) >= 0 else -1.0
+    for r, i, c in dots:
+        a = math.degrees(math.acos(max(-1.0, min(1.0, sign[i] * c))))
+        rows[r]["angle_deg"] = a if math.isnan(rows[r]["angle_deg"]) else max(rows[r]["angle_deg"], a)
+    return rows
+
+
+def own_edge_gap(fill_faces, m=21) -> float:
+    """Largest distance, over every edge of every fill face at m parameters (ends
+    included), between the edge's 3D curve and the fill's surface at the edge's pcurve
+    on that face: what sewing, meshing and BRepCheck rely on.  Degenerated edges are
+    skipped."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.TopAbs import TopAbs_EDGE
+    worst = 0.0
+    for f in fill_faces:
+        face = topods(f)
+        surf = BRepAdaptor_Surface(face)
+        for e in sub_shapes(face, TopAbs_EDGE):
+            if _degenerated(e):
+                continue
+            c3, c2 = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, face)
+            t0, t1 = c3.FirstParameter(), c3.LastParameter()
+            for k in range(m):
+                t = t0 + (t1 - t0) * k / (m - 1)
+                uv = c2.Value(t)
+                worst = max(worst, c3.Value(t).Distance(surf.Value(uv.X(), uv.Y())))
+    return worst
+
+
+def corner_kink(shell, holes) -> float:
+    """The largest angle (degrees) between the faces around a hole at its corners: at
+    every vertex where two consecutive hole edges border different faces, the angle
+    between those faces' oriented normals there.  Where it is not small, no surface can
+    be tangent to both faces at the corner (a G1 fill must miss the angle near it)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+    from OCP.TopoDS import TopoDS
+    amap = edge_faces(shell)
+    worst = 0.0
+    for hole in holes:
+        for wire in hole:
+            edges = []
+            ex = BRepTools_WireExplorer(topods(wire))
+            while ex.More():
+                if not _degenerated(ex.Current()):
+                    edges.append(static(TopoDS, "Edge")(ex.Current()))
+                ex.Next()
+            if not edges:  # fall back to explorer order
+                edges = [e for e in sub_shapes(wire, TopAbs_EDGE) if not _degenerated(e)]
+            for a, b in zip(edges, edges[1:] + edges[:1]):
+                fa, fb = adjacent_face(amap, a), adjacent_face(amap, b)
+                if fa.IsSame(fb):
+                    continue
+                shared = [v for v in sub_shapes(a, TopAbs_VERTEX)
+                          if any(v.IsSame(w) for w in sub_shapes(b, TopAbs_VERTEX))]
+                for v in shared[:2]:
+                    v = static(TopoDS, "Vertex")(v)
+                    ta = static(BRep_Tool, "Parameter")(v, a)
+                    tb = static(BRep_Tool, "Parameter")(v, b)
+                    ua = BRepAdaptor_Curve2d(a, fa).Value(ta)
+                    ub = BRepAdaptor_Curve2d(b, fb).Value(tb)
+                    na, nb = _normal(fa, ua.X(), ua.Y()), _normal(fb, ub.X(), ub.Y())
+                    if na is not None and nb is not None:
+                        worst = max(worst, math.degrees(na.Angle(nb)))
+    return worst
+
+
+def deviation(fill_faces, removed, grid=15) -> float:
+    """Largest distance from points of the fill (a grid x grid lattice over each fill face's
+    UV box, points inside the trimmed face) to the removed faces (BRepExtrema)."""
+    from OCP.BRep import BRep_Builder, BRep_Tool
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepClass import BRepClass_FaceClassifier
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.BRepTools import BRepTools
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_IN
+    from OCP.TopoDS import TopoDS_Compound
+    comp, b = TopoDS_Compound(), BRep_Builder()
+    b.MakeCompound(comp)
+    for f in removed:
+        b.Add(comp, topods(f))
+    worst = 0.0
+    for f in fill_faces:
+        face = topods(f)
+        surf = static(BRep_Tool, "Surface")(face)
+        u0, u1, v0, v1 = static(BRepTools, "UVBounds")(face)
+        for i in range(grid):
+            for j in range(grid):
+                u = u0 + (u1 - u0) * (i + 0.5) / grid
+                v = v0 + (v1 - v0) * (j + 0.5) / grid
+                if BRepClass_FaceClassifier(face, gp_Pnt2d(u, v), 1e-9).State() != TopAbs_IN:
+                    continue
+                dist = BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(surf.Value(u, v)).Vertex(), comp)
+                if dist.IsDone():
+                    worst = max(worst, dist.Value())
+    return worst
+
+
+def sew_fill(shell, fill_faces, tol=1e-4):
+    """:func:`sew`, also returning the fill faces as they are in the result (the sewn
+    faces; the unsewn ones where sewing did not take them)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.ShapeFix import ShapeFix_Solid
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL
+    from OCP.TopoDS import TopoDS
+    faces = sub_shapes(shell, TopAbs_FACE) + [topods(f) for f in fill_faces]
+    sewer = BRepBuilderAPI_Sewing(tol)
+    for f in faces:
+        sewer.Add(f)
+    sewer.Perform()
+    sewn = sewer.SewedShape()
+    fills = []
+    for f in fill_faces:
+        f = topods(f)
+        fills.append(static(TopoDS, "Face")(sewer.Modified(f)) if sewer.IsModified(f) else f)
+    shells = sub_shapes(sewn, TopAbs_SHELL)
+    if len(shells) != 1 or len(sub_shapes(shells[0], TopAbs_FACE)) != len(faces):
+        return sewn, fills
+    fb = ShapeAnalysis_FreeBounds(shells[0])
+    if any(not w.IsNull() and sub_shapes(w, TopAbs_EDGE) for w in (fb.GetClosedWires(), fb.GetOpenWires())):
+        return shells[0], fills   # an open shell (the model was open): no solid
+    fix = ShapeFix_Solid(BRepBuilderAPI_MakeSolid(shells[0]).Solid())
+    fix.Perform()
+    return fix.Solid(), fills
+
+
+def faces_in(result, faces) -> list:
+    """Each of ``faces`` as it is in ``result``: the result's face of the same TShape, or
+    else the result's face nearest to it by area centre (sewing may rebuild faces)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_FACE
+    rfaces = sub_shapes(topods(result), TopAbs_FACE)
+
+    def centre(f):
+        g = GProp_GProps()
+        static(BRepGProp, "SurfaceProperties")(f, g)
+        c = g.CentreOfMass()
+        return (c.X(), c.Y(), c.Z()), g.Mass()
+    out = []
+    for f in faces:
+        f = topods(f)
+        same = [r for r in rfaces if r.IsSame(f)]
+        if same:
+            out.append(same[0])
+            continue
+        c, a = centre(f)
+        best = min(rfaces, key=lambda r: (math.dist(centre(r)[0], c), abs(centre(r)[1] - a)))
+        out.append(best)
+    return out
 
 
 def solid_figures(shape, volume) -> dict:

@@ -1,0 +1,431 @@
+"""Real-parts benchmark: the project against OCCT's tuned plate filler on the corpus of
+``benchmarks/real_corpus.py`` (holes cut into real CAD models and into the parts of
+``benchmarks/parts.py``).
+
+For every hole of the corpus:
+
+* ``project``: ``cq_biharmonic.fill_holes(shell, holes)`` at its default options (fill
+  and assembly into the solid); a ``FillError`` is reported with its message;
+* ``occt``: ``BRepOffsetAPI_MakeFilling(3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)``
+  (bench_fill's "tuned" settings), every hole edge added with its adjacent face, order
+  G1, one filler per hole loop; the faces sewn with the shell (BRepBuilderAPI_Sewing at
+  max(1e-4, 1e-6 of the model's size)), then BRepBuilderAPI_MakeSolid and
+  ShapeFix_Solid.  OCCT's filler takes one boundary loop: holes of several loops are n/a.
+
+Each (hole, method) runs in its own subprocess; a fill that takes longer than --timeout
+seconds is stopped (SIGALRM) and reported as "timeout".  The time is that of one fill
+plus assembly/sewing, after the model is read and cut (and, for the project, after one
+untimed warm-up fill of a small hole in the same process).
+
+Every figure is measured here from the shapes (``_measure``), never taken from the
+package's report:
+
+* ok: the result closes the hole: one valid solid with no free edges (for an open
+  model: a valid shell whose free edges are only the model's own); "valid" is
+  BRepCheck_Analyzer on the result, or, where the intact model itself is not valid, on
+  the fill faces (noted);
+* gap: the larger of (a) the largest distance from points along every hole edge
+  (--points per edge) to the fill (GeomAPI_ProjectPointOnSurf, nearest point inside
+  the trimmed fill face preferred) and (b) the largest distance, over every edge of
+  the fill faces as they are in the result, between the edge's 3D curve and the
+  fill's surface at the edge's pcurve (21 parameters per edge, ends included);
+* angle: the largest angle between the fill's and the adjacent face's normals at the
+  points along the hole edges (each fill face's orientation chosen by the majority, so
+  a fold shows as a large angle);
+* bars: ok, gap <= 1e-6 and angle <= 0.01 deg (the package's default tolerances);
+* within input tolerance: ok, every hole edge's gap at most that edge's own tolerance
+  (BRep_Tool.Tolerance, at least 1e-6), the fill edges' gap at most the largest of
+  them, and every edge's angle at most the intact model's own angle across that edge
+  (between the removed face and the kept one, at the same points; at least 0.01 deg);
+* wrong: ok (a valid-looking closed result) but angle > 0.5 deg or gap > 1e-4: folded
+  or off;
+* corner: the largest angle between the two faces around a hole corner (where it is not
+  small, no G1 fill exists near that corner); input angle: the intact model's largest
+  angle across the hole edges; vol err: against the intact solid; dev: largest distance
+  from the fill to the removed faces, relative to the hole's size.
+
+    python benchmarks/bench_real.py                       # every hole; writes RESULTS_real.md and README
+    python benchmarks/bench_real.py ../shared/data/real-models --only ball_fillet_piece --timeout 60
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _measure as ms  # noqa: E402
+import real_corpus as rc  # noqa: E402
+
+TUNED = (3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)
+GAP_BAR, ANGLE_BAR = 1e-6, 0.01
+WRONG_ANGLE, WRONG_GAP = 0.5, 1e-4
+METHODS = ("project", "occt")
+MARK = "@@bench_real "
+RESULTS = Path(__file__).with_name("RESULTS_real.md")
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+class NotApplicable(Exception):
+    """The method cannot take this hole."""
+
+
+# --- the fillers (run in the worker) --------------------------------------------------------
+
+def _warm_up() -> None:
+    """One untimed fill of a small hole (a filleted box's corner), so that imports and
+    first-call set-up are not counted in the project's time."""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt.compat import unique
+    box = BRepPrimAPI_MakeBox(10.0, 10.0, 10.0).Shape()
+    mk = BRepFilletAPI_MakeFillet(box)
+    for e in unique(box, TopAbs_EDGE):
+        mk.Add(2.0, e)
+    mk.Build()
+    solid = mk.Shape()
+    faces = ms.sub_shapes(solid, TopAbs_FACE)
+    corner = [f for f in faces if rc.surface_type(f) == "Sphere"][0]
+    shell = rc._make_shell([f for f in faces if not f.IsSame(corner)])
+    cqb.fill_holes(shell)
+
+
+def fill_project(c):
+    import cq_biharmonic as cqb
+    res = cqb.fill_holes(c.shell, c.holes)
+    return res.shape, list(res.faces)
+
+
+def fill_occt(c):
+    from OCP import GeomAbs
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeFilling
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+    if any(len(h) > 1 for h in c.holes):
+        raise NotApplicable("MakeFilling takes one boundary loop; this hole has several")
+    amap = ms.edge_faces(c.shell)
+    faces = []
+    for hole in c.holes:
+        b = BRepOffsetAPI_MakeFilling(*TUNED)
+        for e in ms.sub_shapes(hole[0], TopAbs_EDGE):
+            if not ms._degenerated(e):
+                b.Add(e, ms.adjacent_face(amap, e), GeomAbs.GeomAbs_G1, True)
+        b.Build()
+        if not b.IsDone():
+            raise RuntimeError("BRepOffsetAPI_MakeFilling: not done")
+        faces.append(ms.static(TopoDS, "Face")(b.Shape()))
+    tol = max(1e-4, 1e-6 * rc.diagonal(c.body))
+    shape, fills = ms.sew_fill(c.shell, faces, tol)
+    return shape, fills
+
+
+FILLERS = {"project": fill_project, "occt": fill_occt}
+
+
+def input_figures(c) -> dict:
+    """What the hole asks, measured on the input: loops, edges, corner angle, edge tolerances."""
+    from OCP.TopAbs import TopAbs_EDGE
+    edges = [e for h in c.holes for w in h for e in ms.sub_shapes(w, TopAbs_EDGE) if not ms._degenerated(e)]
+    from OCP.BRep import BRep_Tool
+    return dict(loops=sum(len(h) for h in c.holes), edges=len(edges), size=c.size,
+                corner_deg=ms.corner_kink(c.shell, c.holes),
+                max_edge_tol=max(ms.static(BRep_Tool, "Tolerance")(e) for e in edges),
+                body_valid=c.body_valid, open_model=c.body_free_edges > 0, read_note=c.read_note)
+
+
+def result_figures(c, shape, fills, points: int) -> dict:
+    """ok, gap, angle and the rest (see the module's docstring), from the shapes."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopAbs import TopAbs_SOLID
+    fills = ms.faces_in(shape, fills)
+    rows = ms.edge_figures(fills, c.shell, c.holes, n=points, body=None if c.hole.kind == "delivered" else c.body)
+    own = ms.own_edge_gap(fills)
+    free = len(rc.free_edges(shape))
+    solids = len(ms.sub_shapes(shape, TopAbs_SOLID))
+    closed = free == c.body_free_edges and (solids == 1 if c.body_free_edges == 0 else True)
+    if c.body_valid:
+        valid, valid_on = bool(BRepCheck_Analyzer(ms.topods(shape)).IsValid()), "result"
+    else:
+        valid, valid_on = all(BRepCheck_Analyzer(f).IsValid() for f in fills), "fill faces (input invalid)"
+    edge_gap = max(r["gap"] for r in rows)
+    angles = [r["angle_deg"] for r in rows if not math.isnan(r["angle_deg"])]
+    angle = max(angles) if angles else float("nan")
+    gap = max(edge_gap, own)
+    ok = closed and valid
+    bars = ok and gap <= GAP_BAR and angle <= ANGLE_BAR
+    max_tol = max(max(r["tolerance"] for r in rows), GAP_BAR)
+    in_tol = ok and own <= max_tol and all(
+        r["gap"] <= max(GAP_BAR, r["tolerance"]) and (math.isnan(r["angle_deg"]) or r["angle_deg"] <= max(
+            ANGLE_BAR, 0.0 if math.isnan(r["input_angle_deg"]) else r["input_angle_deg"])) for r in rows)
+    wrong = ok and (angle > WRONG_ANGLE or gap > WRONG_GAP)
+    out = dict(ok=ok, closed=closed, valid=valid, valid_on=valid_on, solids=solids, free_edges=free,
+               gap=gap, edge_gap=edge_gap, own_gap=own, angle_deg=angle, bars=bars, in_tol=in_tol,
+               wrong=wrong, outside=sum(r["outside"] for r in rows), points=sum(r["points"] for r in rows),
+               input_angle_deg=max((r["input_angle_deg"] for r in rows if not math.isnan(r["input_angle_deg"])),
+                                   default=float("nan")))
+    if c.volume:
+        g = GProp_GProps()
+        ms.static(BRepGProp, "VolumeProperties")(ms.topods(shape), g)
+        out["vol_err"] = abs(abs(g.Mass()) - c.volume) / c.volume
+    if c.removed:
+        out["dev_rel"] = ms.deviation(fills, c.removed) / c.size
+    return out
+
+
+def worker(name: str, method: str, folder: str, timeout: float, points: int) -> dict:
+    from cq_biharmonic.errors import FillError
+    row = dict(hole=name, method=method)
+    c = rc.cut(rc.by_name(name), folder)
+    if method == "project":
+        row["input"] = input_figures(c)
+        _warm_up()
+    signal.alarm(max(1, math.ceil(timeout)))  # default action: the process ends
+    try:
+        t0 = time.perf_counter()
+        shape, fills = FILLERS[method](c)
+        t = time.perf_counter() - t0
+        signal.alarm(0)
+    except NotApplicable as e:
+        signal.alarm(0)
+        return dict(row, status="n/a", note=str(e))
+    except FillError as e:
+        signal.alarm(0)
+        return dict(row, status="FillError", note=str(e)[:300])
+    except Exception as e:
+        signal.alarm(0)
+        return dict(row, status="error", note=f"{type(e).__name__}: {e}"[:300])
+    row.update(status="done", time_s=t)
+    row.update(result_figures(c, shape, fills, points))
+    return row
+
+
+# --- the driver -----------------------------------------------------------------------------
+
+def run_one(name: str, method: str, args) -> dict:
+    cmd = [sys.executable, os.path.abspath(__file__), args.folder, "--worker", name, method,
+           "--timeout", str(args.timeout), "--points", str(args.points)]
+    cap = args.timeout + 600  # reading, cutting, warm-up and measuring on top
+    row = dict(hole=name, method=method)
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=cap)
+    except subprocess.TimeoutExpired:
+        return dict(row, status="timeout", note=f"the worker exceeded {cap:.0f} s", wall_s=time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    for line in p.stdout.splitlines():
+        if line.startswith(MARK):
+            return dict(json.loads(line[len(MARK):]), wall_s=wall)
+    if p.returncode == -signal.SIGALRM:
+        return dict(row, status="timeout", note=f"the fill took over {args.timeout:g} s", wall_s=wall)
+    tail = (p.stderr.strip().splitlines() or ["no output"])[-1]
+    return dict(row, status="crash", note=f"exit code {p.returncode}: {tail}"[:300], wall_s=wall)
+
+
+def _g(x, fmt="{:.1e}"):
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
+
+
+def verdict(r) -> str:
+    """One word for a result: bars / tol / wrong / ok / NOT CLOSED / INVALID / FillError / ..."""
+    st = r.get("status")
+    if st != "done":
+        return {"n/a": "n/a", "FillError": "FillError"}.get(st, st)
+    if not r["ok"]:
+        return "NOT CLOSED" if not r["closed"] else "INVALID"
+    if r["bars"]:
+        return "bars"
+    if r["wrong"]:
+        return "WRONG"
+    return "tol" if r["in_tol"] else "ok"
+
+
+def cell(r) -> str:
+    """ok/verdict, gap, angle, time for the README table."""
+    v = verdict(r)
+    if r.get("status") != "done":
+        note = r.get("note", "")
+        return v + (f": {note[:80]}" if v in ("FillError", "error", "crash") and note else "")
+    return f"{v} / {r['gap']:.1e} / {r['angle_deg']:.2g} / {r['time_s']:.3g}"
+
+
+def summary(rows_by, holes, method) -> tuple[str, dict]:
+    rs = [rows_by[(h.name, method)] for h in holes if (h.name, method) in rows_by]
+    done = [r for r in rs if r.get("status") == "done"]
+    n = dict(total=len(rs), bars=sum(r["bars"] for r in done), in_tol=sum(r["in_tol"] for r in done),
+             ok=sum(r["ok"] for r in done), wrong=sum(r["wrong"] for r in done),
+             not_ok=sum(not r["ok"] for r in done),
+             fillerror=sum(r.get("status") == "FillError" for r in rs),
+             timeout=sum(r.get("status") == "timeout" for r in rs),
+             na=sum(r.get("status") == "n/a" for r in rs),
+             other=sum(r.get("status") in ("error", "crash") for r in rs))
+    who = "project" if method == "project" else "OCCT tuned"
+    line = (f"{who}: {n['total']} holes: {n['bars']} meet the bars (valid closed, gap <= 1e-6, angle <= 0.01 deg); "
+            f"{n['in_tol']} within the input's own tolerance; {n['ok']} closed and valid in all; "
+            f"{n['wrong']} wrong (closed and valid but angle > 0.5 deg or gap > 1e-4); "
+            f"{n['not_ok']} not closed or invalid")
+    line += f"; {n['fillerror']} refused (FillError)" if method == "project" else ""
+    line += f"; {n['timeout']} timeouts; {n['other']} errors or crashes"
+    line += f"; {n['na']} n/a (several loops)" if method != "project" else ""
+    return line, n
+
+
+def time_ratio(rows_by, holes) -> tuple[float, int]:
+    ratios = []
+    for h in holes:
+        p, o = rows_by.get((h.name, "project")), rows_by.get((h.name, "occt"))
+        if p and o and p.get("status") == "done" and o.get("status") == "done" and o["ok"]:
+            ratios.append(p["time_s"] / o["time_s"])
+    return (statistics.median(ratios) if ratios else float("nan")), len(ratios)
+
+
+def full_table(rows_by, holes) -> str:
+    hdr = ["hole", "kind", "model", "loops/edges", "size", "corner [deg]", "input angle [deg]", "edge tol",
+           "method", "verdict", "time [s]", "gap", "hole-edge gap", "fill-edge gap", "angle [deg]",
+           "vol err", "dev/size", "note"]
+    lines = []
+    for h in holes:
+        p = rows_by.get((h.name, "project"), {})
+        inp = p.get("input", {})
+        for m in METHODS:
+            r = rows_by.get((h.name, m))
+            if r is None:
+                continue
+            notes = []
+            if r.get("status") == "done":
+                if r["outside"]:
+                    notes.append(f"{r['outside']}/{r['points']} points project outside the trimmed fill")
+                if not r["closed"]:
+                    notes.append(f"{r['solids']} solids, {r['free_edges']} free edges")
+                if r["valid_on"] != "result":
+                    notes.append("validity judged on the fill faces (the intact model is not valid)")
+            elif r.get("note"):
+                notes.append(r["note"][:160])
+            if m == "project" and inp.get("read_note"):
+                notes.append(inp["read_note"][:120])
+            done = r.get("status") == "done"
+            lines.append([h.name, h.kind, h.model.replace(rc.PART, "part "),
+                          f"{inp.get('loops', '')}/{inp.get('edges', '')}",
+                          _g(inp.get("size"), "{:.3g}"), _g(inp.get("corner_deg"), "{:.2g}"),
+                          _g(r.get("input_angle_deg") if done else None, "{:.2g}"), _g(inp.get("max_edge_tol")),
+                          m, verdict(r), _g(r.get("time_s"), "{:.3g}"), _g(r.get("gap")), _g(r.get("edge_gap")),
+                          _g(r.get("own_gap")), _g(r.get("angle_deg"), "{:.2g}"), _g(r.get("vol_err")),
+                          _g(r.get("dev_rel")), "; ".join(notes).replace("|", "/")])
+    return ms.markdown_table(hdr, lines)
+
+
+def readme_table(rows_by, holes) -> str:
+    hdr = ["hole", "kind", "model", "size", "corner [deg]", "project: verdict / gap / angle [deg] / time [s]",
+           "OCCT tuned: verdict / gap / angle [deg] / time [s]"]
+    lines = []
+    for h in holes:
+        p, o = rows_by.get((h.name, "project")), rows_by.get((h.name, "occt"))
+        inp = (p or {}).get("input", {})
+        lines.append([h.name, h.kind, h.model.replace(rc.PART, "part "), _g(inp.get("size"), "{:.3g}"),
+                      _g(inp.get("corner_deg"), "{:.2g}"), cell(p) if p else "", cell(o) if o else ""])
+    return ms.markdown_table(hdr, lines).replace("|  |", "| |")
+
+
+LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a valid shell with only "
+          "the model's own free edges) with gap <= 1e-6 and angle <= 0.01 deg; **tol** = closed and valid, "
+          "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "
+          "tolerance, every angle within the intact model's own angle across the edge); **ok** = closed and "
+          "valid, neither; **WRONG** = closed and valid but angle > 0.5 deg or gap > 1e-4 (folded or off); "
+          "NOT CLOSED / INVALID; FillError (the package refused, message shown); timeout (stopped after "
+          "--timeout s); n/a (OCCT's filler takes one loop). gap: hole edges to the fill and the fill's own "
+          "edges (3D curve vs surface at the pcurve), the larger; angle: fill vs adjacent face normals along "
+          "the hole edges; corner: the largest angle between the two faces around a hole corner (where it "
+          "is large no G1 fill exists near that corner); size: diagonal of the hole's bounding box (model "
+          "units).")
+
+
+def write_outputs(rows_by, holes, started, args, elapsed) -> str:
+    lines = [summary(rows_by, holes, m)[0] for m in METHODS]
+    ratio, nr = time_ratio(rows_by, holes)
+    lines.append(f"median time ratio project/OCCT over the {nr} holes where OCCT's result is closed and valid "
+                 f"and the project filled: {ratio:.3g}")
+    summ = "\n".join(f"- {x}" for x in lines)
+    kinds = {}
+    for h in holes:
+        kinds[h.kind] = kinds.get(h.kind, 0) + 1
+    comp = ", ".join(f"{k} {v}" for k, v in kinds.items())
+    head = (f"Measured {started} by `{ms.command_line()}` (commit {ms.git_head()}; timeout {args.timeout:g} s per "
+            f"fill, {args.points} points per edge; the whole run took {elapsed / 60:.1f} min). "
+            f"{len(holes)} holes ({comp}).\n\n")
+    body = (head + summ + "\n\n" + LEGEND + "\n\n")
+    if not args.no_results:
+        RESULTS.write_text("# Real parts: the project vs OCCT's tuned filler\n\nWritten by "
+                           "`benchmarks/bench_real.py` (method in its docstring); "
+                           f"{ms.machine_note()}.\n\n" + body + full_table(rows_by, holes) + "\n")
+        start, end = "<!-- bench_real:start -->", "<!-- bench_real:end -->"
+        text = README.read_text()
+        if start in text and end in text:
+            a, b = text.index(start) + len(start), text.index(end)
+            README.write_text(text[:a] + "\n" + body + readme_table(rows_by, holes) + "\n" + text[b:])
+    return summ
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folder", nargs="?", default=str(rc.DEFAULT_FOLDER),
+                    help="the real models' folder (default %(default)s)")
+    ap.add_argument("--only", help="comma-separated hole names (default: the whole corpus)")
+    ap.add_argument("--timeout", type=float, default=120.0,
+                    help="seconds one fill may take before it is stopped (default %(default)s)")
+    ap.add_argument("--points", type=int, default=50, help="points per hole edge (default %(default)s)")
+    ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated, among %(default)s")
+    ap.add_argument("--json", metavar="FILE", help="also write the raw rows as JSON")
+    ap.add_argument("--no-results", action="store_true",
+                    help="do not write benchmarks/RESULTS_real.md and the README table")
+    ap.add_argument("--worker", nargs=2, metavar=("HOLE", "METHOD"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+
+    if args.worker:
+        row = worker(*args.worker, args.folder, args.timeout, args.points)
+        print(MARK + json.dumps(row), flush=True)
+        return 0
+
+    holes = list(rc.CORPUS)
+    if args.only:
+        names = args.only.split(",")
+        unknown = [n for n in names if n not in {h.name for h in holes}]
+        if unknown:
+            ap.error(f"unknown hole: {', '.join(unknown)}")
+        holes = [h for h in holes if h.name in names]
+    if not rc.models_present(args.folder):
+        skipped = [h for h in holes if not h.model.startswith(rc.PART)]
+        if skipped:
+            print(f"{args.folder}: no such folder; the {len(skipped)} holes in real models are skipped",
+                  file=sys.stderr)
+        holes = [h for h in holes if h.model.startswith(rc.PART)]
+    methods = args.methods.split(",")
+    started, t0 = ms.today(), time.perf_counter()
+    rows_by = {}
+    for h in holes:
+        for m in methods:
+            r = run_one(h.name, m, args)
+            rows_by[(h.name, m)] = r
+            print(f"{h.name:30s} {m:8s} {cell(r)}  [{r.get('wall_s', 0):.0f} s]", file=sys.stderr, flush=True)
+    elapsed = time.perf_counter() - t0
+    if args.json:
+        Path(args.json).write_text(json.dumps([dict(r, hole=k[0]) for k, r in rows_by.items()], indent=1))
+    if args.only:  # a partial run never overwrites the corpus-wide results
+        args.no_results = True
+    print(write_outputs(rows_by, holes, started, args, elapsed))
+    print(readme_table(rows_by, holes))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,517 @@
+"""A corpus of holes cut into real CAD parts (issue 13, item 6), as data and code.
+
+Every hole of :data:`CORPUS` is a :class:`HoleDef`: the model it is cut from (a file
+of the real-models folder, or ``part:NAME`` for a part modelled in
+``benchmarks/parts.py``), which body of it (a solid, a shell, or all its faces
+sewn), the faces to remove (indices in ``TopExp_Explorer`` order of that body's
+faces; for the modelled parts, ``(surface type, point)`` selectors: the face of
+that type whose area centre is nearest the point, so that a kernel that orders
+faces differently still finds the same face), the kind of hole, a description,
+and a checksum-like record of what was removed (the faces' surface types, the
+area centre and the total area of the removed faces).  :func:`cut` loads the
+model, removes the faces and checks the record, so a changed file (or a changed
+part) is noticed with a :class:`CorpusError` naming the hole instead of silently
+cutting another hole.
+
+Kinds: ``blend`` (a fillet face), ``vertex_blend`` (the corner patch where three or
+more blends meet), ``bspline`` (a B-spline face), ``ring`` (a face with an inner
+loop, or a rotational fillet: one hole bounded by two loops), ``group`` (3 to 10
+adjacent faces), and ``delivered`` (the holes a model arrives with: nothing
+removed; only ec_turbine-A.stp, an open shell).
+
+The models stay in their folder (default ``../shared/data/real-models`` relative
+to the repository root); nothing of them is copied into the repository.
+
+    python benchmarks/real_corpus.py                      # cut every hole, check the records
+    python benchmarks/real_corpus.py --list r0901_ec.stp "solid 0"   # faces, neighbours, angles
+    python benchmarks/real_corpus.py --record NAME        # print the record of a hole as cut now
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import math
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _measure as ms  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+#: The real models' folder, as the benchmark and the tests look for it.
+DEFAULT_FOLDER = REPO.parent / "shared" / "data" / "real-models"
+KINDS = ("blend", "vertex_blend", "bspline", "ring", "group", "delivered")
+PART = "part:"
+
+
+class CorpusError(Exception):
+    """A hole of the corpus cannot be cut as recorded (missing model, changed file, bad selection)."""
+
+
+@dataclass(frozen=True)
+class HoleDef:
+    """One hole of the corpus.
+
+    Attributes:
+        name: unique short name.
+        model: file name in the models' folder, or ``part:NAME`` (benchmarks/parts.py).
+        body: ``"solid K"`` / ``"shell K"`` (the K-th solid or shell in TopExp order),
+            or ``"sewn T"`` (all the model's faces sewn at tolerance T; a solid if they close).
+        faces: the faces to remove: indices in TopExp order of the body's faces, or
+            ``(type, (x, y, z))`` selectors (the face of that surface type whose area
+            centre is nearest the point).  Empty for ``delivered``.
+        kind: one of :data:`KINDS`.
+        description: what the hole is.
+        types: the removed faces' surface types (GeomAbs names without the prefix), in
+            the order of ``faces``.
+        centre: area centre of the removed faces (for ``delivered``: length centre of
+            the free loops).
+        measure: total area of the removed faces (for ``delivered``: total loop length).
+    """
+    name: str
+    model: str
+    body: str
+    faces: tuple
+    kind: str
+    description: str
+    types: tuple
+    centre: tuple
+    measure: float
+
+
+@dataclass
+class Cut:
+    """A hole cut into its model: what the fillers get and what they are judged against.
+
+    Attributes:
+        hole: the definition.
+        body: the intact body (TopoDS solid, or shell for an open model).
+        shell: the body without the removed faces (TopoDS_Shell).
+        holes: for ``fill_holes``: per hole its wires (edges of ``shell``), outer loop first.
+        removed: the removed faces (TopoDS_Face), the 'truth'.
+        volume: the intact solid's volume (None for an open body).
+        body_free_edges: free edges of the intact body (0 for a closed solid).
+        body_valid: BRepCheck's verdict on the intact body.
+        size: diagonal of the hole edges' bounding box.
+        read_note: how the model was read (empty when read_shape read it cleanly).
+    """
+    hole: HoleDef
+    body: Any
+    shell: Any
+    holes: list
+    removed: list
+    volume: float | None
+    body_free_edges: int
+    body_valid: bool
+    size: float
+    read_note: str
+
+
+# --- the corpus ---------------------------------------------------------------------------
+
+def H(name, model, body, faces, kind, description, types, centre, measure) -> HoleDef:
+    return HoleDef(name, model, body, tuple(faces), kind, description, tuple(types), tuple(centre),
+                   float(measure))
+
+
+CORPUS: list[HoleDef] = [
+    H("ball_fillet_piece", "Ball.brep", "solid 1", (2,), "bspline",
+      "a B-spline piece of the fillet between the ball and its boss, tangent on all four sides",
+      ('BSplineSurface',), (3.687645, 6.657006, 20.00491), 11.72528),
+    H("ball_fillet_ring", "Ball.brep", "solid 1", (1, 2, 3), "group",
+      "the whole fillet between the ball and its boss (three B-spline faces): a ring between two loops",
+      ('BSplineSurface', 'BSplineSurface', 'BSplineSurface'), (5.062771, 5.062772, 20.15984), 16.35547),
+    H("ball_torus_blend", "Ball.brep", "solid 0", (1,), "blend",
+      "a torus fillet between a cylinder and a plane, ending on two planes",
+      ('Torus',), (-2.084022, -2.084022, 0.1839047), 36.33856),
+    H("pump_nut_face_ring", "Pump_Nut.brep", "solid 0", (0,), "ring",
+      "the nut's flat end face: inner loop on the bore's fillet, outer loop on the hexagon and chamfers",
+      ('Plane',), (81.30097, 263.0231, -9.133252e-08), 1319.315),
+    H("pump_nut_bore_fillet", "Pump_Nut.brep", "solid 0", (1,), "ring",
+      "the bore's rotational fillet (a torus): one hole of two circles",
+      ('Torus',), (81.30097, 263.3809, 5.049464e-16), 151.6305),
+]
+
+
+# --- reading and preparing the models --------------------------------------------------------
+
+def folder_or_default(folder=None) -> Path:
+    return Path(folder) if folder is not None else DEFAULT_FOLDER
+
+
+@functools.lru_cache(maxsize=4)
+def read_model(path: str) -> tuple[Any, str]:
+    """(shape, note): the model read by ``cq_biharmonic.files.read_shape``; where that refuses
+    the file, read by OCCT's own reader (STEPControl_Reader / BRepTools.Read) with the
+    refusal in the note.  Warnings of the reader go into the note too."""
+    from cq_biharmonic.errors import FillError
+    from cq_biharmonic.files import read_shape
+    p = Path(path)
+    if not p.exists():
+        raise CorpusError(f"{p}: no such model file")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            shape = read_shape(p)
+            note = "; ".join(f"read_shape warned: {w.message}" for w in caught)
+            return shape, note
+        except FillError as e:
+            refusal = f"read_shape refused it ({str(e).replace(str(p) + ': ', '')}); read by OCCT's own reader"
+    return _read_plain(p), refusal
+
+
+def _read_plain(p: Path):
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools
+    from OCP.STEPControl import STEPControl_Reader
+    from OCP.TopoDS import TopoDS_Shape
+    if p.suffix.lower() in (".brep", ".brp"):
+        shape = TopoDS_Shape()
+        if not ms.static(BRepTools, "Read")(shape, str(p), BRep_Builder()):
+            raise CorpusError(f"{p}: OCCT cannot read this BREP file")
+        return shape
+    r = STEPControl_Reader()
+    r.ReadFile(str(p))
+    r.TransferRoots()
+    shape = r.OneShape()
+    if shape.IsNull():
+        raise CorpusError(f"{p}: OCCT transfers nothing from this STEP file")
+    return shape
+
+
+def free_edges(shape) -> list:
+    """The free edges of a shell or solid (edges on one face only; seams and
+    degenerated edges are not free)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopAbs import TopAbs_EDGE
+    fb = ShapeAnalysis_FreeBounds(ms.topods(shape))
+    out = []
+    for w in (fb.GetClosedWires(), fb.GetOpenWires()):
+        if not w.IsNull():
+            out += [e for e in ms.sub_shapes(w, TopAbs_EDGE) if not ms.static(BRep_Tool, "Degenerated")(e)]
+    return out
+
+
+def _sewn(shape, tol: float):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+    from OCP.ShapeFix import ShapeFix_Solid
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL
+    sew = BRepBuilderAPI_Sewing(tol)
+    for f in ms.sub_shapes(shape, TopAbs_FACE):
+        sew.Add(f)
+    sew.Perform()
+    shells = ms.sub_shapes(sew.SewedShape(), TopAbs_SHELL)
+    if len(shells) != 1:
+        raise CorpusError(f"sewing at {tol:g} gives {len(shells)} shells, not one")
+    if free_edges(shells[0]):
+        return shells[0]
+    fix = ShapeFix_Solid(BRepBuilderAPI_MakeSolid(shells[0]).Solid())
+    fix.Perform()
+    return ms.sub_shapes(fix.Solid(), ms_kind("SOLID"))[0]
+
+
+def ms_kind(name):
+    import OCP.TopAbs as T
+    return getattr(T, "TopAbs_" + name)
+
+
+@functools.lru_cache(maxsize=8)
+def body_of(model: str, body: str, folder: str) -> tuple[Any, str]:
+    """(body, read note) of a model: a solid, a shell, or the sewn faces (see HoleDef.body)."""
+    if model.startswith(PART):
+        import parts
+        return parts.build(model[len(PART):]), ""
+    shape, note = read_model(str(Path(folder) / model))
+    what, _, arg = body.partition(" ")
+    if what == "sewn":
+        return _sewn(shape, float(arg)), note
+    if what not in ("solid", "shell"):
+        raise CorpusError(f"{model}: body {body!r} is not 'solid K', 'shell K' or 'sewn T'")
+    found = ms.sub_shapes(shape, ms_kind(what.upper()))
+    k = int(arg)
+    if k >= len(found):
+        raise CorpusError(f"{model} has {len(found)} {what}s, no {what} {k}")
+    return found[k], note
+
+
+# --- faces, their records, and cutting --------------------------------------------------------
+
+def surface_type(face) -> str:
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    return BRepAdaptor_Surface(face).GetType().name.replace("GeomAbs_", "")
+
+
+def area_centre(faces) -> tuple[float, tuple[float, float, float]]:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    g = GProp_GProps()
+    for f in faces:
+        one = GProp_GProps()
+        ms.static(BRepGProp, "SurfaceProperties")(f, one)
+        g.Add(one)
+    c = g.CentreOfMass()
+    return g.Mass(), (c.X(), c.Y(), c.Z())
+
+
+def length_centre(wires) -> tuple[float, tuple[float, float, float]]:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    g = GProp_GProps()
+    for w in wires:
+        one = GProp_GProps()
+        ms.static(BRepGProp, "LinearProperties")(w, one)
+        g.Add(one)
+    c = g.CentreOfMass()
+    return g.Mass(), (c.X(), c.Y(), c.Z())
+
+
+def diagonal(shape) -> float:
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    box = Bnd_Box()
+    for s in (shape if isinstance(shape, (list, tuple)) else [shape]):
+        ms.static(BRepBndLib, "Add")(ms.topods(s), box)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return math.dist((x0, y0, z0), (x1, y1, z1))
+
+
+def _select(faces: list, sel, diag: float) -> int:
+    """The index of the face a selector names: an index, or (type, point)."""
+    if isinstance(sel, int):
+        if not 0 <= sel < len(faces):
+            raise CorpusError(f"face {sel} does not exist (the body has {len(faces)} faces)")
+        return sel
+    kind, point = sel
+    best = sorted((math.dist(area_centre([f])[1], point), i) for i, f in enumerate(faces)
+                  if surface_type(f) == kind)
+    if not best:
+        raise CorpusError(f"no face of type {kind}")
+    d, i = best[0]
+    if d > 0.05 * diag:
+        raise CorpusError(f"the nearest {kind} face to {point} is {d:.3g} away (5% of the body's size "
+                          f"is {0.05 * diag:.3g})")
+    if len(best) > 1 and best[1][0] < d + 1e-3 * diag:
+        raise CorpusError(f"two {kind} faces are about as near to {point} ({d:.3g}, {best[1][0]:.3g})")
+    return i
+
+
+def record(hole: HoleDef, body, removed, loops) -> tuple[tuple, tuple, float]:
+    """(types, centre, measure) of what a hole removes, as in HoleDef."""
+    if hole.kind == "delivered":
+        length, centre = length_centre(loops)
+        return (), centre, length
+    area, centre = area_centre(removed)
+    return tuple(surface_type(f) for f in removed), centre, area
+
+
+def check_record(hole: HoleDef, got: tuple, diag: float) -> None:
+    """Raise CorpusError when what was cut differs from the hole's record."""
+    types, centre, measure = got
+    problems = []
+    if tuple(types) != tuple(hole.types):
+        problems.append(f"surface types {list(types)} instead of {list(hole.types)}")
+    d = math.dist(centre, hole.centre)
+    if d > 1e-4 * diag:
+        problems.append(f"centre ({', '.join(f'{x:.6g}' for x in centre)}) is {d:.3g} from the recorded "
+                        f"({', '.join(f'{x:.6g}' for x in hole.centre)})")
+    if abs(measure - hole.measure) > 1e-3 * abs(hole.measure):
+        what = "loop length" if hole.kind == "delivered" else "area"
+        problems.append(f"{what} {measure:.7g} instead of {hole.measure:.7g}")
+    if problems:
+        raise CorpusError(f"hole {hole.name} ({hole.model}, {hole.body}): the model has changed or the "
+                          "selection is wrong: " + "; ".join(problems))
+
+
+def _make_shell(faces):
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Shell
+    b, shell = BRep_Builder(), TopoDS_Shell()
+    b.MakeShell(shell)
+    for f in faces:
+        b.Add(shell, f)
+    return shell
+
+
+def _loops(shell) -> list:
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopAbs import TopAbs_WIRE
+    fb = ShapeAnalysis_FreeBounds(shell)
+    if not fb.GetOpenWires().IsNull() and ms.sub_shapes(fb.GetOpenWires(), ms_kind("EDGE")):
+        raise CorpusError("the free edges of the cut shell do not close into loops")
+    w = fb.GetClosedWires()
+    return [] if w.IsNull() else ms.sub_shapes(w, TopAbs_WIRE)
+
+
+def _edge_set(shapes_):
+    from OCP.TopExp import TopExp
+
+    from cq_biharmonic.occt.compat import indexed_shape_map
+    m = indexed_shape_map()
+    for s in shapes_:
+        ms.static(TopExp, "MapShapes")(s, ms_kind("EDGE"), m)
+    return m
+
+
+def _prepare(hole: HoleDef, folder=None):
+    """Load the body, remove the faces and find the hole's loops (no record check).
+
+    Returns:
+        (body, note, removed, shell, holes, hole_loops, diagonal, indices)."""
+    from OCP.BRepTools import BRepTools
+    from OCP.TopAbs import TopAbs_FACE
+    folder = str(folder_or_default(folder))
+    try:
+        body, note = body_of(hole.model, hole.body, folder)
+        faces = ms.sub_shapes(body, TopAbs_FACE)
+        diag = diagonal(body)
+        idx = [_select(faces, s, diag) for s in hole.faces]
+    except CorpusError as e:
+        raise CorpusError(f"hole {hole.name} ({hole.model}, {hole.body}): {e}") from None
+    if len(set(idx)) != len(idx):
+        raise CorpusError(f"hole {hole.name}: a face is selected twice ({idx})")
+    removed = [faces[i] for i in idx]
+    shell = _make_shell([f for i, f in enumerate(faces) if i not in set(idx)])
+    loops = _loops(shell)
+    if hole.kind == "delivered":
+        hole_loops = sorted(loops, key=lambda w: -length_centre([w])[0])
+        holes = [[w] for w in hole_loops]
+    else:
+        # the loops of the removed region: all their edges are edges of removed faces
+        own = _edge_set(removed)
+        hole_loops = [w for w in loops if all(own.Contains(e) for e in ms.sub_shapes(w, ms_kind("EDGE")))]
+        if not hole_loops:
+            raise CorpusError(f"hole {hole.name}: removing faces {idx} leaves no hole")
+        if len(removed) == 1 and len(ms.sub_shapes(removed[0], ms_kind("WIRE"))) > 1:
+            # a face with inner loops: its outer wire bounds the outer loop
+            outer = _edge_set([ms.static(BRepTools, "OuterWire")(removed[0])])
+            hole_loops.sort(key=lambda w: not any(outer.Contains(e) for e in ms.sub_shapes(w, ms_kind("EDGE"))))
+        else:
+            hole_loops.sort(key=lambda w: -length_centre([w])[0])
+        holes = [hole_loops]
+    return body, note, removed, shell, holes, hole_loops, diag, idx
+
+
+def cut(hole: HoleDef, folder=None) -> Cut:
+    """Cut ``hole`` into its model and check the record.
+
+    Raises:
+        CorpusError: the model is missing or unreadable, the selection fails, the cut
+            leaves no hole or loops that do not close, or the record does not match.
+    """
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    body, note, removed, shell, holes, hole_loops, diag, _ = _prepare(hole, folder)
+    check_record(hole, record(hole, body, removed, hole_loops), diag)
+    body_free = free_edges(body)
+    volume = None
+    if ms.sub_shapes(body, ms_kind("SOLID")) and not body_free:
+        from OCP.BRepGProp import BRepGProp
+        from OCP.GProp import GProp_GProps
+        g = GProp_GProps()
+        ms.static(BRepGProp, "VolumeProperties")(body, g)
+        volume = abs(g.Mass())
+    return Cut(hole, body, shell, holes, removed, volume, len(body_free),
+               bool(BRepCheck_Analyzer(body).IsValid()), diagonal(hole_loops), note)
+
+
+def by_name(name: str) -> HoleDef:
+    for h in CORPUS:
+        if h.name == name:
+            return h
+    raise CorpusError(f"no hole named {name!r} in the corpus")
+
+
+def models_present(folder=None) -> bool:
+    """Whether the real models' folder is there (it is not on a user's clone)."""
+    return folder_or_default(folder).is_dir()
+
+
+# --- authoring help ------------------------------------------------------------------------
+
+def list_faces(model: str, body: str, folder=None) -> None:
+    """Print every face of a body: index, type, area, centre, loops, and per edge the
+    neighbour and the angle between the normals there (0: tangent)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
+    from OCP.TopoDS import TopoDS
+
+    from cq_biharmonic.occt.compat import ancestors, indexed_shape_map
+    b, note = body_of(model, body, str(folder_or_default(folder)))
+    if note:
+        print("note:", note)
+    faces = ms.sub_shapes(b, TopAbs_FACE)
+    fmap = indexed_shape_map()
+    for f in faces:
+        fmap.Add(f)
+    amap = ancestors(b, TopAbs_EDGE, TopAbs_FACE)
+    print(f"{len(faces)} faces, diagonal {diagonal(b):.6g}, {len(free_edges(b))} free edges")
+    for i, f in enumerate(faces):
+        area, c = area_centre([f])
+        nb = []
+        for e in ms.sub_shapes(f, TopAbs_EDGE):
+            if ms.static(BRep_Tool, "Degenerated")(e):
+                continue
+            others = [ms.static(TopoDS, "Face")(x) for x in amap.FindFromKey(e) if not x.IsSame(f)]
+            if not others:
+                nb.append("free" if amap.FindFromKey(e).Size() == 1 else "seam")
+                continue
+            c3 = BRepAdaptor_Curve(e)
+            t = 0.5 * (c3.FirstParameter() + c3.LastParameter())
+            a = input_angle(f, others[0], e, [t])
+            nb.append(f"{fmap.FindIndex(others[0]) - 1}:{a[0]:.0f}")
+        print(f"{i:4d} {surface_type(f):15s} area {area:<10.4g} centre ({c[0]:.5g}, {c[1]:.5g}, {c[2]:.5g}) "
+              f"loops {len(ms.sub_shapes(f, TopAbs_WIRE))} | " + " ".join(nb))
+
+
+def normal_on(face, edge, t):
+    """The oriented unit normal of ``face`` at the point of ``edge`` at parameter t (through the
+    edge's pcurve on the face); None where undefined."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+    uv = BRepAdaptor_Curve2d(edge, face).Value(t)
+    return ms._normal(face, uv.X(), uv.Y())
+
+
+def input_angle(f1, f2, edge, ts) -> list[float]:
+    """The angles (degrees) between two faces' oriented normals along a shared edge."""
+    out = []
+    for t in ts:
+        a, b = normal_on(f1, edge, t), normal_on(f2, edge, t)
+        out.append(float("nan") if a is None or b is None else math.degrees(a.Angle(b)))
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folder", nargs="?", help=f"the real models' folder (default {DEFAULT_FOLDER})")
+    ap.add_argument("--list", nargs=2, metavar=("MODEL", "BODY"), help="print a body's faces and neighbours")
+    ap.add_argument("--record", metavar="NAME", help="print a hole's record as cut now")
+    args = ap.parse_args(argv)
+    if args.list:
+        list_faces(*args.list, folder=args.folder)
+        return 0
+    if args.record:
+        h = by_name(args.record)
+        body, _, removed, _, holes, hole_loops, _, idx = _prepare(h, args.folder)
+        types, centre, measure = record(h, body, removed, hole_loops)
+        print(f"faces {idx}, {sum(len(x) for x in holes)} loop(s): types={types!r}, "
+              f"centre=({', '.join(f'{x:.7g}' for x in centre)}), measure={measure:.7g}")
+        return 0
+    bad = 0
+    for h in CORPUS:
+        if h.model.startswith(PART) or models_present(args.folder):
+            try:
+                c = cut(h, args.folder)
+                print(f"{h.name:32s} {h.kind:12s} {len(c.removed):2d} faces, {sum(len(x) for x in c.holes)} "
+                      f"loop(s), size {c.size:.4g}  {c.read_note[:60]}")
+            except CorpusError as e:
+                bad += 1
+                print(f"{h.name:32s} FAILS: {e}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
