@@ -548,9 +548,12 @@ def test_g1_across_a_sharp_crease_is_never_a_silent_success():
     fails(shell, strict=True, match=".", before_fill=False)
 
 
-@pytest.mark.xfail(strict=False, reason="the fill pipeline (fill.py/fit.py) raises 'the fitted patch is "
-                   "oriented against the faces around the hole' on a hole across a 20-degree crease instead "
-                   "of returning the best patch with the crease edges reported")
+@pytest.mark.xfail(strict=True, reason="position is traded for tangency here: the fill misses the edges by "
+                   "3e-3 at the two corners where the hole crosses the crease.  Those corners turn by 20 degrees "
+                   "about the crease's axis, which lies in both faces' tangent planes, so the corners vanish in "
+                   "the projected domain (and in the development, which measures turning in the tangent planes); "
+                   "a C1 fit over a domain that is smooth there cannot follow the kink (a G0 fill misses by 2e-4 "
+                   "too).  Needs a domain that keeps the loop's 3D corners.")
 def test_g1_across_a_sharp_crease_reports_the_edges_that_miss():
     """The report says which edges miss (the ones through the crease), within the gap tolerance
     elsewhere; strict raises and names them."""
@@ -633,3 +636,16 @@ def test_a_missed_tolerance_is_a_warning_without_strict(pentagon):
     with warnings.catch_warnings():
         warnings.simplefilter("error")                       # within the tolerances: no warning at all
         assert cqb.fill_holes(pentagon).report.ok
+
+
+def test_a_fold_is_refused_whatever_strict_says():
+    """Across the crease a developed domain makes the fit fold over against the faces (the
+    normal turns about 180 degrees at the corners): a wrong result, so a FillError naming the
+    hole and the edge, never a returned shape."""
+    shell = crease_shell()
+    before = fingerprint(shell)
+    for strict in (False, True):
+        with pytest.raises(cqb.FillError, match=r"hole 0: the fill folds over against the face across edge \d+ "
+                                                r"\(through \("):
+            cqb.fill_holes(shell, domain="develop", strict=strict)
+    assert fingerprint(shell) == before

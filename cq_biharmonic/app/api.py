@@ -448,7 +448,7 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     """Fill hole ``hi``; a FillError from inside the fill is said with the hole's name and
     where it is (its first edge, in model coordinates), and what to try."""
     try:
-        return fill_hole_loops(loops, opts, through)
+        h = fill_hole_loops(loops, opts, through)
     except FillError as e:
         msg = str(e)
         if msg.startswith("hole "):
@@ -458,6 +458,27 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
             "; try a higher resolution (e.g. resolution=6000), domain='develop', or fill it in smaller holes")
         raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
                         f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
+    _refuse_folds(hi, loops, h)
+    return h
+
+
+#: A fill whose normal turns more than this (degrees) from the neighbour's along an edge
+#: has folded over against it: a wrong result, refused whatever ``strict`` says.
+FOLD_DEG = 90.0
+
+
+def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
+    """Raise FillError when the fill folds over against a face along a G1 edge of hole ``hi``
+    (a G0 edge asks nothing of the normal)."""
+    folded = [f for f in h.figures if f.continuity == "G1" and not math.isnan(f.angle_deg)
+              and f.angle_deg > FOLD_DEG]
+    if folded:
+        f = folded[0]
+        le = loops[f.loop].edges[f.edge]
+        raise FillError(f"hole {hi}: the fill folds over against the face across edge {le.index} "
+                        f"({where(le.edge)}): its normal turns {f.angle_deg:.0f} degrees from the face's there "
+                        f"({len(folded)} edge(s) so); no fill is returned.  Try domain='develop', a higher "
+                        "resolution, or fill the hole in smaller pieces")
 
 
 def _edge_ok(f, opts: Options) -> bool:

@@ -61,7 +61,7 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     from ..occt.given import given_loops
     from ..occt.hole import fill_hole_loops
     from ..occt.validate import check_holes
-    from .api import _options, _plain
+    from .api import _options, _plain, _refuse_folds
     strict = bool(options.get("strict", False))
     opts = _options(options.pop("continuity", "G1"), options.pop("tension", 1.0), options.pop("tolerance", 1e-6),
                     options.pop("angle_tolerance", 0.01), options.pop("resolution", 1500),
@@ -75,6 +75,7 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
                                             le.normals is not None else "G0")
                      for lp in loops for le in lp.edges}
     hf = fill_hole_loops(loops, opts, through)
+    _refuse_folds(0, loops, hf)
     _check(hf, opts, strict)
     return wrap(hf.face)
 
