@@ -154,7 +154,9 @@ def result_figures(c, shape, fills, points: int) -> dict:
     own = ms.own_edge_gap(fills)
     free = len(rc.free_edges(shape))
     solids = len(ms.sub_shapes(shape, TopAbs_SOLID))
-    closed = free == c.body_free_edges and (solids == 1 if c.body_free_edges == 0 else True)
+    # the free edges the result may keep: the intact model's own, but for the holes it was delivered with
+    expected = c.body_free_edges - (len(rows) if c.hole.kind == "delivered" else 0)
+    closed = free == expected and (solids == 1 if expected == 0 else True)
     if c.body_valid:
         valid, valid_on = bool(BRepCheck_Analyzer(ms.topods(shape)).IsValid()), "result"
     else:
@@ -265,17 +267,20 @@ def summary(rows_by, holes, method) -> tuple[str, dict]:
     done = [r for r in rs if r.get("status") == "done"]
     n = dict(total=len(rs), bars=sum(r["bars"] for r in done), in_tol=sum(r["in_tol"] for r in done),
              ok=sum(r["ok"] for r in done), wrong=sum(r["wrong"] for r in done),
+             folded=sum(r["wrong"] and r["angle_deg"] > 90 for r in done),
+             wrong_in_tol=sum(r["wrong"] and r["in_tol"] for r in done),
              not_ok=sum(not r["ok"] for r in done),
              fillerror=sum(r.get("status") == "FillError" for r in rs),
              timeout=sum(r.get("status") == "timeout" for r in rs),
              na=sum(r.get("status") == "n/a" for r in rs),
              other=sum(r.get("status") in ("error", "crash") for r in rs))
     who = "project" if method == "project" else "OCCT tuned"
-    line = (f"{who}: {n['total']} holes: {n['bars']} meet the bars (valid closed, gap <= 1e-6, angle <= 0.01 deg); "
-            f"{n['in_tol']} within the input's own tolerance; {n['ok']} closed and valid in all; "
-            f"{n['wrong']} wrong (closed and valid but angle > 0.5 deg or gap > 1e-4); "
-            f"{n['not_ok']} not closed or invalid")
-    line += f"; {n['fillerror']} refused (FillError)" if method == "project" else ""
+    line = (f"**{who}**: {n['total']} holes: **{n['bars']} meet the bars** (valid closed, gap <= 1e-6, angle <= "
+            f"0.01 deg); {n['in_tol']} within the input's own tolerance (those {n['bars']} included); "
+            f"{n['ok']} closed and valid in all; **{n['wrong']} wrong** (closed and valid but angle > 0.5 deg or "
+            f"gap > 1e-4; {n['folded']} of them folded, angle > 90 deg; {n['wrong_in_tol']} of them within the "
+            f"input's own tolerance); {n['not_ok']} not closed or invalid")
+    line += f"; **{n['fillerror']} refused** (FillError)" if method == "project" else ""
     line += f"; {n['timeout']} timeouts; {n['other']} errors or crashes"
     line += f"; {n['na']} n/a (several loops)" if method != "project" else ""
     return line, n
@@ -292,7 +297,7 @@ def time_ratio(rows_by, holes) -> tuple[float, int]:
 
 def full_table(rows_by, holes) -> str:
     hdr = ["hole", "kind", "model", "loops/edges", "size", "corner [deg]", "input angle [deg]", "edge tol",
-           "method", "verdict", "time [s]", "gap", "hole-edge gap", "fill-edge gap", "angle [deg]",
+           "method", "verdict", "time [s]", "gap", "gap/size", "hole-edge gap", "fill-edge gap", "angle [deg]",
            "vol err", "dev/size", "note"]
     lines = []
     for h in holes:
@@ -319,7 +324,8 @@ def full_table(rows_by, holes) -> str:
                           f"{inp.get('loops', '')}/{inp.get('edges', '')}",
                           _g(inp.get("size"), "{:.3g}"), _g(inp.get("corner_deg"), "{:.2g}"),
                           _g(r.get("input_angle_deg") if done else None, "{:.2g}"), _g(inp.get("max_edge_tol")),
-                          m, verdict(r), _g(r.get("time_s"), "{:.3g}"), _g(r.get("gap")), _g(r.get("edge_gap")),
+                          m, verdict(r), _g(r.get("time_s"), "{:.3g}"), _g(r.get("gap")),
+                          _g(r["gap"] / inp["size"] if done and inp.get("size") else None), _g(r.get("edge_gap")),
                           _g(r.get("own_gap")), _g(r.get("angle_deg"), "{:.2g}"), _g(r.get("vol_err")),
                           _g(r.get("dev_rel")), "; ".join(notes).replace("|", "/")])
     return ms.markdown_table(hdr, lines)
