@@ -208,8 +208,12 @@ def worker(name: str, method: str, folder: str, timeout: float, points: int) -> 
     except Exception as e:
         signal.alarm(0)
         return dict(row, status="error", note=f"{type(e).__name__}: {e}"[:300])
+    try:
+        figures = result_figures(c, shape, fills, points)
+    except Exception as e:  # a result the measurements cannot take (say, a null face) is reported
+        return dict(row, status="error", time_s=t, note=f"measuring the result failed: {type(e).__name__}: {e}"[:300])
     row.update(status="done", time_s=t)
-    row.update(result_figures(c, shape, fills, points))
+    row.update(figures)
     return row
 
 
