@@ -39,5 +39,13 @@ def test_separate_parts_keep_one_hole_per_loop():
     shell = cq.Shell.makeShell(faces)
     holes = cqb.find_holes(shell)
     assert [len(h) for h in holes] == [1, 1]
-    res = cqb.fill_holes(shell)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # two closed, valid parts: nothing to warn about
+        res = cqb.fill_holes(shell)
     assert len(res.faces) == 2 and not any("separate pieces" in n for n in res.report.notes)
+    # one solid per part, each closed and valid, each the ball's volume (a flatter cap: within 1%)
+    solids = res.shape.Solids()
+    assert len(solids) == 2 and res.report.closed and res.report.valid
+    for s in solids:
+        assert s.isValid() and s.Volume() == pytest.approx(4 / 3 * 3.14159265 * 27, rel=0.01)

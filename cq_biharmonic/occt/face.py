@@ -222,21 +222,14 @@ def settle_tolerances(loops: list[Loop], figures: list[EdgeFigures]) -> None:
                     b.UpdateVertex(v, need)
 
 
-def assemble(context, fills: list[TopoDS_Face]):
-    """One shell of the context's faces and the fills; a solid if it closes.
-
-    Returns:
-        (shape, closed, valid): the solid (or shell), whether it is closed, and
-        BRepCheck's verdict.
-    """
+def _close(faces: list) -> tuple[object, bool, bool]:
+    """(shape, closed, valid) of one connected set of faces: a solid if their shell closes."""
     from OCP.BRepLib import BRepLib
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
     b = BRep_Builder()
     shell = TopoDS_Shell()
     b.MakeShell(shell)
-    for f in shapes(context, TopAbs_FACE):
-        b.Add(shell, f)
-    for f in fills:
+    for f in faces:
         b.Add(shell, f)
     fb = ShapeAnalysis_FreeBounds(shell)
     closed = not any(not w.IsNull() and shapes(w, TopAbs_EDGE)
@@ -249,3 +242,35 @@ def assemble(context, fills: list[TopoDS_Face]):
     b.Add(solid, shell)
     static(BRepLib, "OrientClosedSolid")(solid)
     return solid, True, bool(BRepCheck_Analyzer(solid).IsValid())
+
+
+def assemble(context, fills: list[TopoDS_Face]):
+    """One shell of the context's faces and the fills; a solid if it closes.  Faces that
+    fall into several connected pieces (separate parts) make one solid (or shell) per
+    piece, in a compound: one shell of disconnected pieces is not a valid solid.
+
+    Returns:
+        (shape, closed, valid): the solid (or shell, or compound of them), whether every
+        piece is closed, and BRepCheck's verdict on every piece.
+    """
+    from OCP.TopoDS import TopoDS_Compound
+
+    from .loops import face_pieces
+    faces = shapes(context, TopAbs_FACE) + list(fills)
+    b = BRep_Builder()
+    both = TopoDS_Compound()
+    b.MakeCompound(both)
+    for f in faces:
+        b.Add(both, f)
+    piece_of, fmap = face_pieces(both)
+    groups: dict[int, list] = {}
+    for f in faces:
+        groups.setdefault(piece_of[fmap.FindIndex(f)], []).append(f)
+    if len(groups) == 1:
+        return _close(faces)
+    parts = [_close(g) for g in groups.values()]
+    out = TopoDS_Compound()
+    b.MakeCompound(out)
+    for shape, _, _ in parts:
+        b.Add(out, shape)
+    return out, all(c for _, c, _ in parts), all(v for _, _, v in parts)

@@ -277,11 +277,11 @@ def loop_wire(loop: Loop):
     return mk.Wire()
 
 
-def _pieces(topo: Topology) -> tuple[dict[int, int], object]:
-    """The connected piece (an index) of every face of the shape, keyed by the face's
+def face_pieces(shape) -> tuple[dict[int, int], object]:
+    """The connected piece (an index) of every face of ``shape``, keyed by the face's
     index in the face map that comes with it: faces sharing an edge are in one piece."""
     fmap = indexed_shape_map()
-    for f in shapes(topo.shape, TopAbs_FACE):
+    for f in shapes(shape, TopAbs_FACE):
         fmap.Add(f)
     parent = list(range(fmap.Size() + 1))
 
@@ -290,8 +290,9 @@ def _pieces(topo: Topology) -> tuple[dict[int, int], object]:
             parent[i] = parent[parent[i]]
             i = parent[i]
         return i
-    for uses in topo.orient.values():
-        ids = [fmap.FindIndex(f) for f, _ in uses]
+    e2f = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
+    for k in range(1, e2f.Size() + 1):
+        ids = [fmap.FindIndex(f) for f in e2f.FindFromIndex(k)]
         for a in ids[1:]:
             parent[find(a)] = find(ids[0])
     return {i: find(i) for i in range(1, fmap.Size() + 1)}, fmap
@@ -317,7 +318,7 @@ def group_by_pieces(topo: Topology, loops: list[Loop]) -> tuple[list[list[Loop]]
     smaller one's diameter are not joined (separate parts, each closed by its own fills).
 
     Returns (holes, notes saying which loops were joined and why)."""
-    piece_of, fmap = _pieces(topo)
+    piece_of, fmap = face_pieces(topo.shape)
 
     def piece(lp: Loop) -> int | None:
         f = next((le.face for le in lp.edges if le.face is not None), None)
