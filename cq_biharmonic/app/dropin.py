@@ -76,8 +76,18 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
                      for lp in loops for le in lp.edges}
     hf = fill_hole_loops(loops, opts, through)
     _refuse_folds(0, loops, hf)
+    _refuse_invalid(hf)
     _check(hf, opts, strict)
     return wrap(hf.face)
+
+
+def _refuse_invalid(hf) -> None:
+    """Raise FillError when OCCT's BRepCheck finds the new face invalid (as build123d's
+    make_surface_patch raises on an invalid face): a face alone has no solid to check."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    if not BRepCheck_Analyzer(hf.face).IsValid():
+        raise FillError("the fill's face is not valid (OCCT's BRepCheck); try a higher resolution or "
+                        "domain='develop'")
 
 
 def _check(hf, opts, strict: bool) -> None:

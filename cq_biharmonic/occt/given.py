@@ -29,10 +29,10 @@ class _Given:
     """The caller's edges, numbered from 1, as :func:`~cq_biharmonic.occt.loops.chain` reads them."""
 
     def __init__(self, edges: list[LoopEdge]) -> None:
-        self.edges = edges
+        self.edges = {le.index: le for le in edges}
 
     def loop_edge(self, i: int) -> LoopEdge:
-        return self.edges[i - 1]
+        return self.edges[i]
 
 
 def _loop_edge(k: int, edge: Any, face: Any | None, normals=None) -> LoopEdge:
@@ -102,7 +102,7 @@ def given_loops(wires: Sequence[Sequence[tuple]]) -> list[Loop]:
     for pairs in wires:
         les = [_loop_edge(k + j, *pair) for j, pair in enumerate(pairs)]
         k += len(les)
-        got = chain(_Given([None] * (les[0].index - 1) + les), [le.index for le in les], what="edges")
+        got = chain(_Given(les), [le.index for le in les], what="edges")
         loops += sorted(got, key=lambda lp: -lp.length())
     if all(le.face is None for lp in loops for le in lp.edges):   # nothing fixes the direction
         loops = _orient_bare(loops)
