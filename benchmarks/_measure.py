@@ -223,6 +223,18 @@ class _RobustFillFace(_FillFace):
         return self._rim
 
 
+def nearest_fill(ffs, p):
+    """(index, distance, u, v, inside) of the fill face (of ``ffs``) nearest to point ``p``,
+    projections inside a trimmed face preferred."""
+    best = None
+    for i, ff in enumerate(ffs):
+        d, u, v, inside = ff.project(p)
+        key = (not inside, d)
+        if best is None or key < best[0]:
+            best = (key, i, d, u, v, inside)
+    return best[1:]
+
+
 def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
     """Gap and normal angle along every hole edge, measured against the fill faces.
 
@@ -264,13 +276,7 @@ def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
                 for k in range(n):
                     t = t0 + (t1 - t0) * (k + 0.5) / n
                     p = c3.Value(t)
-                    best = None
-                    for i, ff in enumerate(ffs):
-                        d, u, v, inside = ff.project(p)
-                        key = (not inside, d)  # prefer projections inside a trimmed face
-                        if best is None or key < best[0]:
-                            best = (key, i, d, u, v, inside)
-                    _, i, d, u, v, inside = best
+                    i, d, u, v, inside = nearest_fill(ffs, p)
                     gaps.append(d)
                     outside += not inside
                     uv = c2.Value(t)
@@ -337,13 +343,7 @@ def edge_figures(fill_faces, shell, holes, n=50, body=None) -> list[dict]:
                 for k in range(n):
                     t = t0 + (t1 - t0) * (k + 0.5) / n
                     p = c3.Value(t)
-                    best = None
-                    for i, ff in enumerate(ffs):
-                        d, u, v, inside = ff.project(p)
-                        key = (not inside, d)
-                        if best is None or key < best[0]:
-                            best = (key, i, d, u, v, inside)
-                    _, i, d, u, v, inside = best
+                    i, d, u, v, inside = nearest_fill(ffs, p)
                     row["gap"] = max(row["gap"], d)
                     row["outside"] += not inside
                     uv = c2.Value(t)
