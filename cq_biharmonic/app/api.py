@@ -568,8 +568,8 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
             raise FillError(f"hole {t.hole}: the fill misses {t.label} by {t.gap:.2e}; raise resolution "
                             "or relax tolerance")
         bad = [e for e in edges if not e.ok]
-        worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}, angle {e.angle_deg:.4f} deg)"
-                          for e in bad[:5])
+        worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
+                          (f", angle {e.angle_deg:.4f} deg)" if e.continuity == "G1" else ")") for e in bad[:5])
         raise FillError(("the filled shape is not valid; " if not valid else "") +
                         f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
                         "tolerance/angle_tolerance")

@@ -24,11 +24,10 @@ keyword.  A tolerance missed is a :class:`~cq_biharmonic.errors.FillWarning`
 """
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from ..errors import FillError, FillWarning
+from ..errors import FillError
 from .adapters import unwrap
 
 _LEVELS = {"C0": "G0", "G0": "G0", "C1": "G1", "G1": "G1", "C2": "G2", "G2": "G2"}
@@ -61,7 +60,7 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     from ..occt.given import given_loops
     from ..occt.hole import fill_hole_loops
     from ..occt.validate import check_holes
-    from .api import _options, _plain, _refuse_folds
+    from .api import _options, _plain, _refuse_folds, _report
     strict = bool(options.get("strict", False))
     opts = _options(options.pop("continuity", "G1"), options.pop("tension", 1.0), options.pop("tolerance", 1e-6),
                     options.pop("angle_tolerance", 0.01), options.pop("resolution", 1500),
@@ -77,7 +76,7 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     hf = fill_hole_loops(loops, opts, through)
     _refuse_folds(0, loops, hf)
     _refuse_invalid(hf)
-    _check(hf, opts, strict)
+    _report([hf], opts, True, True, [], strict)     # warns (or with strict raises) on a missed tolerance
     return wrap(hf.face)
 
 
@@ -88,20 +87,6 @@ def _refuse_invalid(hf) -> None:
     if not BRepCheck_Analyzer(hf.face).IsValid():
         raise FillError("the fill's face is not valid (OCCT's BRepCheck); try a higher resolution or "
                         "domain='develop'")
-
-
-def _check(hf, opts, strict: bool) -> None:
-    """Warn (or with ``strict`` raise) when an edge or constraint misses a tolerance."""
-    bad = [f"edge {f.edge} of loop {f.loop} (gap {f.gap:.2e}" +
-           (f", angle {f.angle_deg:.4f} deg)" if f.continuity == "G1" else ")") for f in hf.figures
-           if f.gap > opts.tolerance or (f.continuity == "G1" and f.angle_deg > opts.angle_tolerance)]
-    bad += [f"{t.label} (gap {t.gap:.2e})" for t in hf.through if t.gap > opts.tolerance]
-    if bad:
-        msg = (f"the fill misses the tolerances (gap {opts.tolerance:g}, angle {opts.angle_tolerance:g} deg) "
-               f"at {len(bad)} place(s): {'; '.join(bad[:4])}; raise resolution or relax the tolerances")
-        if strict:
-            raise FillError(msg)
-        warnings.warn(msg, FillWarning, stacklevel=3)
 
 
 def cap(s: Any, ctx: Any, constraints: Sequence[Any] = (), **options: Any) -> Any:
