@@ -223,6 +223,42 @@ class _RobustFillFace(_FillFace):
         return self._rim
 
 
+#: OCCT's filler as a power user would tune it (finer than cap()'s defaults): the
+#: arguments of BRepOffsetAPI_MakeFilling, degree 3, 30 points on curves, 6 iterations, ...
+OCCT_TUNED = (3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)
+
+
+class NotApplicable(Exception):
+    """The method cannot take this hole (OCCT's filler: several loops)."""
+
+
+def occt_filling(shell, holes, params=(), order=None) -> list:
+    """OCCT's BRepOffsetAPI_MakeFilling face of every hole (each one loop of ``shell``'s
+    edges, ``order`` to their faces, GeomAbs_G1 by default), with ``params`` its settings.
+
+    Raises:
+        NotApplicable: a hole of several loops; RuntimeError: the filler did not finish."""
+    from OCP import GeomAbs
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeFilling
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+    if any(len(h) > 1 for h in holes):
+        raise NotApplicable("MakeFilling takes one boundary loop; this hole has several")
+    order = GeomAbs.GeomAbs_G1 if order is None else order
+    amap = edge_faces(shell)
+    faces = []
+    for hole in holes:
+        b = BRepOffsetAPI_MakeFilling(*params)
+        for e in sub_shapes(hole[0], TopAbs_EDGE):
+            if not _degenerated(e):
+                b.Add(e, adjacent_face(amap, e), order, True)
+        b.Build()
+        if not b.IsDone():
+            raise RuntimeError("BRepOffsetAPI_MakeFilling: not done")
+        faces.append(static(TopoDS, "Face")(b.Shape()))
+    return faces
+
+
 def nearest_fill(ffs, p):
     """(index, distance, u, v, inside) of the fill face (of ``ffs``) nearest to point ``p``,
     projections inside a trimmed face preferred."""

@@ -51,13 +51,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _measure as ms  # noqa: E402
 
 METHODS = ("project", "occt_default", "occt_tuned")
-TUNED = (3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)
+TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 MARK = "@@bench_fill "
 
 
-class NotApplicable(Exception):
-    """The method cannot take this hole."""
+NotApplicable = ms.NotApplicable
 
 
 # --- the fillers (run in the worker) ------------------------------------------------------
@@ -69,21 +68,7 @@ def fill_project(sample, order):
 
 
 def _fill_occt(sample, params, order):
-    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeFilling
-    from OCP.TopAbs import TopAbs_EDGE
-    from OCP.TopoDS import TopoDS
-    if any(len(h) > 1 for h in sample.holes):
-        raise NotApplicable("MakeFilling takes one boundary loop; this hole has several")
-    amap = ms.edge_faces(sample.shell)
-    faces = []
-    for hole in sample.holes:
-        b = BRepOffsetAPI_MakeFilling(*params)
-        for e in ms.sub_shapes(hole[0], TopAbs_EDGE):
-            b.Add(e, ms.adjacent_face(amap, e), order, True)
-        b.Build()
-        if not b.IsDone():
-            raise RuntimeError("BRepOffsetAPI_MakeFilling: not done")
-        faces.append(ms.static(TopoDS, "Face")(b.Shape()))
+    faces = ms.occt_filling(sample.shell, sample.holes, params, order)
     return faces, ms.sew(sample.shell, faces), None
 
 

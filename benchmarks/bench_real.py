@@ -64,7 +64,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _measure as ms  # noqa: E402
 import real_corpus as rc  # noqa: E402
 
-TUNED = (3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)
+TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 WRONG_ANGLE, WRONG_GAP = 0.5, 1e-4
 METHODS = ("project", "occt")
@@ -73,8 +73,7 @@ RESULTS = Path(__file__).with_name("RESULTS_real.md")
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-class NotApplicable(Exception):
-    """The method cannot take this hole."""
+NotApplicable = ms.NotApplicable
 
 
 # --- the fillers (run in the worker) --------------------------------------------------------
@@ -107,23 +106,7 @@ def fill_project(c):
 
 
 def fill_occt(c):
-    from OCP import GeomAbs
-    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeFilling
-    from OCP.TopAbs import TopAbs_EDGE
-    from OCP.TopoDS import TopoDS
-    if any(len(h) > 1 for h in c.holes):
-        raise NotApplicable("MakeFilling takes one boundary loop; this hole has several")
-    amap = ms.edge_faces(c.shell)
-    faces = []
-    for hole in c.holes:
-        b = BRepOffsetAPI_MakeFilling(*TUNED)
-        for e in ms.sub_shapes(hole[0], TopAbs_EDGE):
-            if not ms._degenerated(e):
-                b.Add(e, ms.adjacent_face(amap, e), GeomAbs.GeomAbs_G1, True)
-        b.Build()
-        if not b.IsDone():
-            raise RuntimeError("BRepOffsetAPI_MakeFilling: not done")
-        faces.append(ms.static(TopoDS, "Face")(b.Shape()))
+    faces = ms.occt_filling(c.shell, c.holes, TUNED)
     tol = max(1e-4, 1e-6 * rc.diagonal(c.body))
     shape, fills = ms.sew_fill(c.shell, faces, tol)
     return shape, fills
