@@ -82,7 +82,7 @@ class Report:
 
     @property
     def max_angle_deg(self) -> float:
-        a = [e.angle_deg for e in self.edges if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        a = [e.angle_deg for e in self.edges if e.continuity != "G0" and not math.isnan(e.angle_deg)]
         return max(a, default=0.0)
 
     @property
@@ -174,10 +174,10 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
     if isinstance(continuity, str):
         cont = continuity.upper()
     else:
-        raise FillError(f"option continuity={continuity!r} must be 'G0' or 'G1'")
-    if cont not in ("G0", "G1"):
-        raise FillError(f"option continuity={continuity!r} must be 'G0' or 'G1' "
-                        "(G2 is not offered: the patch is a biharmonic G1 interpolant)")
+        raise FillError(f"option continuity={continuity!r} must be 'G0', 'G1' or 'G2'")
+    if cont not in ("G0", "G1", "G2"):
+        raise FillError(f"option continuity={continuity!r} must be 'G0' (position), 'G1' (tangent plane) "
+                        "or 'G2' (curvature)")
     return Options(continuity=cont, per_edge=per_edge,
                    tension=number("tension", tension, 0.0, 100.0),
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
@@ -435,7 +435,7 @@ def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, 
         h = _fill_one(len(fills), g, opts, t)
         fills.append(h)
         if progress is not None:
-            angles = [f.angle_deg for f in h.figures if f.continuity == "G1" and not math.isnan(f.angle_deg)]
+            angles = [f.angle_deg for f in h.figures if f.continuity != "G0" and not math.isnan(f.angle_deg)]
             ok = all(_edge_ok(f, opts) for f in h.figures) and all(_through_ok(c, opts) for c in h.through)
             progress(len(fills), len(groups), HoleProgress(
                 hole=len(fills) - 1, loops=len(g), edges=len(h.figures),
@@ -470,7 +470,7 @@ FOLD_DEG = 90.0
 def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
     """Raise FillError when the fill folds over against a face along a G1 edge of hole ``hi``
     (a G0 edge asks nothing of the normal)."""
-    folded = [f for f in h.figures if f.continuity == "G1" and not math.isnan(f.angle_deg)
+    folded = [f for f in h.figures if f.continuity != "G0" and not math.isnan(f.angle_deg)
               and f.angle_deg > FOLD_DEG]
     if folded:
         f = folded[0]
@@ -531,7 +531,7 @@ def _faceless_notes(groups: list[list[Loop]], opts: Options, strict: bool) -> li
     """
     pre_notes = []
     for hi, li, le in faceless_edges(groups):
-        if strict and opts.per_edge.get(le.index, opts.continuity) == "G1":
+        if strict and opts.per_edge.get(le.index, opts.continuity) != "G0":
             raise FillError(f"edge {le.index} of loop {li} of hole {hi} ({where(le.edge)}) borders no face, "
                             "so G1 cannot be imposed along it (it would be filled G0); pass "
                             "continuity='G0' (or the edge in g0_edges), or strict=False to accept G0 there")
@@ -569,7 +569,7 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
                             "or relax tolerance")
         bad = [e for e in edges if not e.ok]
         worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
-                          (f", angle {e.angle_deg:.4f} deg)" if e.continuity == "G1" else ")") for e in bad[:5])
+                          (f", angle {e.angle_deg:.4f} deg)" if e.continuity != "G0" else ")") for e in bad[:5])
         raise FillError(("the filled shape is not valid; " if not valid else "") +
                         f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
                         "tolerance/angle_tolerance")
@@ -582,7 +582,7 @@ def _warn_missed(report: Report) -> None:
 
     from ..errors import FillWarning
     bad = [f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
-           (f", angle {e.angle_deg:.4f} deg)" if e.continuity == "G1" else ")") for e in report.edges if not e.ok]
+           (f", angle {e.angle_deg:.4f} deg)" if e.continuity != "G0" else ")") for e in report.edges if not e.ok]
     bad += [f"hole {t.hole}: {t.label} (gap {t.gap:.2e})" for t in report.through if not t.ok]
     what = (["the filled shape is not valid"] if not report.valid else []) + (
         [f"{len(bad)} place(s) miss the tolerances (gap {report.tolerance:g}, angle {report.angle_tolerance:g} "

@@ -458,7 +458,7 @@ def _short_reason(row: _Row) -> str:
 
 
 def _max_angle(doc: dict) -> float | None:
-    angs = [e["angle_deg"] for e in doc["edges"] if e["continuity"] == "G1" and e["angle_deg"] is not None]
+    angs = [e["angle_deg"] for e in doc["edges"] if e["continuity"] != "G0" and e["angle_deg"] is not None]
     return max(angs) if angs else None
 
 

@@ -187,7 +187,7 @@ def _summary(res, labels: list[str], timings: list[float]) -> str:
     for hi, label in enumerate(labels):
         es = [e for e in rep.edges if e.hole == hi]
         gap = max((e.gap for e in es), default=0.0)
-        angs = [e.angle_deg for e in es if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        angs = [e.angle_deg for e in es if e.continuity != "G0" and not math.isnan(e.angle_deg)]
         ang = f"{max(angs):10.5f}" if angs else f"{'-':>10}"
         t = f"{timings[hi]:8.2f}" if hi < len(timings) else f"{'':8}"
         lines.append(f"{label:<10} {len(es):5d} {gap:10.2e} {ang} {t}  "
@@ -391,7 +391,7 @@ def _report_doc(src, out, options: dict, f: _Filled) -> dict:
     for hi, (g, label) in enumerate(zip(f.groups, f.labels)):
         es = [e for e in res.report.edges if e.hole == hi]
         h = res.holes[hi]
-        angs = [e.angle_deg for e in es if e.continuity == "G1" and not math.isnan(e.angle_deg)]
+        angs = [e.angle_deg for e in es if e.continuity != "G0" and not math.isnan(e.angle_deg)]
         holes.append(dict(hole=hi, label=label, loops=g, edges=len(es),
                           max_gap=max((e.gap for e in es), default=0.0),
                           max_angle_deg=max(angs, default=0.0), ok=all(e.ok for e in es),

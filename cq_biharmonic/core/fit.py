@@ -28,6 +28,7 @@ Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geom
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,12 @@ ENERGY = 3.0
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
 #: (tighter positions help where the data's curvature jumps) and the best fit kept.
 MARGINS = ((0.3, 0.5), (0.1, 0.3))
+#: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
+#: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
+CURVATURE_TOL = 1e-2
+G2_MARGIN = 0.3
+#: Solves with the G2 rows' right-hand side updated from the previous one.
+G2_ROUNDS = 3
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
 WEIGHT_FLOOR_ANGLE_DEG = 5e-3
@@ -349,14 +356,15 @@ def _tangent_rows(Bu: sp.spmatrix, Bv: sp.spmatrix, N: np.ndarray) -> sp.csr_mat
     return sp.csr_matrix((v, (r, c)), shape=(2 * Bu.shape[0], 3 * Bu.shape[1]))
 
 
-def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
-    """Solve the normal equations  K P = rhs  by banded Cholesky.
+def _factor(K: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
+    """Factorise the normal equations  K P = rhs  by banded Cholesky; returns the solve
+    rhs (n, 3) -> P (n, 3).
 
     K (3n, 3n) symmetric positive definite on the interleaved unknowns (3 * control
     point + coordinate): I3 x G for the rows shared by x, y and z plus the coupling of
-    the tangent-plane rows, banded for tensor-product B-spline columns, so the
-    factorisation is linear in the number of unknowns; rhs (n, 3).  One step of
-    iterative refinement follows.  Returns P (n, 3)."""
+    the tangent-plane (and curvature) rows, banded for tensor-product B-spline columns,
+    so the factorisation is linear in the number of unknowns.  Each solve takes one
+    step of iterative refinement."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
     n = K.shape[0] // 3
     U = sp.triu(K).tocoo()
@@ -374,10 +382,26 @@ def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
         off = bw - k                      # row ab[k] holds the diagonal shifted by off
         ab[k, off:] *= d[off:] * d[:len(d) - off]
     cb = cholesky_banded(ab, lower=False)
-    f = rhs.ravel()
-    x = d * cho_solve_banded((cb, False), d * f)
-    x += d * cho_solve_banded((cb, False), d * (f - K @ x))
-    return x.reshape(n, 3)
+
+    def solve(rhs: np.ndarray) -> np.ndarray:
+        f = rhs.ravel()
+        x = d * cho_solve_banded((cb, False), d * f)
+        x += d * cho_solve_banded((cb, False), d * (f - K @ x))
+        return x.reshape(n, 3)
+    return solve
+
+
+def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """Solve the normal equations  K P = rhs  (see :func:`_factor`); rhs (n, 3), P (n, 3)."""
+    return _factor(K)(rhs)
+
+
+def _normal_rows(D: sp.spmatrix, N: np.ndarray) -> sp.csr_matrix:
+    """The rows N_j . (D P)_j of a design D (#g, n) on the interleaved unknowns: (#g, 3 n)."""
+    D = D.tocoo()
+    return sp.csr_matrix(((D.data[:, None] * N[D.row]).ravel(),
+                          (np.repeat(D.row, 3), (3 * D.col[:, None] + np.arange(3)).ravel())),
+                         shape=(D.shape[0], 3 * D.shape[1]))
 
 
 @dataclass
@@ -398,6 +422,13 @@ class FitData:
             neighbouring faces of different curvature meet tangentially): the knots
             through them get multiplicity degree - 1, so the surface may change
             curvature there as the data do (None: no breaks).
+        bnd_W: (#b,3,3) the neighbours' second fundamental forms at the boundary
+            samples (II(a, b) = a . W b for 3D tangent vectors, relative to bnd_N), NaN
+            where the curvature is not imposed; None: G2 nowhere.  At G2 samples the fit
+            meets N . (S_uu + S_vv) = II(S_u, S_u) + II(S_v, S_v): with the tangent plane
+            shared this is the neighbour's normal curvature across the edge (see
+            :mod:`cq_biharmonic.core.triharmonic`).  The right-hand side is taken at the
+            previous iterate (G2_ROUNDS solves of one factorisation).
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -410,6 +441,7 @@ class FitData:
     quad_uv: np.ndarray | None = None
     quad_w: np.ndarray | None = None
     breaks_uv: np.ndarray | None = None
+    bnd_W: np.ndarray | None = None
 
 
 @dataclass
@@ -465,13 +497,15 @@ class _Setup:
     ptX: np.ndarray
     allN: np.ndarray
     good: np.ndarray
+    g2: np.ndarray
+    kappa: float
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
     """Centre the data, pad the parameter box, and place the starting knots."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
-                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv)
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -498,9 +532,13 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), k, bu),
                knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), k, bv))
     allN = np.vstack((d.chk_N, d.bnd_N))
-    return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, np.isfinite(d.bnd_N).all(1), dist, area,
+    g1 = np.isfinite(d.bnd_N).all(1)
+    g2 = np.zeros(len(bnd_uv), bool) if d.bnd_W is None else np.isfinite(d.bnd_W).all((1, 2)) & g1
+    # the curvature scale the G2 rows are weighed by: the data's largest curvature plus 1/size
+    kappa = (float(np.abs(np.linalg.eigvalsh(d.bnd_W[g2])).max()) if g2.any() else 0.0) + 1.0 / size
+    return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1))
+                  allN, np.isfinite(allN).all(1), g2, kappa)
 
 
 def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
@@ -545,7 +583,27 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
                C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
                **dict(zip(("E0", "Eu", "Ev"), S.designs(st.pts, [(0, 0), (1, 0), (0, 1)]))))
     out["Eu"], out["Ev"] = out["Eu"][st.good], out["Ev"][st.good]
+    if st.g2.any():
+        Buu, Bvv, Bu2, Bv2 = S.designs(d.bnd_uv[st.g2], [(2, 0), (0, 2), (1, 0), (0, 1)])
+        out.update(T2=_normal_rows(Buu + Bvv, d.bnd_N[st.g2]), Bu2=Bu2, Bv2=Bv2)
     return out
+
+
+def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Add the G2 rows (see FitData.bnd_W) to the solution x (n, 3) of K x = rhs: G2_ROUNDS
+    solves of K plus the rows, their right-hand side II(S_u, S_u) + II(S_v, S_v) at the
+    previous iterate, each row scaled by 1 / (|S_u|^2 + |S_v|^2) of the first."""
+    W = st.data.bnd_W[st.g2]
+    Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
+    scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
+    w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
+    T2 = A["T2"]
+    solve = _factor(K + T2.T @ sp.diags(w2) @ T2)
+    for _ in range(G2_ROUNDS):
+        c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
+        x = solve(rhs.ravel() + T2.T @ (w2 * c))
+        Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
+    return x
 
 
 def _measure(st: _Setup, A: dict, S: Surface) -> tuple[np.ndarray, np.ndarray]:
@@ -576,7 +634,10 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         wp, wa = 1.0 / (pos_margin * st.w_gap) ** 2, 1.0 / (ang_margin * st.w_ang) ** 2
         G = A["BtB"] * wp + A["Gf"]
         rhs = A["BtX"] * wp + A["rhs_f"]
-        x = _solve(sp.kron(G, A["I3"], format="csr") + A["C"] * wa, rhs)
+        K = sp.kron(G, A["I3"], format="csr") + A["C"] * wa
+        x = _solve(K, rhs)
+        if st.g2.any():
+            x = _curvature_rows(st, A, K, rhs, x)
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)

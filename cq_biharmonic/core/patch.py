@@ -47,6 +47,9 @@ class BoundaryRows:
         chk_uv, chk_X, chk_N: check points between them, same layout.
         breaks_uv: (#k,2) domain points where the boundary data are only G1 (see
             :class:`~cq_biharmonic.core.fit.FitData`), or None.
+        W: (#b,3,3) the neighbours' second fundamental forms at the samples (3D tensors,
+            II(a, b) = a . W b, relative to N) where the patch must meet their curvature
+            (G2), NaN elsewhere; None: no G2 samples.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -55,6 +58,7 @@ class BoundaryRows:
     chk_X: np.ndarray
     chk_N: np.ndarray
     breaks_uv: np.ndarray | None = None
+    W: np.ndarray | None = None
 
 
 class Patch:
@@ -172,7 +176,8 @@ class Patch:
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
-                       quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk)
+                       quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk,
+                       bnd_W=rows.W)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -183,9 +188,10 @@ class Patch:
             return rows
         uv, X, N, cuv, cX = self.interior.rows()
         cN = np.full((len(cX), 3), np.nan)
+        W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv)
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:

@@ -38,7 +38,15 @@ from .face import (
     settle_tolerances,
 )
 from .loops import Loop
-from .ribbons import EdgeRibbon, arc_lengths, edge_parameters, is_ribbon_edge, sample_edge, smooth_speed
+from .ribbons import (
+    EdgeRibbon,
+    arc_lengths,
+    edge_parameters,
+    is_ribbon_edge,
+    sample_edge,
+    shape_tensors,
+    smooth_speed,
+)
 
 
 @dataclass
@@ -81,8 +89,18 @@ class HoleFill:
 
 
 def _continuity(le, opts: Options) -> str:
+    """What edge ``le`` gets: its own entry in ``per_edge`` or ``continuity``; G0 without
+    a face or normals (nothing to be tangent to), G1 for G2 without a face (a curvature
+    needs the face's surface)."""
     c = opts.per_edge.get(le.index, opts.continuity)
-    return "G0" if le.face is None and le.normals is None else c
+    if le.face is None and le.normals is None:
+        return "G0"
+    return "G1" if c == "G2" and le.face is None else c
+
+
+def _tangent(le, opts: Options) -> bool:
+    """Whether the fill must meet the neighbour's tangent plane along ``le`` (G1 or G2)."""
+    return _continuity(le, opts) != "G0"
 
 
 #: Sub-intervals per fit-sample interval of the pcurve of a curve whose speed varies.
@@ -253,7 +271,7 @@ def _boundary_loops(loops: list[Loop], smp: _Samples, opts: Options) -> list[Bou
     out = []
     for lp, rl, ms in zip(loops, smp.ribs, smp.segs):
         X = np.vstack([r.X[0:-1:2] for r in rl])
-        N = np.vstack([r.N[0:-1:2] if _continuity(le, opts) == "G1" else np.full_like(r.N[0:-1:2], np.nan)
+        N = np.vstack([r.N[0:-1:2] if _tangent(le, opts) else np.full_like(r.N[0:-1:2], np.nan)
                        for le, r in zip(lp.edges, rl)])
         pos, starts_edge, off = [], [], 0
         for m in ms:
@@ -280,7 +298,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     the fit rows at every sample (the odd ones placed by the pcurve), and check points
     between them and at the edges' ends, where two edges' data meet."""
     pcurves, splines, check = {}, [], []
-    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN")}
+    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         off, row = 0, []
@@ -293,12 +311,14 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             spl = _pcurve_spline(le, tt[order], pts[order], kk)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
             row.append(spl)
-            g1 = _continuity(le, opts) == "G1"
+            g1 = _tangent(le, opts)
             uv = spl(r.t[:-1])
             uv[0::2] = pts[:-1]
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])
+            rows["W"].append(shape_tensors(le, r.t[:-1]) if _continuity(le, opts) == "G2"
+                             else np.full((len(r.t) - 1, 3, 3), np.nan))
             tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
             rm = sample_edge(le, tm)
             check.append((tm, rm.X, rm.N))
@@ -309,7 +329,8 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
         splines.append(row)
     v = {k: np.vstack(x) for k, x in rows.items()}
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
-                      np.array(_breaks(loops, smp, dom)).reshape(-1, 2))
+                      np.array(_breaks(loops, smp, dom)).reshape(-1, 2),
+                      W=v["W"] if np.isfinite(v["W"]).any() else None)
     return _EdgeCurves(pcurves, splines, br, check)
 
 
@@ -342,7 +363,7 @@ def _side_ribbons(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCu
             speed = np.linalg.norm(spl(r.t[j], 1), axis=1)  # |dp/dt| in the domain
             dCds[k:k + m] = r.D[j] / speed[:, None]
             Tb[k:k + m] = r.R[j]
-            g1b[k:k + m] = _continuity(le, opts) == "G1" and r.has_face
+            g1b[k:k + m] = _tangent(le, opts) and r.has_face
             k += m
     out = []
     for sd in core.sides:

@@ -171,6 +171,51 @@ def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
     return N, own_dir
 
 
+def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
+    """The adjacent face's second fundamental form along the edge, as 3D tensors.
+
+    At the (m,) edge parameters ``t`` (through the edge's pcurve, or by projection),
+    W (m, 3, 3) is symmetric with II(a, b) = a . W b for tangent vectors a, b of the
+    face, relative to its outward normal (the face's orientation applied: a ball's
+    faces have II(a, a) = -|a|^2 / r, curving away from their outward normal).  With
+    J = [S_u S_v] the surface's Jacobian, I and II its fundamental forms in (u, v):
+    W = J I^-1 II I^-1 J^T.  NaN where the edge has no face or the surface no normal.
+    """
+    t = np.asarray(t, dtype=float)
+    m = len(t)
+    W = np.full((m, 3, 3), np.nan)
+    if le.face is None:
+        return W
+    surf = BRepAdaptor_Surface(le.face)
+    c2d = _pcurve(le)
+    flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
+    q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+    uv = gp_Pnt2d()
+    proj = None
+    X = _curve_samples(le, t)[0] if c2d is None else None
+    for k, tk in enumerate(t.tolist()):
+        if c2d is not None:
+            c2d.D0(tk, uv)
+            u, w = uv.X(), uv.Y()
+        else:
+            if proj is None:
+                proj = _surface_projector(le.face)
+            uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
+            u, w = uvp.X(), uvp.Y()
+        surf.D2(u, w, q, du, dv, duu, dvv, duv)
+        J = np.array([[du.X(), dv.X()], [du.Y(), dv.Y()], [du.Z(), dv.Z()]])
+        n = np.cross(J[:, 0], J[:, 1])
+        mag = np.linalg.norm(n)
+        if mag <= 1e-300:
+            continue
+        n /= mag
+        d2 = np.array([[duu.X(), duu.Y(), duu.Z()], [duv.X(), duv.Y(), duv.Z()], [dvv.X(), dvv.Y(), dvv.Z()]]) @ n
+        II = np.array([[d2[0], d2[1]], [d2[1], d2[2]]])
+        Ji = J @ np.linalg.inv(J.T @ J)
+        W[k] = flip * (Ji @ II @ Ji.T)
+    return W
+
+
 def _surface_projector(face):
     """A ``ShapeAnalysis_Surface`` of the face's surface, to find (u, v) of a 3D point."""
     from OCP.BRep import BRep_Tool
