@@ -1,4 +1,4 @@
-"""Pictures of a fill: mean curvature around the hole, normal angle along its edges.
+"""Pictures of a fill: mean curvature around the hole, normal angle along its edges, zebra.
 
 :func:`plot_result` draws one PNG with two panels, offscreen (matplotlib's Agg
 canvas; no window, no pyplot state):
@@ -15,8 +15,13 @@ canvas; no window, no pyplot state):
    face), plotted against arc length along the loop.  The continuity report
    has only the maxima; this is the whole profile, measured here again.
 
-:meth:`cq_biharmonic.FillResult.plot` and ``cq-biharmonic fill --png`` call
-:func:`plot_result`.  Needs matplotlib (the ``viz`` extra).
+With ``kind="zebra"`` it draws :func:`plot_zebra` instead: one view of the same
+faces reflecting parallel light lines (black and white stripes from the
+normals of each face's own surface), the hole's edges in thin red lines;
+stripes break across a G0 edge, kink across a G1 edge and run on across a G2 one.
+
+:meth:`cq_biharmonic.FillResult.plot` and ``cq-biharmonic fill --png`` (``--zebra``)
+call :func:`plot_result`.  Needs matplotlib (the ``viz`` extra).
 """
 from __future__ import annotations
 
@@ -31,6 +36,12 @@ from ..errors import FillError
 
 #: Points per hole edge in the angle profile.
 PROFILE_SAMPLES = 120
+
+#: The zebra's defaults: about this many dark stripes across the fill, the picture's size
+#: (inches) and the most triangles drawn.
+ZEBRA_STRIPES = 14.0
+ZEBRA_SIZE = (8.0, 7.4)
+ZEBRA_MAX_TRIANGLES = 160000
 
 
 def require_matplotlib():
@@ -100,7 +111,8 @@ def _oriented_like(face, shape):
 
 def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflection: float = 0.2,
                    max_edge: float | None = None,
-                   region: tuple[np.ndarray, float] | None = None) -> CurvatureMesh | None:
+                   region: tuple[np.ndarray, float] | None = None,
+                   passes: int = 10) -> CurvatureMesh | None:
     """Triangulate a face (a copy: the caller's face gains no mesh) and evaluate H per vertex.
 
     Args:
@@ -110,6 +122,8 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
             surface) until no edge is longer; BRepMesh leaves cylinders and planes in long
             strips, too coarse for a colour map.
         region: (centre, radius): only the triangles within ``radius`` of ``centre``.
+        passes: at most this many splitting passes (each halves the longest edge of
+            every long triangle), so long strips may stay longer than ``max_edge``.
 
     Returns:
         A :class:`CurvatureMesh`, or None if the face cannot be meshed (or nothing is in the region).
@@ -132,7 +146,7 @@ def curvature_mesh(face, deflection: float, fill: bool = False, angular_deflecti
     evaluate = _surface_evaluator(cp, trsf, not loc.IsIdentity(), flip)
     _, N, H = evaluate(UV)
     if max_edge is not None:
-        V, UV, N, H, F = _refine(V, UV, N, H, F, max_edge, evaluate)
+        V, UV, N, H, F = _refine(V, UV, N, H, F, max_edge, evaluate, passes)
         if region is not None:
             F = _in_region(V, F, *region, slack=False)
     bad = ~np.isfinite(N).all(axis=1)
@@ -391,16 +405,10 @@ def _crop(meshes: list[CurvatureMesh], centre: np.ndarray, radius: float, cam: n
     """Triangles near the holes and facing the camera: (vertices (#T,3,3), H per triangle,
     shade per triangle, fill flag per triangle)."""
     tris, hs, shades, isfill = [], [], [], []
-    light = cam + np.array([0.0, 0.0, 0.6])
-    light /= np.linalg.norm(light)
+    light = _light(cam)
     for m in meshes:
         T = m.V[m.F]                                   # (#F, 3, 3)
-        cen = T.mean(axis=1)
-        fn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
-        fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
-        near = np.linalg.norm(cen - centre, axis=1) <= radius
-        facing = fn @ cam > -0.05
-        keep = near & (facing | m.fill)
+        keep, fn = _kept(m, centre, radius, cam)
         with np.errstate(all="ignore"):
             h = np.nanmean(m.H[m.F[keep]], axis=1)
         tris.append(T[keep])
@@ -410,6 +418,22 @@ def _crop(meshes: list[CurvatureMesh], centre: np.ndarray, radius: float, cam: n
     if not tris:
         return np.empty((0, 3, 3)), np.empty(0), np.empty(0), np.empty(0, bool)
     return np.concatenate(tris), np.concatenate(hs), np.concatenate(shades), np.concatenate(isfill)
+
+
+def _light(cam: np.ndarray) -> np.ndarray:
+    """The unit direction (3,) towards the light: from the camera, a little above it."""
+    light = cam + np.array([0.0, 0.0, 0.6])
+    return light / np.linalg.norm(light)
+
+
+def _kept(m: CurvatureMesh, centre: np.ndarray, radius: float, cam: np.ndarray):
+    """(keep (#F,) bool, unit triangle normals (#F, 3)): the triangles of ``m`` whose centroid
+    is within ``radius`` of ``centre`` and that face the camera (all of a fill's)."""
+    T = m.V[m.F]
+    fn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+    near = np.linalg.norm(T.mean(axis=1) - centre, axis=1) <= radius
+    return near & ((fn @ cam > -0.05) | m.fill), fn
 
 
 def _colour_range(h: np.ndarray, isfill: np.ndarray) -> tuple[float, float]:
@@ -428,25 +452,38 @@ def _colour_range(h: np.ndarray, isfill: np.ndarray) -> tuple[float, float]:
     return float(lo - pad), float(hi + pad)
 
 
-def plot_result(result, path, *, title: str | None = None, dpi: int = 110,
-                cmap: str = "RdYlBu_r", size: Sequence[float] = (13.0, 5.6),
-                max_triangles: int = 60000) -> Path:
-    """Draw the mean-curvature map and the normal-angle profile of a fill into a PNG.
+def plot_result(result, path, *, kind: str = "curvature", title: str | None = None, dpi: int = 110,
+                cmap: str = "RdYlBu_r", size: Sequence[float] | None = None,
+                max_triangles: int | None = None, stripes: float = ZEBRA_STRIPES) -> Path:
+    """Draw a picture of a fill into a PNG: with ``kind="curvature"`` the mean-curvature map
+    and the normal-angle profile, with ``kind="zebra"`` the reflection lines (:func:`plot_zebra`).
 
     Args:
         result: a :class:`~cq_biharmonic.FillResult`.
         path: the PNG to write.
+        kind: "curvature" or "zebra".
         title: the figure's title (default: "biharmonic fill").
-        dpi, size: resolution and size in inches of the picture.
-        cmap: matplotlib colour map for the mean curvature.
-        max_triangles: coarser meshes above this many triangles (keeps big shapes quick).
+        dpi, size: resolution and size in inches of the picture (default size: 13 x 5.6
+            for the curvature, 8 x 7.4 for the zebra).
+        cmap: matplotlib colour map for the mean curvature (the curvature only).
+        max_triangles: coarser meshes above this many triangles (keeps big shapes quick;
+            default 60000 for the curvature, 160000 for the zebra).
+        stripes: about how many dark stripes cross the fill (the zebra only).
 
     Returns:
         The path written.
 
     Raises:
-        FillError: matplotlib is missing, or the file cannot be written.
+        FillError: an unknown kind, matplotlib is missing, or the file cannot be written.
     """
+    if kind == "zebra":
+        return plot_zebra(result, path, title=title, dpi=dpi, size=ZEBRA_SIZE if size is None else size,
+                          max_triangles=ZEBRA_MAX_TRIANGLES if max_triangles is None else max_triangles,
+                          stripes=stripes)
+    if kind != "curvature":
+        raise FillError(f"option kind={kind!r} must be 'curvature' or 'zebra'")
+    size = (13.0, 5.6) if size is None else size
+    max_triangles = 60000 if max_triangles is None else max_triangles
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -484,16 +521,21 @@ def _hole_bounds(result) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 def _curvature_meshes(fills: list, adj: list, diag: float, region: tuple[np.ndarray, float],
-                      max_triangles: int) -> list[CurvatureMesh]:
+                      max_triangles: int, edge_len: float | None = None,
+                      fill_edge_len: float | None = None, passes: int = 10) -> list[CurvatureMesh]:
     """Curvature meshes of the fills and their neighbours within ``region`` (centre (3,),
-    radius), the splitting coarsened (up to three times) until at most ``max_triangles``."""
+    radius), the splitting coarsened (up to three times) until at most ``max_triangles``.
+    Triangle edges at most ``edge_len`` on the neighbours (default diag / 30) and
+    ``fill_edge_len`` on the fills (default half of ``edge_len``), model units, as far as
+    ``passes`` splitting passes reach."""
     # BRepMesh gives the boundary; the splitting gives even triangles (finer on the fills)
-    edge_len = diag / 30.0
+    edge_len = edge_len or diag / 30.0
+    fill_ratio = (fill_edge_len / edge_len) if fill_edge_len else 0.5
     meshes: list[CurvatureMesh] = []
     for _ in range(4):
-        meshes = [m for m in (curvature_mesh(f, 3e-3 * diag, True, 0.25, 0.5 * edge_len, region)
+        meshes = [m for m in (curvature_mesh(f, 3e-3 * diag, True, 0.25, fill_ratio * edge_len, region, passes)
                               for f in fills) if m]
-        meshes += [m for m in (curvature_mesh(f, 3e-2 * diag, False, 0.8, edge_len, region)
+        meshes += [m for m in (curvature_mesh(f, 3e-2 * diag, False, 0.8, edge_len, region, passes)
                                for f in adj) if m]
         if sum(len(m.F) for m in meshes) <= max_triangles:
             break
@@ -600,10 +642,212 @@ def _plot_profiles(ax2, result, profiles: list[EdgeProfile]) -> float:
     return peak
 
 
-def _figure_title(rep, title: str | None) -> str:
-    """The figure's title: ``title`` (or "biharmonic fill") and the report's summary."""
+# --------------------------------------------------------------------------- zebra
+
+def reflect(view: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """The reflected directions r = e - 2 (e . n) n (#V, 3) of the view direction ``view``
+    (e, (3,), unit, from the camera towards the surface) at unit normals ``N`` (#V, 3)."""
+    e = np.asarray(view, float)
+    return e - 2.0 * (N @ e)[:, None] * N
+
+
+def zebra_phase(N: np.ndarray, cam: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The angle (#V,) in radians, in (-pi, pi], of the reflected view rays about the light lines.
+
+    The light is a set of parallel lines along ``axis`` (3,) at infinity all around the
+    shape (a cylindrical environment map): a ray r sees the line at its angle about the
+    axis, measured from ``cam`` (3,), the unit direction towards the (orthographic) camera,
+    which must be perpendicular to ``axis``.  A face turned towards the camera reflects it
+    back (angle 0); turning the normal by a about ``axis`` turns the ray by 2a.
+
+    Args:
+        N: (#V, 3) unit normals.
+        cam: (3,) unit direction from the surface towards the camera.
+        axis: (3,) unit direction of the light lines.
+    """
+    cam = np.asarray(cam, float)
+    axis = np.asarray(axis, float)
+    r = reflect(-cam, N)
+    up = np.cross(axis, cam)
+    return np.arctan2(r @ up, r @ cam)
+
+
+def zebra_axis(N: np.ndarray, cam: np.ndarray, right: np.ndarray, up: np.ndarray,
+               steps: int = 36) -> np.ndarray:
+    """The unit direction (3,) of the light lines, perpendicular to the unit direction
+    towards the camera ``cam`` (3,): of ``steps`` directions turning from the picture's
+    ``right`` (3,) to its ``up`` (3,), the one whose poles (the rays along the lines, where
+    the stripes meet) are farthest from the rays reflected at the fill's unit normals
+    ``N`` (#V, 3); horizontal if ``N`` is empty."""
+    if len(N) == 0:
+        return right
+    r = reflect(-np.asarray(cam, float), N)
+    best, best_score = right, math.inf
+    for k in range(steps):
+        t = math.pi * k / steps
+        axis = math.cos(t) * right + math.sin(t) * up
+        score = float(np.abs(r @ axis).max()) + 1e-3 * math.sin(t) ** 2  # ties: horizontal
+        if score < best_score:
+            best, best_score = axis, score
+    return best
+
+
+def stripe(phase: np.ndarray, periods: int, sharpness: float | np.ndarray = 4.0) -> np.ndarray:
+    """Zebra brightness (shape of ``phase``) in [0, 1]: ``periods`` light and dark pairs per
+    turn of the angle ``phase`` (radians), 0.5 + 0.5 tanh(s sin(periods phase)) scaled to
+    reach 0 and 1; ``sharpness`` s (a number or per value) 0 gives a sine, large a square wave."""
+    s = np.maximum(np.asarray(sharpness, float), 1e-6)
+    return 0.5 + 0.5 * np.tanh(s * np.sin(periods * np.asarray(phase))) / np.tanh(s)
+
+
+def _zebra_periods(phase: np.ndarray, stripes: float) -> int:
+    """Light and dark pairs per turn so that about ``stripes`` pairs cross the angles
+    ``phase`` (#V,) of the fill (at least a sixth of a turn counted as their spread)."""
+    if len(phase) == 0:
+        return max(1, round(stripes))
+    # unwrapped about the mean direction: the spread of a fill seen across the cut at +-pi
+    mid = math.atan2(float(np.sin(phase).mean()), float(np.cos(phase).mean()))
+    d = np.angle(np.exp(1j * (phase - mid)))
+    lo, hi = np.percentile(d, [2.0, 98.0])
+    spread = max(float(hi - lo), math.pi / 3)
+    return max(1, round(stripes * 2 * math.pi / spread))
+
+
+def _fine_stripes(phase: np.ndarray, periods: int, V: np.ndarray, F: np.ndarray,
+                  screen: tuple[np.ndarray, np.ndarray, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(sharpness (#V,), fade (#V,) in [0, 1]) of the stripes ``periods`` sin(phase)
+    (phase (#V,), radians) on the mesh F (#F, 3) into V (#V, 3): the transitions softened
+    to span the triangles around a vertex (linear interpolation over a triangle cannot
+    draw a sharper one), and faded to grey where a period is under about three pixels
+    on the screen ``(right (3,), up (3,), pixel size in model units)`` (it would alias)."""
+    right, up, pixel = screen
+    T = np.stack([V @ right, V @ up], axis=1)[F]                         # (#F, 3, 2)
+    size = np.linalg.norm(T - np.roll(T, 1, axis=1), axis=2).max(axis=1) / pixel   # pixels
+    d = np.angle(np.exp(1j * (phase[F] - phase[F[:, :1]])))             # unwrapped, (#F, 3)
+    turns = periods * (d.max(axis=1) - d.min(axis=1)) / (2 * math.pi)   # periods across
+    per_triangle, per_pixel = np.zeros(len(V)), np.zeros(len(V))
+    np.maximum.at(per_triangle, F.ravel(), np.repeat(turns, 3))
+    np.maximum.at(per_pixel, F.ravel(), np.repeat(turns / np.maximum(size, 1e-9), 3))
+    # tanh(s sin x) turns over |x| < 1/s: 1/(pi s) of a period, at least one triangle
+    sharpness = np.clip(1.0 / (math.pi * np.maximum(per_triangle, 1e-9)), 0.8, 4.0)
+    return sharpness, np.clip((per_pixel - 1 / 4) / (1 / 3 - 1 / 4), 0.0, 1.0)
+
+
+def plot_zebra(result, path, *, title: str | None = None, dpi: int = 110,
+               size: Sequence[float] = ZEBRA_SIZE, max_triangles: int = ZEBRA_MAX_TRIANGLES,
+               stripes: float = ZEBRA_STRIPES) -> Path:
+    """Draw the zebra (reflection lines) of a fill and the faces around its hole into a PNG.
+
+    The surface reflects a set of parallel light lines at infinity towards an orthographic
+    camera (the curvature picture's): each face is meshed finely, the reflected ray is
+    computed from the normals of the face's own surface at the mesh vertices, and the
+    stripe brightness is interpolated over the triangles (Gouraud).  Across a hole edge,
+    stripes that break show a gap or a crease (G0), stripes that meet with a kink show
+    tangent planes that agree (G1), stripes that run on smoothly show curvature that
+    agrees too (G2).  The hole's edges are thin red lines.
+
+    Args:
+        result: a :class:`~cq_biharmonic.FillResult`.
+        path: the PNG to write.
+        title: the figure's title (default: "biharmonic fill").
+        dpi, size: resolution and size in inches of the picture.
+        max_triangles: coarser meshes above this many triangles.
+        stripes: about how many dark stripes cross the fill (each with a light one).
+
+    Returns:
+        The path written.
+
+    Raises:
+        FillError: matplotlib is missing, or the file cannot be written.
+    """
+    require_matplotlib()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import TriMesh
+    from matplotlib.figure import Figure
+    from matplotlib.tri import Triangulation
+
+    shape = _topods(result.shape)
+    fills, adj = _neighbourhood(result, shape)
+    lo_b, hi_b, diag = _hole_bounds(result)
+    centre = 0.5 * (lo_b + hi_b)
+    radius = 0.5 * diag * 1.5
+    meshes = _curvature_meshes(fills, adj, diag, (centre, radius), max_triangles,
+                               edge_len=diag / 90.0, fill_edge_len=diag / 110.0, passes=24)
+    _, azim, cam = _view(meshes)
+    a = math.radians(azim)
+    right = np.array([-math.sin(a), math.cos(a), 0.0])           # the picture's x and y
+    up = np.cross(cam, right)
+    fill_normals = [m.N[np.unique(m.F[_kept(m, centre, radius, cam)[0]])] for m in meshes if m.fill]
+    axis = zebra_axis(np.vstack(fill_normals) if fill_normals else np.empty((0, 3)), cam, right, up)
+    box = (0.02, 0.02, 0.96, 0.84)                                # the axes, figure fractions
+    V = np.vstack([m.V for m in meshes]) if meshes else np.vstack([lo_b, hi_b])
+    lo, hi = np.array([V @ right, V @ up]).min(axis=1), np.array([V @ right, V @ up]).max(axis=1)
+    pixel = float(max((hi - lo) / (np.array(box[2:]) * np.array(size) * dpi)))  # model units
+    tris, colours = _zebra_triangles(meshes, centre, radius, cam, axis, stripes, (right, up, pixel))
+
+    fig = Figure(figsize=tuple(size), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes(box)
+    XY = np.stack([tris @ right, tris @ up], axis=-1).reshape(-1, 2)   # (3 #T, 2)
+    if len(XY):
+        ax.add_collection(TriMesh(Triangulation(XY[:, 0], XY[:, 1], np.arange(len(XY)).reshape(-1, 3)),
+                                  facecolors=colours.reshape(-1, 4), antialiased=False))
+        lo, hi = XY.min(axis=0), XY.max(axis=0)
+    for h_ in result.holes:
+        for lp in h_.loops:
+            for le in lp.edges:
+                X = _edge_points(le.edge)
+                ax.plot(X @ right, X @ up, color="red", lw=1.2, solid_capstyle="round")
+    pad = 0.03 * float(np.max(hi - lo)) or 1.0
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    ax.set_title("reflection of parallel light lines; hole edges in red\n"
+                 "across an edge, stripes that break: G0, kink: G1, run on smoothly: G2", fontsize=9)
+    fig.suptitle(_figure_title(result.report, f"{title or 'biharmonic fill'}: zebra", sep="\n"),
+                 fontsize=10.5)
+    return _save_png(fig, path, dpi)
+
+
+def _zebra_triangles(meshes: list[CurvatureMesh], centre: np.ndarray, radius: float,
+                     cam: np.ndarray, axis: np.ndarray, stripes: float,
+                     screen: tuple[np.ndarray, np.ndarray, float] | None = None):
+    """(triangles (#T, 3, 3), RGBA colours of their corners (#T, 3, 4)) of the zebra: the
+    triangles :func:`_crop` keeps, back to front; light stripes white (faintly blue on the
+    fills), dark ones near black, lightly shaded.  With ``screen`` (the picture's right and
+    up (3,) and a pixel's size in model units), stripes narrower than about three pixels
+    (grazing views, where they would alias) fade to grey."""
+    kept = [(m, _kept(m, centre, radius, cam)[0]) for m in meshes]
+    fill_phase = [zebra_phase(m.N[np.unique(m.F[k])], cam, axis) for m, k in kept if m.fill]
+    periods = _zebra_periods(np.concatenate(fill_phase) if fill_phase else np.empty(0), stripes)
+    light = _light(cam)
+    dark = np.array([0.05, 0.05, 0.07])
+    tris, colours = [], []
+    for m, keep in kept:
+        phase = zebra_phase(m.N, cam, axis)
+        if screen is None:
+            b = stripe(phase, periods)                                   # (#V,)
+        else:
+            sharpness, fade = _fine_stripes(phase, periods, m.V, m.F, screen)
+            b = stripe(phase, periods, sharpness) * (1 - fade) + 0.5 * fade
+        shade = 0.82 + 0.18 * np.abs(m.N @ light)
+        white = np.array([0.90, 0.94, 1.0]) if m.fill else np.array([1.0, 1.0, 1.0])
+        rgb = (dark + b[:, None] * (white - dark)) * shade[:, None]
+        F = m.F[keep]
+        tris.append(m.V[F])
+        colours.append(np.concatenate([rgb, np.ones((len(rgb), 1))], axis=1)[F])
+    if not tris:
+        return np.empty((0, 3, 3)), np.empty((0, 3, 4))
+    T, C = np.concatenate(tris), np.concatenate(colours)
+    order = np.argsort(T.mean(axis=1) @ cam)                              # far first
+    return T[order], C[order]
+
+
+def _figure_title(rep, title: str | None, sep: str = " — ") -> str:
+    """The figure's title: ``title`` (or "biharmonic fill"), ``sep`` and the report's summary."""
     head = title or "biharmonic fill"
-    return (f"{head} — max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "
+    return (f"{head}{sep}max gap {rep.max_gap:.1e} (tolerance {rep.tolerance:.0e}), max normal angle "
             f"{rep.max_angle_deg:.4f}° (tolerance {rep.angle_tolerance:g}°); "
             f"{'closed' if rep.closed else 'open'}, {'valid' if rep.valid else 'INVALID'}")
 
