@@ -713,24 +713,30 @@ def _zebra_periods(phase: np.ndarray, stripes: float) -> int:
     return max(1, round(stripes * 2 * math.pi / spread))
 
 
-def _fine_stripes(phase: np.ndarray, periods: int, V: np.ndarray, F: np.ndarray,
-                  screen: tuple[np.ndarray, np.ndarray, float]) -> tuple[np.ndarray, np.ndarray]:
-    """(sharpness (#V,), fade (#V,) in [0, 1]) of the stripes ``periods`` sin(phase)
-    (phase (#V,), radians) on the mesh F (#F, 3) into V (#V, 3): the transitions softened
-    to span the triangles around a vertex (linear interpolation over a triangle cannot
-    draw a sharper one), and faded to grey where a period is under about three pixels
-    on the screen ``(right (3,), up (3,), pixel size in model units)`` (it would alias)."""
+def _fade(phase: np.ndarray, periods: int, V: np.ndarray, F: np.ndarray,
+          screen: tuple[np.ndarray, np.ndarray, float]) -> np.ndarray:
+    """How far (#V,) in [0, 1] to fade the stripes ``periods`` sin(phase) (phase (#V,),
+    radians) on the mesh F (#F, 3) into V (#V, 3) to grey: 1 where a period is under about
+    three pixels on the screen ``(right (3,), up (3,), pixel size in model units)``
+    (grazing views and the poles, where they would alias), smoothed over the mesh."""
     right, up, pixel = screen
     T = np.stack([V @ right, V @ up], axis=1)[F]                         # (#F, 3, 2)
     size = np.linalg.norm(T - np.roll(T, 1, axis=1), axis=2).max(axis=1) / pixel   # pixels
     d = np.angle(np.exp(1j * (phase[F] - phase[F[:, :1]])))             # unwrapped, (#F, 3)
     turns = periods * (d.max(axis=1) - d.min(axis=1)) / (2 * math.pi)   # periods across
-    per_triangle, per_pixel = np.zeros(len(V)), np.zeros(len(V))
-    np.maximum.at(per_triangle, F.ravel(), np.repeat(turns, 3))
+    per_pixel = np.zeros(len(V))
     np.maximum.at(per_pixel, F.ravel(), np.repeat(turns / np.maximum(size, 1e-9), 3))
-    # tanh(s sin x) turns over |x| < 1/s: 1/(pi s) of a period, at least one triangle
-    sharpness = np.clip(1.0 / (math.pi * np.maximum(per_triangle, 1e-9)), 0.8, 4.0)
-    return sharpness, np.clip((per_pixel - 1 / 4) / (1 / 3 - 1 / 4), 0.0, 1.0)
+    return _smoothed(np.clip((per_pixel - 1 / 4) / (1 / 3 - 1 / 4), 0.0, 1.0), F)
+
+
+def _smoothed(x: np.ndarray, F: np.ndarray, passes: int = 3) -> np.ndarray:
+    """Per-vertex values x (#V,) averaged ``passes`` times over the triangles F (#F, 3)
+    around each vertex (vertices in no triangle keep theirs)."""
+    count = np.bincount(F.ravel(), minlength=len(x)).astype(float)
+    for _ in range(passes):
+        acc = np.bincount(F.ravel(), weights=np.repeat(x[F].mean(axis=1), 3), minlength=len(x))
+        x = np.where(count > 0, acc / np.maximum(count, 1.0), x)
+    return x
 
 
 def plot_zebra(result, path, *, title: str | None = None, dpi: int = 110,
@@ -814,10 +820,10 @@ def _zebra_triangles(meshes: list[CurvatureMesh], centre: np.ndarray, radius: fl
                      cam: np.ndarray, axis: np.ndarray, stripes: float,
                      screen: tuple[np.ndarray, np.ndarray, float] | None = None):
     """(triangles (#T, 3, 3), RGBA colours of their corners (#T, 3, 4)) of the zebra: the
-    triangles :func:`_crop` keeps, back to front; light stripes white (faintly blue on the
-    fills), dark ones near black, lightly shaded.  With ``screen`` (the picture's right and
-    up (3,) and a pixel's size in model units), stripes narrower than about three pixels
-    (grazing views, where they would alias) fade to grey."""
+    triangles :func:`_crop` keeps, back to front, split where a stripe is narrow for them;
+    light stripes white (faintly blue on the fills), dark ones near black, lightly shaded.
+    With ``screen`` (the picture's right and up (3,) and a pixel's size in model units),
+    stripes narrower than about three pixels fade to grey."""
     kept = [(m, _kept(m, centre, radius, cam)[0]) for m in meshes]
     fill_phase = [zebra_phase(m.N[np.unique(m.F[k])], cam, axis) for m, k in kept if m.fill]
     periods = _zebra_periods(np.concatenate(fill_phase) if fill_phase else np.empty(0), stripes)
@@ -826,22 +832,45 @@ def _zebra_triangles(meshes: list[CurvatureMesh], centre: np.ndarray, radius: fl
     tris, colours = [], []
     for m, keep in kept:
         phase = zebra_phase(m.N, cam, axis)
-        if screen is None:
-            b = stripe(phase, periods)                                   # (#V,)
-        else:
-            sharpness, fade = _fine_stripes(phase, periods, m.V, m.F, screen)
-            b = stripe(phase, periods, sharpness) * (1 - fade) + 0.5 * fade
-        shade = 0.82 + 0.18 * np.abs(m.N @ light)
-        white = np.array([0.90, 0.94, 1.0]) if m.fill else np.array([1.0, 1.0, 1.0])
-        rgb = (dark + b[:, None] * (white - dark)) * shade[:, None]
+        fade = np.zeros(len(m.V)) if screen is None else _fade(phase, periods, m.V, m.F, screen)
         F = m.F[keep]
-        tris.append(m.V[F])
-        colours.append(np.concatenate([rgb, np.ones((len(rgb), 1))], axis=1)[F])
+        d = np.angle(np.exp(1j * (phase[F] - phase[F[:, :1]])))         # unwrapped per triangle
+        T, N, P, G = _split_soup(m.V[F], m.N[F], phase[F][:, :1] + d, fade[F], periods)
+        b = stripe(P, periods) * (1 - G) + 0.5 * G                       # (#T, 3)
+        n = N / np.maximum(np.linalg.norm(N, axis=2, keepdims=True), 1e-300)
+        shade = 0.82 + 0.18 * np.abs(n @ light)
+        white = np.array([0.90, 0.94, 1.0]) if m.fill else np.array([1.0, 1.0, 1.0])
+        rgb = (dark + b[..., None] * (white - dark)) * shade[..., None]
+        tris.append(T)
+        colours.append(np.concatenate([rgb, np.ones(rgb.shape[:2] + (1,))], axis=2))
     if not tris:
         return np.empty((0, 3, 3)), np.empty((0, 3, 4))
     T, C = np.concatenate(tris), np.concatenate(colours)
     order = np.argsort(T.mean(axis=1) @ cam)                              # far first
     return T[order], C[order]
+
+
+def _split_soup(T: np.ndarray, N: np.ndarray, P: np.ndarray, G: np.ndarray, periods: int,
+                max_turns: float = 0.12, levels: int = 3):
+    """Split triangles (corners T (#T, 3, 3), normals N (#T, 3, 3), unwrapped angles P (#T, 3),
+    fades G (#T, 3)) in four, up to ``levels`` times, while the stripes ``periods`` sin(P)
+    turn by more than ``max_turns`` of a period across one; the midpoints' values are the
+    corners' means (normals not renormalised).  Linear interpolation of the angle is
+    closer than of the brightness: the stripes stay sharp on triangles the surface
+    mesh left too big for them.  Returns the four arrays of the split triangles."""
+    for _ in range(levels):
+        big = periods * (P.max(axis=1) - P.min(axis=1)) / (2 * math.pi) > max_turns
+        if not big.any():
+            break
+        parts = []
+        for X in (T, N, P, G):
+            x = X[big]
+            a, b, c = x[:, 0], x[:, 1], x[:, 2]
+            ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
+            sub = np.concatenate([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+            parts.append(np.concatenate([X[~big], sub]))
+        T, N, P, G = parts
+    return T, N, P, G
 
 
 def _figure_title(rep, title: str | None, sep: str = " — ") -> str:
