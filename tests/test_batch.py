@@ -338,6 +338,31 @@ def test_batch_one_file_into_a_folder_with_hole(parts, tmp_path):
     assert out.splitlines()[-1].startswith("1 file: 1 ok, 0 missed tolerance, 0 FAILED; 1 hole filled")
 
 
+def test_batch_pictures(parts, tmp_path, capsys):
+    """--png and --zebra name folders: one NAME.png of each kind per file, listed in the
+    report; one folder for both is refused."""
+    pytest.importorskip("matplotlib")
+    folder, _ = parts
+    a, b = folder / "box_ppp.step", folder / "sphere_cap.brep"
+    rc, out, err = _main(["fill", a, b, "-o", tmp_path / "o", "-q", "--resolution", RESOLUTION,
+                          "--png", tmp_path / "curv", "--zebra", tmp_path / "zebra", "--report", tmp_path / "r.json"])
+    assert rc == 0, err
+    for sub in ("curv", "zebra"):
+        assert sorted(p.name for p in (tmp_path / sub).iterdir()) == ["box_ppp.png", "sphere_cap.png"]
+        for p in (tmp_path / sub).iterdir():
+            assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    doc = json.loads((tmp_path / "r.json").read_text())
+    for entry, name in zip(doc["files"], ("box_ppp", "sphere_cap")):
+        assert entry["picture"] == str(tmp_path / "curv" / f"{name}.png") and entry["picture_error"] is None
+        assert entry["zebra"] == str(tmp_path / "zebra" / f"{name}.png") and entry["zebra_error"] is None
+    msg = _usage_error(["fill", a, b, "-o", tmp_path / "o2", "--png", tmp_path / "p", "--zebra", tmp_path / "p"],
+                       capsys)
+    assert "--zebra" in msg and "different folders" in msg
+    assert "names a folder for the zebra pictures" in _usage_error(
+        ["fill", a, b, "-o", tmp_path / "o2", "--zebra", tmp_path / "z.png"], capsys)
+    assert not (tmp_path / "o2").exists()
+
+
 def test_batch_missed_tolerance_and_strict(parts, tmp_path):
     """A missed tolerance is written and counted (exit 0, a warning); with --strict the file fails."""
     folder, _ = parts

@@ -198,6 +198,25 @@ def test_fill_png(filled):
     assert (folder / "fill.png").stat().st_size < 1_000_000
 
 
+def test_fill_zebra(open_step, tmp_path, capsys):
+    """--zebra writes the reflection-line picture (beside --png's, a different file)."""
+    pytest.importorskip("matplotlib")
+    src, _ = open_step
+    rc = cli.main(["fill", str(src), "-o", str(tmp_path / "f.step"), "--zebra", str(tmp_path / "z.png"),
+                   "--resolution", "600"])
+    assert rc == 0
+    assert "wrote " + str(tmp_path / "z.png") in capsys.readouterr().err
+    w, h = _png_size(tmp_path / "z.png")
+    assert w >= 600 and h >= 600
+    assert (tmp_path / "z.png").stat().st_size < 1_000_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.step", "z.png"]
+    msg = _fails(["fill", str(src), "-o", str(tmp_path / "g.step"), "--png", str(tmp_path / "p.png"),
+                  "--zebra", str(tmp_path / "p.png")], capsys)
+    assert "--zebra" in msg and "the same file as --png" in msg
+    assert "overwrite" in _fails(["fill", str(src), "-o", str(tmp_path / "g.step"), "--zebra", str(src)], capsys)
+    assert not (tmp_path / "g.step").exists()
+
+
 def test_fill_leaves_no_temporary_files(filled):
     _, _, _, folder, _ = filled
     assert sorted(p.name for p in folder.iterdir()) == ["fill.png", "filled.step", "r.json"]
@@ -313,7 +332,8 @@ def test_help_explains_every_option(capsys):
     assert e.value.code == 0
     text = capsys.readouterr().out
     for opt in ("--output", "--hole", "--continuity", "--tension", "--tolerance", "--angle-tolerance",
-                "--resolution", "--domain", "--cross", "--report", "--png", "--strict", "--quiet", "--debug"):
+                "--resolution", "--domain", "--cross", "--report", "--png", "--zebra", "--strict", "--quiet",
+                "--debug"):
         assert opt in text, opt
     for cmd in ("holes", "demo"):
         with pytest.raises(SystemExit):

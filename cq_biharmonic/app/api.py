@@ -133,10 +133,11 @@ class FillResult:
         return self.faces[0]
 
     def plot(self, path, **options):
-        """Draw the fill's mean curvature and the normal angle along its edges into a PNG.
+        """Draw the fill's mean curvature and the normal angle along its edges into a PNG,
+        or with ``kind="zebra"`` its reflection lines (zebra stripes).
 
-        Delegates to :func:`cq_biharmonic.app.plot.plot_result` (same options: title, dpi,
-        size, cmap); needs matplotlib.  Returns the path written."""
+        Delegates to :func:`cq_biharmonic.app.plot.plot_result` (same options: kind, title,
+        dpi, size, cmap, stripes); needs matplotlib.  Returns the path written."""
         from .plot import plot_result
         return plot_result(self, path, **options)
 

@@ -229,6 +229,7 @@ class _Job:
     out: Path
     name: str
     png: Path | None = None
+    zebra: Path | None = None
 
 
 @dataclass
@@ -242,6 +243,7 @@ class _Row:
     text: str | None = None
     traceback: str = ""
     picture_error: str | None = None
+    zebra_error: str | None = None
     holes: int = 0
 
 
@@ -313,14 +315,20 @@ def _plan(args, log) -> list[_Job]:
         usage("--hole picks holes of one file (the numbers of 'holes FILE'); it cannot be used with "
               "several input files or a folder")
     out_dir = Path(args.output)
+    png_dir, zebra_dir = (Path(args.png) if args.png else None), (Path(args.zebra) if args.zebra else None)
     for opt, folder, what in (("-o", out_dir, "the output folder"),
-                              ("--png", Path(args.png) if args.png else None, "a folder for the pictures")):
+                              ("--png", png_dir, "a folder for the pictures"),
+                              ("--zebra", zebra_dir, "a folder for the zebra pictures")):
         if folder is None:
             continue
         if folder.exists() and not folder.is_dir():
             usage(f"{opt} {folder}: with several inputs or a folder, {opt} names {what}, and this is a file")
         if not folder.exists() and folder.suffix.lower() in SUFFIXES + (".png",):
             usage(f"{opt} {folder}: with several inputs or a folder, {opt} names {what}, not a file")
+    if png_dir is not None and zebra_dir is not None and \
+            os.path.normcase(os.path.abspath(png_dir)) == os.path.normcase(os.path.abspath(zebra_dir)):
+        usage(f"--png {png_dir} and --zebra {zebra_dir}: with several inputs or a folder, each names a "
+              "folder of NAME.png pictures; give them different folders")
     sources = _inputs(args.inputs, log)
     if not sources:
         raise FillError(f"no STEP or BREP files to fill in {', '.join(args.inputs)} "
@@ -329,11 +337,12 @@ def _plan(args, log) -> list[_Job]:
     if len(set(names)) < len(names):
         names = [str(s) for s in sources]
     jobs = [_Job(i, s, out_dir / _output_name(s, args.format), names[i]) for i, s in enumerate(sources)]
-    if args.png:
-        stems = [j.out.stem for j in jobs]
-        unique = len(set(stems)) == len(stems)
-        for j in jobs:
-            j.png = Path(args.png) / f"{j.out.stem if unique else j.out.name}.png"
+    stems = [j.out.stem for j in jobs]
+    unique = len(set(stems)) == len(stems)
+    for j in jobs:
+        picture = f"{j.out.stem if unique else j.out.name}.png"
+        j.png = png_dir / picture if png_dir is not None else None
+        j.zebra = zebra_dir / picture if zebra_dir is not None else None
     inputs = _file_keys(sources)
     by_out: dict[str, _Job] = {}
     for j in jobs:
@@ -350,13 +359,13 @@ def _plan(args, log) -> list[_Job]:
         if _is_one_of(report, inputs) or os.path.normcase(os.path.abspath(report)) in by_out:
             usage(f"--report {report}: would overwrite an input or an output file")
         folder = report.parent if str(report.parent) else Path(".")
-        to_make = [os.path.abspath(f) for f in (out_dir, args.png) if f is not None]
+        to_make = [os.path.abspath(f) for f in (out_dir, png_dir, zebra_dir) if f is not None]
         if not folder.is_dir() and os.path.abspath(folder) not in to_make:
             raise FillError(f"--report {report}: the folder {folder} does not exist")
-    if args.png is not None:
+    if png_dir is not None or zebra_dir is not None:
         from .plot import require_matplotlib
         require_matplotlib()
-    for folder in (out_dir, Path(args.png) if args.png else None):
+    for folder in (out_dir, png_dir, zebra_dir):
         if folder is not None:
             try:
                 folder.mkdir(parents=True, exist_ok=True)
@@ -369,21 +378,22 @@ def _fill_task(payload: tuple, settings: dict, send: Callable) -> dict:
     """In a worker: fill one file as the single-file form does; its report (no options)
     and, with ``verbose``, the per-edge report's text."""
     from . import cli
-    src, out, png = payload
+    src, out, png, zebra = payload
     f = cli._read_and_fill(src, out, settings["options"], settings["hole"], settings["read_timeout"],
                            cli._Log(True), on_holes=lambda n: send(("holes", n)),
                            progress=lambda done, total, info: send(("hole", done, total, dataclasses.asdict(info))))
     doc = cli._report_doc(src, out, settings["options"], f)
     del doc["options"]
-    picture_error = None
-    if png is not None:
-        from .plot import plot_result
-        try:
-            plot_result(f.res, png, title=f"{Path(src).name} filled")
-        except Exception as e:   # the output is written: the picture's failure is a warning
-            picture_error = cli._error_message(e)
+    errors: dict[str, str | None] = dict(curvature=None, zebra=None)
+    for picture, kind in ((png, "curvature"), (zebra, "zebra")):
+        if picture is not None:
+            from .plot import plot_result
+            try:
+                plot_result(f.res, picture, kind=kind, title=f"{Path(src).name} filled")
+            except Exception as e:   # the output is written: the picture's failure is a warning
+                errors[kind] = cli._error_message(e)
     return dict(doc=cli._json_safe(doc), text=str(f.res.report) if settings["verbose"] else None,
-                picture_error=picture_error)
+                picture_error=errors["curvature"], zebra_error=errors["zebra"])
 
 
 def cmd_batch(args, log) -> int:
@@ -404,7 +414,8 @@ def cmd_batch(args, log) -> int:
     t0 = time.perf_counter()
     try:
         WorkerPool(_fill_task, settings, workers).run(
-            [(j.index, (str(j.src), str(j.out), str(j.png) if j.png else None)) for j in jobs],
+            [(j.index, (str(j.src), str(j.out), str(j.png) if j.png else None,
+                        str(j.zebra) if j.zebra else None)) for j in jobs],
             on_event=bar.event, on_result=on_result)
     finally:
         bar.close()
@@ -420,6 +431,8 @@ def cmd_batch(args, log) -> int:
     for row in rows:
         if row.picture_error:
             print(f"{PROG}: warning: {row.job.name}: no picture: {row.picture_error}", file=sys.stderr)
+        if row.zebra_error:
+            print(f"{PROG}: warning: {row.job.name}: no zebra picture: {row.zebra_error}", file=sys.stderr)
         if args.debug and row.traceback:
             print(f"{row.job.name}:\n{row.traceback}", file=sys.stderr)
     missed = [r for r in rows if r.status == MISSED]
@@ -443,6 +456,7 @@ def _row(job: _Job, r: TaskResult) -> _Row:
         return row
     doc = r.value["doc"]
     row.doc, row.text, row.picture_error = doc, r.value["text"], r.value["picture_error"]
+    row.zebra_error = r.value["zebra_error"]
     row.status = OK if doc["ok"] else MISSED
     row.holes = len(doc["holes"])
     return row
@@ -498,6 +512,8 @@ def _batch_doc(args, jobs: list[_Job], rows: list[_Row], wall: float, workers: i
             entry.update({k: v for k, v in r.doc.items() if k != "input"})
             if r.job.png is not None:
                 entry.update(picture=None if r.picture_error else str(r.job.png), picture_error=r.picture_error)
+            if r.job.zebra is not None:
+                entry.update(zebra=None if r.zebra_error else str(r.job.zebra), zebra_error=r.zebra_error)
         files.append(entry)
     count = {s: sum(r.status == s for r in rows) for s in (OK, MISSED, FAILED)}
     return dict(inputs=[str(j.src) for j in jobs], output_folder=str(args.output),

@@ -1,7 +1,7 @@
 """The ``cq-biharmonic`` command: list and fill the holes of STEP/BREP files, run a demo.
 
     cq-biharmonic holes part.step
-    cq-biharmonic fill part.step -o filled.step [--hole N ...] [--report r.json] [--png p.png]
+    cq-biharmonic fill part.step -o filled.step [--hole N ...] [--report r.json] [--png p.png] [--zebra z.png]
     cq-biharmonic fill parts/*.step -o out/ [--jobs N] [--format step|brep] [--report batch.json]
     cq-biharmonic demo [--out-dir DIR]
 
@@ -283,10 +283,14 @@ def _fill_single(args, log: _Log) -> int:
     if args.format is not None and file_format(args.output) != args.format:
         args.parser.error(f"--format {args.format}: the output {args.output} is "
                           f"{file_format(args.output).upper()} by its extension (--format is for a folder OUT)")
-    for extra, what in ((args.report, "--report"), (args.png, "--png")):
+    extras = ((args.report, "--report"), (args.png, "--png"), (args.zebra, "--zebra"))
+    for i, (extra, what) in enumerate(extras):
         if extra is not None and (same_file(extra, args.file) or same_file(extra, args.output)):
             raise FillError(f"{what} {extra}: would overwrite the input or the output file")
-    if args.png is not None:
+        for other, other_what in extras[:i]:
+            if extra is not None and other is not None and same_file(extra, other):
+                raise FillError(f"{what} {extra}: the same file as {other_what}")
+    if args.png is not None or args.zebra is not None:
         from .plot import require_matplotlib
         require_matplotlib()
     f = _read_and_fill(args.file, args.output, _fill_options(args), args.hole, args.read_timeout, log)
@@ -294,11 +298,12 @@ def _fill_single(args, log: _Log) -> int:
     if args.report is not None:
         _write_json(args.report, _report_doc(args.file, args.output, _fill_options(args), f), "report")
         log(f"wrote {args.report}")
-    if args.png is not None:
-        from .plot import plot_result
-        log(f"drawing {args.png} ...")
-        plot_result(res, args.png, title=f"{Path(args.file).name} filled")
-        log(f"wrote {args.png}")
+    for picture, kind in ((args.png, "curvature"), (args.zebra, "zebra")):
+        if picture is not None:
+            from .plot import plot_result
+            log(f"drawing {picture} ...")
+            plot_result(res, picture, kind=kind, title=f"{Path(args.file).name} filled")
+            log(f"wrote {picture}")
     print(_summary(res, f.labels, f.timings))
     if args.verbose:
         print(res.report)
@@ -581,6 +586,7 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
         epilog="examples:\n"
                f"  {PROG} fill part.step -o filled.step\n"
                f"  {PROG} fill part.step -o filled.step --hole 1 --png fill.png --report fill.json\n"
+               f"  {PROG} fill part.step -o filled.step --zebra zebra.png   # reflection lines of the fill\n"
                f"  {PROG} fill tube.brep -o tube_filled.brep --hole 0,1   # one hole bounded by loops 0 and 1\n"
                f"  {PROG} fill parts/*.step -o out/ --jobs 4 --report batch.json\n"
                f"  {PROG} fill parts/ -o out/ --format brep            # every STEP/BREP file of parts/\n"
@@ -605,6 +611,11 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
                    help="draw the mean curvature of the fill and its neighbouring faces and the normal "
                         "angle along the hole edges into a PNG (needs matplotlib; several inputs: a folder, "
                         "one NAME.png per file)")
+    f.add_argument("--zebra", metavar="PNG",
+                   help="draw the zebra (reflection lines) of the fill and its neighbouring faces into a "
+                        "PNG: stripes break across a G0 edge, kink across G1, run on smoothly across G2 "
+                        "(needs matplotlib; several inputs: a folder, one NAME.png per file, not the "
+                        "--png folder)")
     f.add_argument("-j", "--jobs", type=_positive_int, default=1, metavar="N",
                    help="several inputs: fill N files at a time, each in a worker process (default: %(default)s)")
     f.add_argument("--format", choices=["step", "brep"], type=str.lower,
