@@ -836,7 +836,7 @@ def _zebra_triangles(meshes: list[CurvatureMesh], centre: np.ndarray, radius: fl
         F = m.F[keep]
         d = np.angle(np.exp(1j * (phase[F] - phase[F[:, :1]])))         # unwrapped per triangle
         T, N, P, G = _split_soup(m.V[F], m.N[F], phase[F][:, :1] + d, fade[F], periods)
-        b = stripe(P, periods) * (1 - G) + 0.5 * G                       # (#T, 3)
+        b = stripe(P, periods, 6.0) * (1 - G) + 0.5 * G                     # (#T, 3)
         n = N / np.maximum(np.linalg.norm(N, axis=2, keepdims=True), 1e-300)
         shade = 0.82 + 0.18 * np.abs(n @ light)
         white = np.array([0.90, 0.94, 1.0]) if m.fill else np.array([1.0, 1.0, 1.0])
@@ -851,7 +851,7 @@ def _zebra_triangles(meshes: list[CurvatureMesh], centre: np.ndarray, radius: fl
 
 
 def _split_soup(T: np.ndarray, N: np.ndarray, P: np.ndarray, G: np.ndarray, periods: int,
-                max_turns: float = 0.12, levels: int = 3):
+                max_turns: float = 0.08, levels: int = 3):
     """Split triangles (corners T (#T, 3, 3), normals N (#T, 3, 3), unwrapped angles P (#T, 3),
     fades G (#T, 3)) in four, up to ``levels`` times, while the stripes ``periods`` sin(P)
     turn by more than ``max_turns`` of a period across one; the midpoints' values are the
