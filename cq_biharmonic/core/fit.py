@@ -243,11 +243,15 @@ class Surface:
 
 @dataclass
 class FitReport:
-    """Figures of the last fit, at the check points: max gap (length) and angle (degrees)."""
+    """Figures of the last fit, at the check points: max gap (length) and angle (degrees);
+    at the G2 samples the largest curvature error relative to the data's curvature scale
+    (|N . (S_uu + S_vv) - II(S_u, S_u) - II(S_v, S_v)| / ((|S_u|^2 + |S_v|^2) / 2) over the
+    data's largest curvature plus 1/size; 0 without G2 samples)."""
     gap: float
     angle_deg: float
     cells: tuple[int, int]
     refinements: int
+    curvature: float = 0.0
 
 
 def knot_vector(values: np.ndarray, k: int, breaks: np.ndarray | None = None) -> np.ndarray:
@@ -429,6 +433,9 @@ class FitData:
             shared this is the neighbour's normal curvature across the edge (see
             :mod:`cq_biharmonic.core.triharmonic`).  The right-hand side is taken at the
             previous iterate (G2_ROUNDS solves of one factorisation).
+        bnd_curv_tol: (#b,) the curvature tolerance of each G2 sample (relative, as
+            CURVATURE_TOL: looser near vertices where the neighbours' curvatures
+            disagree), or None: CURVATURE_TOL everywhere.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -442,6 +449,7 @@ class FitData:
     quad_w: np.ndarray | None = None
     breaks_uv: np.ndarray | None = None
     bnd_W: np.ndarray | None = None
+    bnd_curv_tol: np.ndarray | None = None
 
 
 @dataclass
@@ -499,13 +507,15 @@ class _Setup:
     good: np.ndarray
     g2: np.ndarray
     kappa: float
+    ctol: np.ndarray
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
     """Centre the data, pad the parameter box, and place the starting knots."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
-                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W)
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
+                data.bnd_curv_tol)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -538,7 +548,9 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(d.bnd_W[g2])).max()) if g2.any() else 0.0) + 1.0 / size
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa)
+                  allN, np.isfinite(allN).all(1), g2, kappa,
+                  (np.full(int(g2.sum()), CURVATURE_TOL) if d.bnd_curv_tol is None
+                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)))
 
 
 def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
@@ -596,7 +608,7 @@ def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, x: np.
     W = st.data.bnd_W[st.g2]
     Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
     scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
-    w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
+    w2 = 1.0 / (G2_MARGIN * st.ctol * st.kappa * scale) ** 2
     T2 = A["T2"]
     solve = _factor(K + T2.T @ sp.diags(w2) @ T2)
     for _ in range(G2_ROUNDS):
@@ -617,6 +629,21 @@ def _measure(st: _Setup, A: dict, S: Surface) -> tuple[np.ndarray, np.ndarray]:
         c = (nrm * st.allN[st.good]).sum(1)            # signed: a fold is an error
         angs[st.good] = np.degrees(np.arccos(np.clip(c, -1, 1)))
     return gaps, angs
+
+
+def _curvature_errors(st: _Setup, A: dict, x: np.ndarray) -> np.ndarray:
+    """(#g2,) the G2 samples' curvature errors of the fit x (n, 3), as FitReport.curvature."""
+    W = st.data.bnd_W[st.g2]
+    Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
+    c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
+    scale = 0.5 * ((Su * Su).sum(1) + (Sv * Sv).sum(1))
+    return np.abs(A["T2"] @ x.ravel() - c) / scale / st.kappa
+
+
+def _curvature_score(st: _Setup, curv: np.ndarray) -> np.ndarray:
+    """(#g2,) the G2 samples' curvature errors over their tolerances, times CURVATURE_TOL
+    (so FitReport.curvature compares with CURVATURE_TOL wherever the tolerance is looser)."""
+    return curv / st.ctol * CURVATURE_TOL
 
 
 def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None) -> tuple:
@@ -640,17 +667,22 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             x = _curvature_rows(st, A, K, rhs, x)
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
-        rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r)
-        score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg)
+        curv = _curvature_score(st, _curvature_errors(st, A, x)) if st.g2.any() else np.zeros(0)
+        rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r,
+                        float(curv.max()) if len(curv) else 0.0)
+        score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)
         if best is None or score < best[0]:
             best = (score, S, rep)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
         prev = score
         bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
+        where = st.pts[bad]
+        if len(curv):
+            where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))
         # local refinement: halve the knot spans that hold bad points
-        tu = _split_spans(tu, st.pts[bad, 0], k, st.bu, 0.5 * A["h"])
-        tv = _split_spans(tv, st.pts[bad, 1], k, st.bv, 0.5 * A["h"])
+        tu = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
+        tv = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
     assert best is not None
     return best
 

@@ -31,7 +31,7 @@ from .boundary import (
     side_starts,
 )
 from .domain import Domain
-from .fit import FitData, FitOptions, FitReport, Surface, fit_surface
+from .fit import CURVATURE_TOL, FitData, FitOptions, FitReport, Surface, fit_surface
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import LocalParam, Side, harmonic, local_parameterizations, normal_derivative
@@ -50,6 +50,8 @@ class BoundaryRows:
         W: (#b,3,3) the neighbours' second fundamental forms at the samples (3D tensors,
             II(a, b) = a . W b, relative to N) where the patch must meet their curvature
             (G2), NaN elsewhere; None: no G2 samples.
+        curvature_tol: (#b,) the curvature tolerance at each sample (relative, as
+            :data:`~cq_biharmonic.core.fit.CURVATURE_TOL`), or None: that everywhere.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -59,6 +61,7 @@ class BoundaryRows:
     chk_N: np.ndarray
     breaks_uv: np.ndarray | None = None
     W: np.ndarray | None = None
+    curvature_tol: np.ndarray | None = None
 
 
 class Patch:
@@ -177,7 +180,7 @@ class Patch:
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk,
-                       bnd_W=rows.W)
+                       bnd_W=rows.W, bnd_curv_tol=rows.curvature_tol)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -189,9 +192,10 @@ class Patch:
         uv, X, N, cuv, cX = self.interior.rows()
         cN = np.full((len(cX), 3), np.nan)
         W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
+        ct = None if rows.curvature_tol is None else np.concatenate((rows.curvature_tol, np.full(len(uv), 1.0)))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W, ct)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:
@@ -204,7 +208,8 @@ class Patch:
         best = None
         for c in cells:
             surf, rep = self.fit(U, rows_for(c), replace(options, cells=c), rotate)
-            score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg)
+            score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg,
+                        rep.curvature / CURVATURE_TOL)
             if best is None or score < best[0]:
                 best = (score, surf, rep, c)
             if score <= 1.0:
@@ -219,4 +224,4 @@ def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:
     in -u reflected is a basis in u on the knots -t reversed, its poles in reverse order."""
     S = Surface(-surf.tv[::-1].copy(), surf.tu, surf.k,
                 np.ascontiguousarray(surf.P[:, ::-1, :].transpose(1, 0, 2)))
-    return S, FitReport(rep.gap, rep.angle_deg, (rep.cells[1], rep.cells[0]), rep.refinements)
+    return S, FitReport(rep.gap, rep.angle_deg, (rep.cells[1], rep.cells[0]), rep.refinements, rep.curvature)

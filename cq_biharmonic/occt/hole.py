@@ -22,7 +22,7 @@ import numpy as np
 
 from ..core.boundary import BoundaryLoop, Interior, SideRibbon
 from ..core.domain import Domain, inside
-from ..core.fit import Curve, FitOptions, FitReport, interpolate_curve
+from ..core.fit import CURVATURE_TOL, Curve, FitOptions, FitReport, interpolate_curve
 from ..core.locate import closest_points, smooth_track
 from ..core.operators import triangle_areas
 from ..core.patch import BoundaryRows, Patch
@@ -41,6 +41,7 @@ from .loops import Loop
 from .ribbons import (
     EdgeRibbon,
     arc_lengths,
+    curvature_breaks,
     edge_parameters,
     is_ribbon_edge,
     sample_edge,
@@ -291,6 +292,7 @@ class _EdgeCurves:
     splines: list[list[Curve]]
     rows: BoundaryRows
     check_samples: list
+    junctions: list = field(default_factory=list)
 
 
 def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> _EdgeCurves:
@@ -298,10 +300,12 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     the fit rows at every sample (the odd ones placed by the pcurve), and check points
     between them and at the edges' ends, where two edges' data meet."""
     pcurves, splines, check = {}, [], []
+    kinks_uv: list[np.ndarray] = []
+    ends: list[tuple] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
-        off, row = 0, []
+        off, row, first = 0, [], len(ends)
         for le, r, kk in zip(lp.edges, rl, smp.kinks[li]):
             m = (len(r.t) - 1) // 2
             pts = P[(off + np.arange(m + 1)) % len(P)]
@@ -317,8 +321,12 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])
-            rows["W"].append(shape_tensors(le, r.t[:-1]) if _continuity(le, opts) == "G2"
-                             else np.full((len(r.t) - 1, 3, 3), np.nan))
+            g2 = _continuity(le, opts) == "G2"
+            W = shape_tensors(le, r.t) if g2 else np.full((len(r.t), 3, 3), np.nan)
+            rows["W"].append(W[:-1])
+            ends.append((li, pts[0], W[0], W[-1], r.X[0], le.length(), len(ends) - first in lp.corners))
+            if g2:     # where the face's own curvature jumps, the fill's may too
+                kinks_uv += [spl(np.array([tb]))[0] for tb in curvature_breaks(le, r.t)]
             tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
             rm = sample_edge(le, tm)
             check.append((tm, rm.X, rm.N))
@@ -328,10 +336,66 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             off += m
         splines.append(row)
     v = {k: np.vstack(x) for k, x in rows.items()}
+    junctions = _curvature_junctions(ends, v["X"])
+    kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL]
+    ctol = np.full(len(v["X"]), CURVATURE_TOL)
+    for j in junctions:
+        if j.corner and j.rel > CURVATURE_TOL:   # the fill meets the curvature as the neighbours permit
+            d = np.linalg.norm(v["X"] - j.point, axis=1) / (CORNER_RELEASE * j.reach)
+            ctol = np.maximum(ctol, CORNER_SHARE * j.rel * np.clip(1.0 - d, 0.0, 1.0))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
-                      np.array(_breaks(loops, smp, dom)).reshape(-1, 2),
-                      W=v["W"] if np.isfinite(v["W"]).any() else None)
-    return _EdgeCurves(pcurves, splines, br, check)
+                      np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
+                      W=v["W"] if np.isfinite(v["W"]).any() else None, curvature_tol=ctol)
+    return _EdgeCurves(pcurves, splines, br, check, junctions)
+
+
+#: Where the neighbours' curvatures at a vertex differ (Junction.rel beyond the curvature
+#: tolerance), no surface is G2 to both there, and forcing it costs position, tangency and
+#: fairness: within CORNER_RELEASE times the shorter edge of the vertex the curvature
+#: tolerance grows towards CORNER_SHARE times the neighbours' own mismatch at the vertex.
+CORNER_RELEASE = 0.15
+CORNER_SHARE = 0.5
+
+
+@dataclass
+class Junction:
+    """Where two G2 edges of a loop meet: the neighbours' own curvature mismatch there.
+
+    Attributes:
+        point: (3,) the vertex (model units); uv: (2,) its domain point.
+        rel: the largest difference of normal curvature between the two neighbours
+            there (over tangent directions), relative to their largest curvature plus
+            1/size of the loop: what curvature continuity can reach at that vertex.
+        edges: (edge index before, edge index after) in the loop's order.
+        reach: the shorter of the two edges' lengths.
+        corner: whether the loop has a corner there (else the edges continue smoothly,
+            and a break in the fit lets the fill's curvature jump as the neighbours' does).
+    """
+    point: np.ndarray
+    uv: np.ndarray
+    rel: float
+    edges: tuple[int, int]
+    reach: float = 0.0
+    corner: bool = False
+
+
+def _curvature_junctions(ends: list[tuple], X: np.ndarray) -> list[Junction]:
+    """The junctions of consecutive G2 edges (``ends``: per edge in loop order, (loop,
+    domain start point, W at the start, W at the end, start point)) and the neighbours'
+    curvature mismatch at each; a mismatch beyond CURVATURE_TOL gets the fit a break
+    there (the fill's curvature may jump as the neighbours' does)."""
+    size = float(np.linalg.norm(np.ptp(X, axis=0))) or 1.0
+    out = []
+    for j, (li, uv, w0, _, x0, length, corner) in enumerate(ends):
+        prev = [k for k in range(len(ends)) if ends[k][0] == li]
+        k = prev[(prev.index(j) - 1) % len(prev)]
+        w1 = ends[k][3]
+        if not (np.isfinite(w0).all() and np.isfinite(w1).all()):
+            continue
+        kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
+        rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
+        out.append(Junction(x0, uv, rel, (k, j), min(length, ends[k][5]), corner))
+    return out
 
 
 def _breaks(loops: list[Loop], smp: _Samples, dom: Domain) -> list[np.ndarray]:

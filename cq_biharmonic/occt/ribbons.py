@@ -216,6 +216,55 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     return W
 
 
+def curvature_breaks(le: LoopEdge, t: np.ndarray) -> np.ndarray:
+    """Edge parameters where the adjacent face's curvature jumps along the edge: where its
+    pcurve crosses a parameter line on which the surface is less than C2 (a B-spline
+    face's knot of multiplicity degree - 1 or more).  ``t`` (m,) increasing or decreasing
+    samples of the edge (the crossings are found between them by bisection).
+
+    Returns (#k,) parameters, empty without a face or a pcurve, or on a C2 surface."""
+    from OCP.GeomAbs import GeomAbs_C2
+    from OCP.TColStd import TColStd_Array1OfReal
+    if le.face is None:
+        return np.zeros(0)
+    c2d = _pcurve(le)
+    if c2d is None:
+        return np.zeros(0)
+    surf = BRepAdaptor_Surface(le.face)
+    lines = []
+    for k, (nb, get, lo, hi) in enumerate(((surf.NbUIntervals, surf.UIntervals, surf.FirstUParameter(),
+                                             surf.LastUParameter()),
+                                           (surf.NbVIntervals, surf.VIntervals, surf.FirstVParameter(),
+                                            surf.LastVParameter()))):
+        n = nb(GeomAbs_C2)
+        if n > 1:
+            arr = TColStd_Array1OfReal(1, n + 1)
+            get(arr, GeomAbs_C2)
+            lines += [(k, arr.Value(i)) for i in range(2, n + 1)]
+    if not lines:
+        return np.zeros(0)
+    t = np.sort(np.asarray(t, float))
+
+    def coord(tk: float, k: int) -> float:
+        p = c2d.Value(tk)
+        return p.X() if k == 0 else p.Y()
+    out = []
+    for k, c in lines:
+        f = np.array([coord(tk, k) - c for tk in t.tolist()])
+        for j in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
+            a, b = t[j], t[j + 1]
+            fa = f[j]
+            for _ in range(40):
+                mid = 0.5 * (a + b)
+                fm = coord(mid, k) - c
+                if np.sign(fm) == np.sign(fa):
+                    a, fa = mid, fm
+                else:
+                    b = mid
+            out.append(0.5 * (a + b))
+    return np.array(sorted(out))
+
+
 def _surface_projector(face):
     """A ``ShapeAnalysis_Surface`` of the face's surface, to find (u, v) of a 3D point."""
     from OCP.BRep import BRep_Tool
