@@ -321,7 +321,7 @@ def test_usage_errors_exit_2(capsys):
         cli.main(["fill", "x.step"])            # no -o
     assert e.value.code == 2
     with pytest.raises(SystemExit) as e:
-        cli.main(["fill", "x.step", "-o", "y.step", "--continuity", "G2"])
+        cli.main(["fill", "x.step", "-o", "y.step", "--continuity", "G3"])
     assert e.value.code == 2
     assert cli.main([]) == 2
 

@@ -405,7 +405,7 @@ def test_faceless_edge_with_strict_g1_raises(split_hole):
     (dict(resolution=True), "resolution"), (dict(resolution="1500"), "resolution"),
     (dict(resolution=MAX_RESOLUTION + 1), "resolution.*exceeds the cap"),
     (dict(resolution=10 ** 9), "resolution.*exceeds the cap of 200000"),
-    (dict(continuity="G2"), "continuity"), (dict(continuity="C1"), "continuity"), (dict(continuity=1), "continuity"),
+    (dict(continuity="G3"), "continuity"), (dict(continuity="C1"), "continuity"), (dict(continuity=1), "continuity"),
     (dict(continuity=None), "continuity"),
     (dict(domain="plane"), "domain"), (dict(domain=None), "domain"), (dict(domain=1), "domain"),
     (dict(strict="no"), "strict"), (dict(strict=2), "strict"), (dict(strict=None), "strict"),

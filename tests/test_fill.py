@@ -549,7 +549,7 @@ def test_fill_error_is_a_value_error():
 @pytest.mark.parametrize("opts", [dict(tolerance=float("nan")), dict(tolerance=float("inf")),
                                   dict(tolerance=-1e-6), dict(tolerance=0.0),
                                   dict(angle_tolerance=float("nan")), dict(tension=float("nan")),
-                                  dict(continuity="G2"), dict(continuity="C1"), dict(continuity=1),
+                                  dict(continuity="G3"), dict(continuity="C1"), dict(continuity=1),
                                   dict(resolution=float("nan"))])
 def test_bad_options_raise_fill_error(bd_shell, opts):
     with pytest.raises(cqb.FillError):

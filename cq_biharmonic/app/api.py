@@ -33,8 +33,17 @@ class EdgeReport:
         gap: largest distance between the edge and the fill (model units).
         angle_deg: largest angle between the normals of the fill and the
             adjacent face (degrees); NaN for G0 edges without a face.
-        continuity: "G1" or "G0".
-        ok: gap and (for G1) angle within the tolerances.
+        continuity: "G0", "G1" or "G2": what the edge got (G0 where it borders no face,
+            G1 where G2 was asked but it has no face to take a curvature from; the
+            report's notes say so).
+        ok: gap, (for G1 and G2) angle and (for G2) curvature within the tolerances.
+        curvature: G2 edges: the largest relative curvature jump between the fill and
+            the face across the edge, measured on the final face with OCCT's surface
+            derivatives on both sides (:class:`~cq_biharmonic.occt.face.EdgeFigures`);
+            NaN otherwise.
+        permitted: G2 edges: the neighbours' own curvature mismatch at the edge's ends
+            (same measure); the edge's curvature is ok up to the larger of this and
+            :data:`CURVATURE_TOLERANCE`.
     """
     hole: int
     loop: int
@@ -43,6 +52,8 @@ class EdgeReport:
     angle_deg: float
     continuity: str
     ok: bool
+    curvature: float = float("nan")
+    permitted: float = 0.0
 
 
 @dataclass
@@ -97,10 +108,13 @@ class Report:
                     through=[t.__dict__.copy() for t in self.through])
 
     def __str__(self) -> str:
-        lines = [f"{'hole':>4} {'loop':>4} {'edge':>4} {'cont':>4} {'gap':>10} {'angle(deg)':>11}  ok"]
+        g2 = any(e.continuity == "G2" for e in self.edges)
+        lines = [f"{'hole':>4} {'loop':>4} {'edge':>4} {'cont':>4} {'gap':>10} {'angle(deg)':>11}"
+                 + (f" {'curv.jump':>9} {'permitted':>9}" if g2 else "") + "  ok"]
         for e in self.edges:
+            curv = (f" {e.curvature:9.2e} {e.permitted:9.2e}" if e.continuity == "G2" else " " * 20) if g2 else ""
             lines.append(f"{e.hole:4d} {e.loop:4d} {e.edge:4d} {e.continuity:>4} {e.gap:10.2e} "
-                         f"{e.angle_deg:11.5f}  {'yes' if e.ok else 'NO'}")
+                         f"{e.angle_deg:11.5f}{curv}  {'yes' if e.ok else 'NO'}")
         lines.append(f"max gap {self.max_gap:.2e} (tolerance {self.tolerance:.1e}), max angle "
                      f"{self.max_angle_deg:.5f} deg (tolerance {self.angle_tolerance:g}); "
                      f"{'closed' if self.closed else 'open'}, {'valid' if self.valid else 'INVALID'}")
@@ -268,18 +282,41 @@ def _hole_loops(topo: Topology, original: Topology, holes, copier,
     return out
 
 
-def _g0_edges(items, topo: Topology, original: Topology, copier, groups) -> dict:
-    """{edge index in the copy: "G0"} for the caller's ``g0_edges``."""
-    edges = _loop_edges(items)
+def _edge_levels(pairs, topo: Topology, original: Topology, copier, groups, name: str) -> dict:
+    """{edge index in the copy: level} for the caller's (edges, level) pairs (``g0_edges``,
+    ``edge_continuity``): each edges item an edge or a wire (all its edges) or a list."""
     on_holes = {le.index for g in groups for lp in g for le in lp.edges}
     out = {}
-    for e in edges:
-        if original.index(e) == 0:
-            raise FillError(f"g0_edges: the edge through {where(e)} is not an edge of the shape")
-        i = topo.index(copier.ModifiedShape(e))
-        if i not in on_holes:
-            raise FillError(f"g0_edges: the edge through {where(e)} does not bound a hole being filled")
-        out[i] = "G0"
+    for items, level in pairs:
+        for e in _loop_edges(items):
+            if original.index(e) == 0:
+                raise FillError(f"{name}: the edge through {where(e)} is not an edge of the shape")
+            i = topo.index(copier.ModifiedShape(e))
+            if i not in on_holes:
+                raise FillError(f"{name}: the edge through {where(e)} does not bound a hole being filled")
+            out[i] = level
+    return out
+
+
+def _continuity_pairs(edge_continuity) -> list[tuple[Any, str]]:
+    """The caller's ``edge_continuity`` ({edge or wire: level} or [(edge or wire, level)])
+    as checked (item, level) pairs."""
+    if edge_continuity is None:
+        return []
+    if isinstance(edge_continuity, dict):
+        pairs = list(edge_continuity.items())
+    elif isinstance(edge_continuity, (list, tuple)) and all(
+            isinstance(p, (list, tuple)) and len(p) == 2 for p in edge_continuity):
+        pairs = [tuple(p) for p in edge_continuity]
+    else:
+        raise FillError(f"option edge_continuity={edge_continuity!r:.80} must be a dict {{edge: 'G0' | 'G1' | "
+                        "'G2'}} or a list of (edge, level) pairs")
+    out = []
+    for item, level in pairs:
+        if not isinstance(level, str) or level.upper() not in ("G0", "G1", "G2"):
+            raise FillError(f"edge_continuity: the level {level!r} must be 'G0' (position), 'G1' (tangent "
+                            "plane) or 'G2' (curvature)")
+        out.append((item, level.upper()))
     return out
 
 
@@ -316,7 +353,7 @@ def find_holes(shape) -> list[list]:
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
                domain: str = "auto", strict: bool = False, cross: str = "auto",
-               g0_edges=None, through=None, progress=None) -> FillResult:
+               g0_edges=None, edge_continuity=None, through=None, progress=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
     Args:
@@ -324,7 +361,9 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             whose faces leave one or more holes.
         holes: None (the holes of :func:`find_holes`), or one item per hole: a
             wire, or a list of wires (outer loop first) for a multiply connected hole.
-        continuity: "G1" (tangent to the faces around the hole) or "G0".
+        continuity: "G1" (tangent to the faces around the hole), "G2" (their curvature
+            too: curvature continuity; at corners where the faces' own curvatures
+            disagree, as near as they permit, the report says how near) or "G0".
         tension: scale of the cross-boundary derivatives; 1 makes the patch
             isometric to its domain at the boundary, larger values make it bulge.
         tolerance: largest gap allowed between a hole edge and the fill (model units).
@@ -338,6 +377,9 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             parameter direction where the edge is one of its parameter lines, the
             perpendicular tangent elsewhere), "perpendicular" or "own" (README, Options).
         g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0.
+        edge_continuity: per edge its own continuity, mixed on one hole: a dict
+            ``{edge or wire: "G0" | "G1" | "G2"}`` or a list of (edge or wire, level)
+            pairs; edges not named get ``continuity`` (``g0_edges`` still applies).
         through: points, ``(point, normal)`` pairs and curves (edges, wires) the fill
             passes through; with several holes one list per hole, or a dict {hole: list}.
             One outside the hole is a FillError naming it (README, "Points and curves").
@@ -358,11 +400,12 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
     """
     opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
+    levels = _continuity_pairs(edge_continuity)
     if progress is not None and not callable(progress):
         raise FillError(f"option progress={progress!r:.60} must be None or a callable progress(done, total, info)")
     ts, wrap = unwrap(shape)
     grouping: list[str] = []
-    work, groups = _checked_holes(ts, holes, g0_edges, opts, grouping)
+    work, groups = _checked_holes(ts, holes, g0_edges, opts, grouping, levels)
     per_hole = _through(through, len(groups))
     pre_notes = grouping + _faceless_notes(groups, opts, strict)
     fills = _fill_groups(groups, per_hole, opts, progress)
@@ -482,9 +525,23 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
                         "resolution, or fill the hole in smaller pieces")
 
 
+#: The relative curvature jump a G2 edge may have (EdgeReport.curvature), beyond what the
+#: neighbours' own mismatch at its ends permits: the fit's curvature tolerance.
+CURVATURE_TOLERANCE = 1e-2
+
+
 def _edge_ok(f, opts: Options) -> bool:
-    """Whether one edge's figures meet the tolerances (the angle only along G1 edges)."""
-    return f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
+    """Whether one edge's figures meet the tolerances (the angle along G1 and G2 edges, the
+    curvature along G2 edges, up to what the neighbours permit)."""
+    return (f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
+            and (f.continuity != "G2" or f.curvature <= max(CURVATURE_TOLERANCE, f.permitted)))
+
+
+def _where_missed(e) -> str:
+    """One missed edge for a message: where, the gap, the angle (G1, G2), the curvature (G2)."""
+    return (f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}"
+            + (f", angle {e.angle_deg:.4f} deg" if e.continuity != "G0" else "")
+            + (f", curvature jump {e.curvature:.3g}" if e.continuity == "G2" else "") + ")")
 
 
 def _through_ok(t, opts: Options) -> bool:
@@ -492,11 +549,12 @@ def _through_ok(t, opts: Options) -> bool:
     return t.gap <= opts.tolerance and (math.isnan(t.angle_deg) or t.angle_deg <= opts.angle_tolerance)
 
 
-def _checked_holes(ts, holes, g0_edges, opts: Options,
-                   notes: list[str] | None = None) -> tuple[Any, list[list[Loop]]]:
+def _checked_holes(ts, holes, g0_edges, opts: Options, notes: list[str] | None = None,
+                   levels: list[tuple[Any, str]] | None = None) -> tuple[Any, list[list[Loop]]]:
     """Copy the shape and resolve and check the holes to fill in the copy.
 
-    Adds the caller's ``g0_edges`` to ``opts.per_edge``, and how loops were grouped
+    Adds the caller's ``levels`` ((edges, level) pairs) and then ``g0_edges`` to
+    ``opts.per_edge``, and how loops were grouped
     (where the default grouping joined loops) to ``notes``.
 
     Returns:
@@ -519,8 +577,10 @@ def _checked_holes(ts, holes, g0_edges, opts: Options,
     if not groups:
         raise FillError("the shape has no holes: it has no free edges (every edge borders two faces)")
     check_holes(groups, _all_loops(topo) if any(len(g) == 1 for g in groups) else ())
+    if levels:
+        opts.per_edge.update(_edge_levels(levels, topo, Topology(ts), copier, groups, "edge_continuity"))
     if g0_edges is not None:
-        opts.per_edge.update(_g0_edges(g0_edges, topo, Topology(ts), copier, groups))
+        opts.per_edge.update(_edge_levels([(g0_edges, "G0")], topo, Topology(ts), copier, groups, "g0_edges"))
     return work, groups
 
 
@@ -555,7 +615,8 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     edges = []
     for hi, h in enumerate(fills):
         for f in h.figures:
-            edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, _edge_ok(f, opts)))
+            edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, _edge_ok(f, opts),
+                                    f.curvature, f.permitted))
     notes = pre_notes + [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
     through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, _through_ok(t, opts)) for hi, h in enumerate(fills)
                for t in h.through]
@@ -569,8 +630,7 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
             raise FillError(f"hole {t.hole}: the fill misses {t.label} by {t.gap:.2e}; raise resolution "
                             "or relax tolerance")
         bad = [e for e in edges if not e.ok]
-        worst = ", ".join(f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
-                          (f", angle {e.angle_deg:.4f} deg)" if e.continuity != "G0" else ")") for e in bad[:5])
+        worst = ", ".join(_where_missed(e) for e in bad[:5])
         raise FillError(("the filled shape is not valid; " if not valid else "") +
                         f"{len(bad)} edge(s) miss the tolerances: {worst}; raise resolution or relax "
                         "tolerance/angle_tolerance")
@@ -582,8 +642,7 @@ def _warn_missed(report: Report) -> None:
     import warnings
 
     from ..errors import FillWarning
-    bad = [f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}" +
-           (f", angle {e.angle_deg:.4f} deg)" if e.continuity != "G0" else ")") for e in report.edges if not e.ok]
+    bad = [_where_missed(e) for e in report.edges if not e.ok]
     bad += [f"hole {t.hole}: {t.label} (gap {t.gap:.2e})" for t in report.through if not t.ok]
     what = (["the filled shape is not valid"] if not report.valid else []) + (
         [f"{len(bad)} place(s) miss the tolerances (gap {report.tolerance:g}, angle {report.angle_tolerance:g} "

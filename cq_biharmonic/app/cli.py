@@ -321,9 +321,35 @@ def _fill_single(args, log: _Log) -> int:
 
 def _fill_options(args) -> dict:
     """The keyword options of :func:`cq_biharmonic.fill_holes` given on the command line."""
-    return dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
-                angle_tolerance=args.angle_tolerance, resolution=args.resolution, domain=args.domain,
-                strict=args.strict, cross=args.cross)
+    out = dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
+               angle_tolerance=args.angle_tolerance, resolution=args.resolution, domain=args.domain,
+               strict=args.strict, cross=args.cross)
+    if getattr(args, "edge_continuity", None):
+        out["edge_continuity"] = list(args.edge_continuity)
+    return out
+
+
+def _edge_continuity(specs: list[str], loops: list, src: str) -> list[tuple]:
+    """``--edge-continuity`` specs (each "LOOP.EDGE=LEVEL", several comma-separated) as
+    (edge, level) pairs for :func:`cq_biharmonic.fill_holes`: LOOP the number of
+    'holes FILE', EDGE the edge's position along that loop (0 first)."""
+    from ..errors import FillError
+    out = []
+    for spec in specs:
+        for item in spec.split(","):
+            where, _, level = item.strip().partition("=")
+            loop, _, edge = where.partition(".")
+            try:
+                li, ei = int(loop), int(edge)
+            except ValueError:
+                raise FillError(f"--edge-continuity {item!r}: expected LOOP.EDGE=LEVEL, e.g. 0.2=G2 (edge 2 "
+                                "of hole 0 of 'holes FILE')") from None
+            if not 0 <= li < len(loops):
+                raise FillError(f"--edge-continuity {item!r}: {src} has holes 0 to {len(loops) - 1}")
+            if not 0 <= ei < len(loops[li].edges):
+                raise FillError(f"--edge-continuity {item!r}: hole {li} has edges 0 to {len(loops[li].edges) - 1}")
+            out.append((loops[li].edges[ei].edge, level.strip().upper()))
+    return out
 
 
 @dataclass
@@ -359,6 +385,9 @@ def _read_and_fill(src, out, options: dict, hole_specs: list[str] | None, read_t
     loops = find_loops(shape)
     if not loops:
         raise FillError(f"{src}: the shape has no holes (every edge borders two faces)")
+    options = dict(options)
+    if options.get("edge_continuity"):
+        options["edge_continuity"] = _edge_continuity(options["edge_continuity"], loops, str(src))
     groups = _parse_hole_specs(hole_specs, len(loops), str(src))
     if groups is None:
         groups = _default_groups(shape, loops)
@@ -629,8 +658,13 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
 
 def _add_fill_options(f: argparse.ArgumentParser) -> None:
     """The fill's tuning options (continuity to cross), as for :func:`cq_biharmonic.fill_holes`."""
-    f.add_argument("--continuity", type=str.upper, choices=["G0", "G1"], default="G1",
-                   help="G1: tangent to the faces around the hole; G0: position only (default: %(default)s)")
+    f.add_argument("--continuity", type=str.upper, choices=["G0", "G1", "G2"], default="G1",
+                   help="G1: tangent to the faces around the hole; G2: their curvature too (curvature "
+                        "continuity); G0: position only (default: %(default)s)")
+    f.add_argument("--edge-continuity", metavar="LOOP.EDGE=LEVEL", action="append",
+                   help="one edge's own continuity (G0, G1 or G2), mixed on one hole: EDGE is the "
+                        "edge's position along hole LOOP of 'holes FILE' (0 first), e.g. 0.2=G2; "
+                        "repeat, or comma-separate, for several edges")
     f.add_argument("--tension", type=float, default=1.0, metavar="T",
                    help="scale of the cross-boundary derivatives: 1 makes the patch isometric to its "
                         "domain at the boundary, larger values make it bulge (default: %(default)s)")

@@ -16,6 +16,26 @@ squares solution of
                               wiggles free) and a weak thin-plate energy over the whole
                               parameter box, which keeps control points off the domain tame.
 
+* curvature (G2 samples):     N_j . (S_uu + S_vv)(p_j) = II_j(S_u, S_u) + II_j(S_v, S_v)
+                              (residuals / (margin x curvature tolerance x |J|^2))
+
+Why the curvature rows give G2.  II_j is the neighbour's second fundamental form
+(a 3D tensor W_j, II(a, b) = a . W_j b).  For any unit frame (tau, n) of the domain
+(tau along the boundary, n across it), S_uu + S_vv = S_tau,tau + S_nn - kappa_b S_n,
+kappa_b the domain boundary's curvature; with the tangent plane shared (N . S_tau =
+N . S_n = 0) the normal part is N . S_tau,tau + N . S_nn = II_S(S_tau, S_tau) +
+II_S(S_n, S_n), the fill's own second fundamental form.  Its first term is the
+boundary curve's normal curvature, the same on both sides, so the row matches the
+normal curvature across the edge, II_S(S_n, S_n) = II_j(S_n, S_n); and II(tau, .)
+already agrees on both sides (dN/dtau is the same), so the whole second fundamental
+form agrees: curvature continuity.  The right-hand side depends on S_u, S_v; it is
+taken at the previous solve (G2_ROUNDS solves of one factorisation, the first
+from the G1 fit).  The tangential part of S's second derivatives is left to the
+rest of the fit.  (A mixed P1 triharmonic solve with the Laplacian given on the
+boundary was tried for the interior first and does not converge on refined meshes:
+max errors 0.17, 0.78, 0.17, 0.023 on a disk at spacings 0.2 to 0.025 against
+r^4 e^x cos y; the interior data are the biharmonic solution's.)
+
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
 together: the unknowns are interleaved so that the normal equations are banded,
 and one banded Cholesky factorisation (refined once against the residual) solves them.  The
@@ -57,7 +77,7 @@ MARGINS = ((0.3, 0.5), (0.1, 0.3))
 CURVATURE_TOL = 1e-2
 G2_MARGIN = 0.3
 #: Solves with the G2 rows' right-hand side updated from the previous one.
-G2_ROUNDS = 3
+G2_ROUNDS = 2
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
 WEIGHT_FLOOR_ANGLE_DEG = 5e-3
@@ -431,7 +451,7 @@ class FitData:
             where the curvature is not imposed; None: G2 nowhere.  At G2 samples the fit
             meets N . (S_uu + S_vv) = II(S_u, S_u) + II(S_v, S_v): with the tangent plane
             shared this is the neighbour's normal curvature across the edge (see
-            :mod:`cq_biharmonic.core.triharmonic`).  The right-hand side is taken at the
+            the module docstring).  The right-hand side is taken at the
             previous iterate (G2_ROUNDS solves of one factorisation).
         bnd_curv_tol: (#b,) the curvature tolerance of each G2 sample (relative, as
             CURVATURE_TOL: looser near vertices where the neighbours' curvatures
@@ -508,6 +528,7 @@ class _Setup:
     g2: np.ndarray
     kappa: float
     ctol: np.ndarray
+    W2: np.ndarray
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -545,12 +566,13 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     g1 = np.isfinite(d.bnd_N).all(1)
     g2 = np.zeros(len(bnd_uv), bool) if d.bnd_W is None else np.isfinite(d.bnd_W).all((1, 2)) & g1
     # the curvature scale the G2 rows are weighed by: the data's largest curvature plus 1/size
-    kappa = (float(np.abs(np.linalg.eigvalsh(d.bnd_W[g2])).max()) if g2.any() else 0.0) + 1.0 / size
+    W2 = np.zeros((0, 3, 3)) if d.bnd_W is None else np.asarray(d.bnd_W, float)[g2]
+    kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa,
                   (np.full(int(g2.sum()), CURVATURE_TOL) if d.bnd_curv_tol is None
-                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)))
+                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)), W2)
 
 
 def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
@@ -601,12 +623,14 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     return out
 
 
-def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Add the G2 rows (see FitData.bnd_W) to the solution x (n, 3) of K x = rhs: G2_ROUNDS
-    solves of K plus the rows, their right-hand side II(S_u, S_u) + II(S_v, S_v) at the
-    previous iterate, each row scaled by 1 / (|S_u|^2 + |S_v|^2) of the first."""
-    W = st.data.bnd_W[st.g2]
-    Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
+def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np.ndarray,
+                    Sv: np.ndarray) -> np.ndarray:
+    """The solution x (n, 3) of K x = rhs with the G2 rows (see FitData.bnd_W) added:
+    G2_ROUNDS solves of one factorisation, the rows' right-hand side II(S_u, S_u) +
+    II(S_v, S_v) from the previous solve, the first from Su, Sv (#g2, 3) (a surface
+    close by: the G1 fit, or the previous refinement's); each row scaled by
+    1 / (|S_u|^2 + |S_v|^2) of the first."""
+    W = st.W2
     scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
     w2 = 1.0 / (G2_MARGIN * st.ctol * st.kappa * scale) ** 2
     T2 = A["T2"]
@@ -633,7 +657,7 @@ def _measure(st: _Setup, A: dict, S: Surface) -> tuple[np.ndarray, np.ndarray]:
 
 def _curvature_errors(st: _Setup, A: dict, x: np.ndarray) -> np.ndarray:
     """(#g2,) the G2 samples' curvature errors of the fit x (n, 3), as FitReport.curvature."""
-    W = st.data.bnd_W[st.g2]
+    W = st.W2
     Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
     c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
     scale = 0.5 * ((Su * Su).sum(1) + (Sv * Sv).sum(1))
@@ -653,6 +677,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
     pos_margin, ang_margin = margins
     tu, tv = st.t_start
     prev = np.inf
+    near: Surface | None = None
     for r in range(opts.max_refinements + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
         if key not in cache:
@@ -662,9 +687,16 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         G = A["BtB"] * wp + A["Gf"]
         rhs = A["BtX"] * wp + A["rhs_f"]
         K = sp.kron(G, A["I3"], format="csr") + A["C"] * wa
-        x = _solve(K, rhs)
-        if st.g2.any():
-            x = _curvature_rows(st, A, K, rhs, x)
+        if not st.g2.any():
+            x = _solve(K, rhs)
+        else:
+            if near is None:      # the G1 fit starts the curvature rows
+                x = _solve(K, rhs)
+                Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
+            else:                 # the previous refinement's surface does
+                uv2 = st.data.bnd_uv[st.g2]
+                Su, Sv = near(uv2, 1, 0), near(uv2, 0, 1)
+            x = _curvature_rows(st, A, K, rhs, Su, Sv)
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
         curv = _curvature_score(st, _curvature_errors(st, A, x)) if st.g2.any() else np.zeros(0)
@@ -675,7 +707,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             best = (score, S, rep)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
-        prev = score
+        prev, near = score, S
         bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
         where = st.pts[bad]
         if len(curv):

@@ -79,13 +79,22 @@ class EdgeFigures:
         loop, edge: position of the edge in the hole (loop index, edge index in the loop).
         gap: largest distance between the edge's 3D curve and the fill (model units).
         angle_deg: largest angle between the fill's normal and the adjacent face's.
-        continuity: "G1" or "G0" (what was asked and imposed on this edge).
+        continuity: "G0", "G1" or "G2" (what was asked and imposed on this edge).
+        curvature: G2 edges: the largest difference of normal curvature (over tangent
+            directions) between the fill and the adjacent face at the points measured,
+            relative to the face's largest principal curvature there plus 1/size of
+            the hole (its edges' bounding box diagonal); NaN otherwise.
+        permitted: G2 edges: the largest curvature mismatch of the neighbours themselves
+            at the edge's ends (where it meets another face, or a seam or knot line of
+            its own), same measure: what curvature continuity can reach near there.
     """
     loop: int
     edge: int
     gap: float
     angle_deg: float
     continuity: str
+    curvature: float = float("nan")
+    permitted: float = 0.0
 
 
 @dataclass
@@ -148,7 +157,8 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
-                  samples: list | None = None, n: int = 24) -> list[EdgeFigures]:
+                  samples: list | None = None, n: int = 24,
+                  permitted: dict[int, float] | None = None) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
     For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
@@ -157,11 +167,14 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     samples, where the fit is least constrained, and for the gap also n points uniform
     in the edge's parameter; without samples, those n points and the edge's ends.
     The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
-    between S's normal there and N (signed: a fold shows as ~180 degrees)."""
+    between S's normal there and N (signed: a fold shows as ~180 degrees).  Along G2
+    edges also the curvature jump (EdgeFigures.curvature) at the same points but the
+    edge's ends; ``permitted`` gives per G2 edge index its EdgeFigures.permitted."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)
+    size = _loops_size(loops)
     out = []
     q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
     uv = gp_Pnt2d()
@@ -201,8 +214,47 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 # signed: a fill folded over against its neighbour shows as ~180 degrees
                 c = (nf * N).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
                 ang = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
-            out.append(EdgeFigures(li, ei, gap, ang, continuity.get(le.index, "G1")))
+            cont = continuity.get(le.index, "G1")
+            curv = _curvature_jump(fs, c2, le, np.asarray(ts, float)[1:-1], size) if cont == "G2" else float("nan")
+            out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0)))
     return out
+
+
+def _loops_size(loops: list[Loop]) -> float:
+    """The diagonal of the bounding box of the loops' edges (1 when it is zero)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    box = Bnd_Box()
+    for lp in loops:
+        for le in lp.edges:
+            static(BRepBndLib, "Add")(le.edge, box)
+    if box.IsVoid():
+        return 1.0
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0])) or 1.0
+
+
+def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
+    """The largest relative curvature jump (EdgeFigures.curvature) between the fill's
+    surface ``fs`` (through the edge's pcurve ``c2`` on it) and the edge's face at the
+    edge parameters ts (#m,)."""
+    from .ribbons import shape_tensor, shape_tensors
+    Wn = shape_tensors(le, ts)
+    q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+    uv = gp_Pnt2d()
+    D = np.empty((len(ts), 5, 3))
+    for k, t in enumerate(ts.tolist()):
+        c2.D0(t, uv)
+        fs.D2(uv.X(), uv.Y(), q, du, dv, duu, dvv, duv)
+        D[k] = [(g.X(), g.Y(), g.Z()) for g in (du, dv, duu, duv, dvv)]
+    # the fill's normal S_u x S_v and the face's outward normal agree (the fill is
+    # oriented with its neighbours), so the two tensors are relative to the same normal
+    Wf = shape_tensor(*(D[:, i] for i in range(5)))
+    ok = np.isfinite(Wn).all((1, 2)) & np.isfinite(Wf).all((1, 2))
+    if not ok.any():
+        return 0.0
+    kn = np.abs(np.linalg.eigvalsh(Wn[ok])).max(1)
+    return float((np.abs(np.linalg.eigvalsh(Wf[ok] - Wn[ok])).max(1) / (kn + 1.0 / size)).max())
 
 
 def settle_tolerances(loops: list[Loop], figures: list[EdgeFigures]) -> None:

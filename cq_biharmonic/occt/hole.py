@@ -293,6 +293,7 @@ class _EdgeCurves:
     rows: BoundaryRows
     check_samples: list
     junctions: list = field(default_factory=list)
+    permitted: dict = field(default_factory=dict)
 
 
 def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> _EdgeCurves:
@@ -302,6 +303,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[tuple] = []
+    index: list[int] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
@@ -325,6 +327,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             W = shape_tensors(le, r.t) if g2 else np.full((len(r.t), 3, 3), np.nan)
             rows["W"].append(W[:-1])
             ends.append((li, pts[0], W[0], W[-1], r.X[0], le.length(), len(ends) - first in lp.corners))
+            index.append(le.index)
             if g2:     # where the face's own curvature jumps, the fill's may too
                 kinks_uv += [spl(np.array([tb]))[0] for tb in curvature_breaks(le, r.t)]
             tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
@@ -340,13 +343,17 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL]
     ctol = np.full(len(v["X"]), CURVATURE_TOL)
     for j in junctions:
-        if j.corner and j.rel > CURVATURE_TOL:   # the fill meets the curvature as the neighbours permit
+        if j.rel > (CURVATURE_TOL if j.corner else JUNCTION_EASE):   # as near as the neighbours permit
             d = np.linalg.norm(v["X"] - j.point, axis=1) / (CORNER_RELEASE * j.reach)
             ctol = np.maximum(ctol, CORNER_SHARE * j.rel * np.clip(1.0 - d, 0.0, 1.0))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
                       W=v["W"] if np.isfinite(v["W"]).any() else None, curvature_tol=ctol)
-    return _EdgeCurves(pcurves, splines, br, check, junctions)
+    permitted: dict[int, float] = {}
+    for j in junctions:
+        for k in j.edges:
+            permitted[index[k]] = max(permitted.get(index[k], 0.0), j.rel)
+    return _EdgeCurves(pcurves, splines, br, check, junctions, permitted)
 
 
 #: Where the neighbours' curvatures at a vertex differ (Junction.rel beyond the curvature
@@ -355,6 +362,10 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
 #: tolerance grows towards CORNER_SHARE times the neighbours' own mismatch at the vertex.
 CORNER_RELEASE = 0.15
 CORNER_SHARE = 0.5
+#: Where edges continue smoothly, a knot line of the fit through the vertex lets the fill's
+#: curvature jump as the neighbours' does (a seam of one face); beyond this mismatch (a
+#: plane meeting a fillet tangentially) the tolerance grows there as at corners.
+JUNCTION_EASE = 0.25
 
 
 @dataclass
@@ -395,6 +406,23 @@ def _curvature_junctions(ends: list[tuple], X: np.ndarray) -> list[Junction]:
         kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
         rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
         out.append(Junction(x0, uv, rel, (k, j), min(length, ends[k][5]), corner))
+    return out
+
+
+def _g2_notes(loops: list[Loop], opts: Options, junctions: list[Junction]) -> list[str]:
+    """What the report says of G2: edges that got G1 instead (no face to take a
+    curvature from), and vertices where the neighbours' own curvatures disagree."""
+    out = []
+    for lp in loops:
+        for le in lp.edges:
+            if opts.per_edge.get(le.index, opts.continuity) == "G2" and _continuity(le, opts) == "G1":
+                out.append(f"edge {le.index}: G2 asked, filled G1: it borders no face to take a curvature from")
+    for j in junctions:
+        if j.rel > CURVATURE_TOL:
+            x = j.point
+            out.append(f"at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) the faces' own curvatures differ by {j.rel:.3g} "
+                       f"(relative): G2 is met as near as that permits there" +
+                       ("" if j.corner else "; the fill's curvature may jump there as theirs does"))
     return out
 
 
@@ -488,7 +516,8 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     _check_orientation(surf, curves.rows)
     face = make_face(bspline_surface(surf), loops, curves.pcurves)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
-    figs = measure_edges(face, loops, cont, samples=curves.check_samples)
+    notes += _g2_notes(loops, opts, curves.junctions)
+    figs = measure_edges(face, loops, cont, samples=curves.check_samples, permitted=curves.permitted)
     settle_tolerances(loops, figs)
     held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
                            c.normal) for c in (through or [])]

@@ -177,15 +177,13 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     At the (m,) edge parameters ``t`` (through the edge's pcurve, or by projection),
     W (m, 3, 3) is symmetric with II(a, b) = a . W b for tangent vectors a, b of the
     face, relative to its outward normal (the face's orientation applied: a ball's
-    faces have II(a, a) = -|a|^2 / r, curving away from their outward normal).  With
-    J = [S_u S_v] the surface's Jacobian, I and II its fundamental forms in (u, v):
-    W = J I^-1 II I^-1 J^T.  NaN where the edge has no face or the surface no normal.
+    faces have II(a, a) = -|a|^2 / r, curving away from their outward normal).  See
+    :func:`shape_tensor`.  NaN where the edge has no face or the surface no normal.
     """
     t = np.asarray(t, dtype=float)
     m = len(t)
-    W = np.full((m, 3, 3), np.nan)
     if le.face is None:
-        return W
+        return np.full((m, 3, 3), np.nan)
     surf = BRepAdaptor_Surface(le.face)
     c2d = _pcurve(le)
     flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
@@ -193,6 +191,7 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     uv = gp_Pnt2d()
     proj = None
     X = _curve_samples(le, t)[0] if c2d is None else None
+    D = np.empty((m, 5, 3))
     for k, tk in enumerate(t.tolist()):
         if c2d is not None:
             c2d.D0(tk, uv)
@@ -203,16 +202,28 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
             uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
             u, w = uvp.X(), uvp.Y()
         surf.D2(u, w, q, du, dv, duu, dvv, duv)
-        J = np.array([[du.X(), dv.X()], [du.Y(), dv.Y()], [du.Z(), dv.Z()]])
-        n = np.cross(J[:, 0], J[:, 1])
-        mag = np.linalg.norm(n)
-        if mag <= 1e-300:
-            continue
-        n /= mag
-        d2 = np.array([[duu.X(), duu.Y(), duu.Z()], [duv.X(), duv.Y(), duv.Z()], [dvv.X(), dvv.Y(), dvv.Z()]]) @ n
-        II = np.array([[d2[0], d2[1]], [d2[1], d2[2]]])
-        Ji = J @ np.linalg.inv(J.T @ J)
-        W[k] = flip * (Ji @ II @ Ji.T)
+        D[k] = [(g.X(), g.Y(), g.Z()) for g in (du, dv, duu, duv, dvv)]
+    return flip * shape_tensor(*(D[:, i] for i in range(5)))
+
+
+def shape_tensor(Su: np.ndarray, Sv: np.ndarray, Suu: np.ndarray, Suv: np.ndarray, Svv: np.ndarray) -> np.ndarray:
+    """(m, 3, 3) the second fundamental form of a surface at m points from its
+    derivatives there (each (m, 3)) as 3D tensors, relative to the normal S_u x S_v:
+    with J = [S_u S_v] and I, II the fundamental forms in (u, v),
+    W = J I^-1 II I^-1 J^T, so II(a, b) = a . W b for tangent vectors a, b.
+    NaN where the normal vanishes."""
+    J = np.stack((Su, Sv), axis=2)                               # (m, 3, 2)
+    n = np.cross(Su, Sv)
+    mag = np.linalg.norm(n, axis=1)
+    ok = mag > 1e-300
+    n = n / np.where(ok, mag, 1.0)[:, None]
+    L, M, N = ((Suu * n).sum(1), (Suv * n).sum(1), (Svv * n).sum(1))
+    II = np.stack((np.stack((L, M), -1), np.stack((M, N), -1)), -2)   # (m, 2, 2)
+    G = np.einsum("mki,mkj->mij", J, J)
+    G[~ok] = np.eye(2)
+    Ji = J @ np.linalg.inv(G)                                    # (m, 3, 2)
+    W = Ji @ II @ np.transpose(Ji, (0, 2, 1))
+    W[~ok] = np.nan
     return W
 
 
@@ -232,10 +243,7 @@ def curvature_breaks(le: LoopEdge, t: np.ndarray) -> np.ndarray:
         return np.zeros(0)
     surf = BRepAdaptor_Surface(le.face)
     lines = []
-    for k, (nb, get, lo, hi) in enumerate(((surf.NbUIntervals, surf.UIntervals, surf.FirstUParameter(),
-                                             surf.LastUParameter()),
-                                           (surf.NbVIntervals, surf.VIntervals, surf.FirstVParameter(),
-                                            surf.LastVParameter()))):
+    for k, (nb, get) in enumerate(((surf.NbUIntervals, surf.UIntervals), (surf.NbVIntervals, surf.VIntervals))):
         n = nb(GeomAbs_C2)
         if n > 1:
             arr = TColStd_Array1OfReal(1, n + 1)
