@@ -1,0 +1,283 @@
+"""Curvature (G2) continuity: continuity="G2", per-edge levels, the report's curvature figures.
+
+The curvature jump is measured here independently of the package: at points along
+each edge of the fill face in the result solid, the curvature tensors of the fill
+and of the face across the edge are built from OCCT's principal curvatures and
+directions (``BRepLProp_SLProps``, not the package's second-derivative formula),
+both oriented as in the solid, in one tangent frame; the jump is the largest
+|eigenvalue| of their difference, relative to the neighbour's largest principal
+curvature plus 1/size of the hole (the referee's measure).
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+from OCP.BRepLProp import BRepLProp_SLProps
+from OCP.gp import gp_Dir
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
+
+from test_fill import (
+    ancestor_list,
+    ancestors,
+    assert_g1,
+    boundary_figures,
+    check_closed_valid_solid,
+    faces_in,
+    free_edges,
+    project,
+    unique_edges,
+)
+
+cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
+import cq_biharmonic as cqb  # noqa: E402
+from cq_biharmonic.app import samples  # noqa: E402
+
+
+def curvature_tensor(face, u: float, v: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(K (3, 3), n (3,)): the face's curvature tensor k1 d1 d1^T + k2 d2 d2^T relative to
+    its normal n as oriented in its shape (OCCT's principal curvatures and directions)."""
+    props = BRepLProp_SLProps(BRepAdaptor_Surface_of(face), u, v, 2, 1e-9)
+    if not props.IsNormalDefined() or not props.IsCurvatureDefined():
+        return None
+    n = props.Normal()
+    nv = np.array([n.X(), n.Y(), n.Z()])
+    if props.IsUmbilic():
+        k = props.MaxCurvature()
+        K = k * (np.eye(3) - np.outer(nv, nv))
+    else:
+        d1, d2 = gp_Dir(), gp_Dir()
+        props.CurvatureDirections(d1, d2)
+        a, b = np.array([d1.X(), d1.Y(), d1.Z()]), np.array([d2.X(), d2.Y(), d2.Z()])
+        K = props.MaxCurvature() * np.outer(a, a) + props.MinCurvature() * np.outer(b, b)
+    if face.Orientation() == TopAbs_REVERSED:      # curvatures are relative to the surface's normal
+        K, nv = -K, -nv
+    return K, nv
+
+
+def BRepAdaptor_Surface_of(face):
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    return BRepAdaptor_Surface(face)
+
+
+def hole_size(shell) -> float:
+    P = np.array([[q.X(), q.Y(), q.Z()] for e in free_edges(shell) for q in _edge_points(e)])
+    return float(np.linalg.norm(P.max(0) - P.min(0)))
+
+
+def _edge_points(e, n: int = 16):
+    c = BRepAdaptor_Curve(e)
+    return [c.Value(c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * k / n) for k in range(n + 1)]
+
+
+def curvature_jumps(shell, res, n: int = 40) -> list[np.ndarray]:
+    """Per fill edge (fill face by fill face), the relative curvature jumps at n points
+    inside the edge (its ends left out, where two neighbours meet)."""
+    size = hole_size(shell)
+    fills = faces_in(res.shape, res.faces)
+    efm = ancestors(res.shape, TopAbs_EDGE, TopAbs_FACE)
+    out = []
+    for f in fills:
+        for e in unique_edges(f):
+            nb = faces_in(res.shape, [a for a in ancestor_list(efm, e) if not a.IsSame(f)])[0]
+            c3, c2n = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, nb)
+            t0, t1 = c3.FirstParameter(), c3.LastParameter()
+            jumps = []
+            for k in range(n):
+                t = t0 + (t1 - t0) * (k + 0.5) / n
+                p, uvn = c3.Value(t), c2n.Value(t)
+                _, u, v = project(p, f)
+                a, b = curvature_tensor(nb, uvn.X(), uvn.Y()), curvature_tensor(f, u, v)
+                if a is None or b is None:
+                    continue
+                (Kn, nn), (Kf, nf) = a, b
+                assert nn @ nf > 0.99, "fill and neighbour oriented apart"
+                # one tangent frame: the neighbour's
+                e1 = np.cross(nn, [1.0, 0.0, 0.0])
+                if np.linalg.norm(e1) < 0.3:
+                    e1 = np.cross(nn, [0.0, 1.0, 0.0])
+                e1 /= np.linalg.norm(e1)
+                E = np.column_stack((e1, np.cross(nn, e1)))
+                D = E.T @ (Kf - Kn) @ E
+                kn = np.abs(np.linalg.eigvalsh(E.T @ Kn @ E)).max()
+                jumps.append(np.abs(np.linalg.eigvalsh(D)).max() / (kn + 1.0 / size))
+            out.append(np.array(jumps))
+    return out
+
+
+def max_jump(shell, res) -> float:
+    return max(float(j.max()) for j in curvature_jumps(shell, res))
+
+
+@pytest.fixture(scope="module")
+def pentagon():
+    return samples.sphere_pentagon()
+
+
+@pytest.fixture(scope="module")
+def pentagon_g1(pentagon):
+    return cqb.fill_holes(pentagon.shell, pentagon.holes)
+
+
+@pytest.fixture(scope="module")
+def pentagon_g2(pentagon):
+    return cqb.fill_holes(pentagon.shell, pentagon.holes, continuity="G2")
+
+
+def test_g1_fill_has_a_curvature_jump_the_measure_sees(pentagon, pentagon_g1):
+    """The measure can fail: the biharmonic G1 fill's curvature jumps across its edges."""
+    assert max_jump(pentagon.shell, pentagon_g1) > 0.03
+
+
+@pytest.mark.parametrize("name", ["sphere_pentagon", "torus_hexagon", "bspline_patchwork", "sphere_annulus",
+                                  "cylinder_band"])
+def test_g2_fill_meets_the_curvature_and_the_g1_bars(name):
+    s = getattr(samples, name)()
+    res = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    assert max_jump(s.shell, res) <= 1e-2, name
+    assert_g1(boundary_figures(s.shell, res), name)
+    check_closed_valid_solid(res, s.volume, 0.01)
+    assert res.report.ok and all(e.continuity == "G2" for e in res.report.edges)
+
+
+def test_report_curvature_agrees_with_the_independent_measure(pentagon, pentagon_g2, pentagon_g1):
+    own = max(e.curvature for e in pentagon_g2.report.edges)
+    indep = max_jump(pentagon.shell, pentagon_g2)
+    assert own <= 1e-2 and indep <= 1e-2
+    assert 0.3 * indep <= own <= 3.0 * indep + 1e-4
+    assert all(math.isnan(e.curvature) for e in pentagon_g1.report.edges)     # only G2 edges are measured so
+
+
+def test_edge_continuity_mixes_levels_on_one_hole(pentagon):
+    edges = pentagon.holes[0].Edges() if hasattr(pentagon.holes[0], "Edges") else pentagon.holes[0][0].Edges()
+    res = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G2", edges[3]: "g2"},
+                         g0_edges=[edges[0]])
+    got = {e.edge: e.continuity for e in res.report.edges}
+    assert sorted(got.values()) == ["G0", "G1", "G1", "G2", "G2"]
+    assert res.report.ok
+    jumps = curvature_jumps(pentagon.shell, res)
+    # the fill's edges are the loop's edges: match them by the report's G2 figures
+    g2 = [e for e in res.report.edges if e.continuity == "G2"]
+    assert all(e.curvature <= 1e-2 for e in g2)
+    assert min(float(j.max()) for j in jumps) <= 1e-2 < max(float(j.max()) for j in jumps)
+    # a list of pairs does the same
+    res2 = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity=[(edges[1], "G2"), (edges[3], "G2")],
+                          g0_edges=[edges[0]])
+    assert sorted(e.continuity for e in res2.report.edges) == sorted(got.values())
+
+
+@pytest.mark.parametrize("bad, match", [
+    ("G2", "edge_continuity"), ({None: "G2"}, "hole loop"), (42, "edge_continuity")])
+def test_edge_continuity_refuses_bad_input(pentagon, bad, match):
+    with pytest.raises(cqb.FillError, match=match):
+        cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity=bad)
+
+
+def test_edge_continuity_refuses_a_bad_level_and_a_foreign_edge(pentagon):
+    edge = pentagon.shell.Edges()[0]
+    with pytest.raises(cqb.FillError, match="'G3'"):
+        cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edge: "G3"})
+    inner = [e for e in pentagon.shell.Edges() if not any(e.isSame(f) for f in free_edges_cq(pentagon.shell))]
+    if inner:
+        with pytest.raises(cqb.FillError, match="does not bound a hole"):
+            cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={inner[0]: "G2"})
+    other = cq.Workplane().box(1, 1, 1).edges().vals()[0]
+    with pytest.raises(cqb.FillError, match="not an edge of the shape"):
+        cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={other: "G2"})
+
+
+def free_edges_cq(shell):
+    return [cq.Edge(e) for e in free_edges(shell.wrapped)]
+
+
+def neighbours_mismatch_at(shell, point) -> float:
+    """The relative curvature mismatch of the faces meeting at a hole vertex, measured
+    here: each face's curvature tensor at the point (projected), in one frame."""
+    from OCP.BRep import BRep_Tool
+    from OCP.gp import gp_Pnt
+    from OCP.ShapeAnalysis import ShapeAnalysis_Surface
+
+    from cq_biharmonic.occt.compat import static
+    p = gp_Pnt(*point)
+    size = hole_size(shell)
+    Ks = []
+    for f in shell.Faces():          # the faces with a vertex there
+        if min((cq.Vector(*point) - v.Center()).Length for v in f.Vertices()) < 1e-6:
+            uv = ShapeAnalysis_Surface(static(BRep_Tool, "Surface")(f.wrapped)).ValueOfUV(p, 1e-9)
+            Ks.append(curvature_tensor(f.wrapped, uv.X(), uv.Y()))
+    assert len(Ks) >= 2
+    (K1, n1), (K2, _) = Ks[0], Ks[1]
+    e1 = np.cross(n1, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.3:
+        e1 = np.cross(n1, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    E = np.column_stack((e1, np.cross(n1, e1)))
+    k = max(np.abs(np.linalg.eigvalsh(E.T @ K @ E)).max() for K in (K1, K2))
+    return float(np.abs(np.linalg.eigvalsh(E.T @ (K1 - K2) @ E)).max() / (k + 1.0 / size))
+
+
+def test_corners_whose_neighbours_disagree_are_reported_and_met_elsewhere():
+    """A vertex blend: at each corner two cylinders of crossing axes meet, so no surface
+    is G2 to both there.  The report gives their mismatch (checked here), the fill is
+    G2 away from the corners and no worse than that mismatch near them, and the G1
+    bars hold on every edge."""
+    s = samples.box_corner()
+    res = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    assert_g1(boundary_figures(s.shell, res), "box_corner G2")
+    vertex_notes = [n for n in res.report.notes if "curvatures differ" in n]
+    assert len(vertex_notes) == 3
+    import re
+    for note in vertex_notes:
+        x, y, z, rel = map(float, re.search(r"at \(([-\d.e]+), ([-\d.e]+), ([-\d.e]+)\) .* differ by ([\d.e-]+)",
+                                            note).groups())
+        assert rel == pytest.approx(neighbours_mismatch_at(s.shell, (x, y, z)), rel=0.05)
+    for e, j in zip(res.report.edges, curvature_jumps(s.shell, res)):
+        assert e.permitted > 0.3
+        assert j.max() <= e.permitted
+        mid = j[len(j) // 4: 3 * len(j) // 4]          # away from the corners
+        assert mid.max() <= 1e-2
+    assert res.report.ok
+
+
+def test_cli_g2_and_per_edge_levels(tmp_path, pentagon):
+    from cq_biharmonic.app import cli, files
+    src = tmp_path / "pentagon.brep"
+    files.write_shape(pentagon.shell, src)
+    rep = tmp_path / "r.json"
+    assert cli.main(["fill", str(src), "-o", str(tmp_path / "o.step"), "--continuity", "G2", "--report", str(rep),
+                     "-q"]) == 0
+    doc = json.loads(rep.read_text())
+    edges = doc["report"]["edges"] if "report" in doc else doc["edges"]
+    assert all(e["continuity"] == "G2" and e["curvature"] <= 1e-2 for e in edges)
+    rep2 = tmp_path / "r2.json"
+    assert cli.main(["fill", str(src), "-o", str(tmp_path / "o2.step"), "--edge-continuity", "0.1=G2,0.2=G0",
+                     "--report", str(rep2), "-q"]) == 0
+    doc2 = json.loads(rep2.read_text())
+    edges2 = doc2["report"]["edges"] if "report" in doc2 else doc2["edges"]
+    assert [e["continuity"] for e in edges2].count("G2") == 1
+    assert [e["continuity"] for e in edges2].count("G0") == 1
+    assert cli.main(["fill", str(src), "-o", str(tmp_path / "o3.step"), "--edge-continuity", "0.9=G2", "-q"]) == 1
+    assert cli.main(["fill", str(src), "-o", str(tmp_path / "o4.step"), "--edge-continuity", "x=G2", "-q"]) == 1
+
+
+def test_shape_tensors_are_the_faces_curvatures(pentagon):
+    """ribbons.shape_tensors on a sphere of radius 10 (outward normal, so II = -|a|^2/10) and
+    on the cylinders of a vertex blend (radius 2.5: -1/2.5 across the axis, 0 along it)."""
+    from cq_biharmonic.occt.loops import Topology, chain
+    from cq_biharmonic.occt.ribbons import shape_tensors
+
+    def loop_edges(shell):
+        topo = Topology(shell.wrapped)
+        return [le for lp in chain(topo, topo.free_edges()) for le in lp.edges]
+    for le in loop_edges(pentagon.shell):
+        c = BRepAdaptor_Curve(le.edge)
+        W = shape_tensors(le, np.linspace(c.FirstParameter(), c.LastParameter(), 7))
+        ev = np.linalg.eigvalsh(W)
+        assert np.allclose(ev[:, :2], -0.1, atol=1e-9) and np.allclose(ev[:, 2], 0.0, atol=1e-9)
+    for le in loop_edges(samples.box_corner().shell):
+        c = BRepAdaptor_Curve(le.edge)
+        ev = np.linalg.eigvalsh(shape_tensors(le, np.linspace(c.FirstParameter(), c.LastParameter(), 7)))
+        assert np.allclose(ev[:, 0], -1 / 2.5, atol=1e-9) and np.allclose(ev[:, 1:], 0.0, atol=1e-9)
