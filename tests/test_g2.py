@@ -73,9 +73,10 @@ def _edge_points(e, n: int = 16):
     return [c.Value(c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * k / n) for k in range(n + 1)]
 
 
-def curvature_jumps(shell, res, n: int = 40) -> list[np.ndarray]:
+def curvature_jumps(shell, res, n: int = 40, points: list | None = None) -> list[np.ndarray]:
     """Per fill edge (fill face by fill face), the relative curvature jumps at n points
-    inside the edge (its ends left out, where two neighbours meet)."""
+    inside the edge (its ends left out, where two neighbours meet); their (n, 3) points
+    appended to ``points`` when given."""
     size = hole_size(shell)
     fills = faces_in(res.shape, res.faces)
     efm = ancestors(res.shape, TopAbs_EDGE, TopAbs_FACE)
@@ -85,7 +86,7 @@ def curvature_jumps(shell, res, n: int = 40) -> list[np.ndarray]:
             nb = faces_in(res.shape, [a for a in ancestor_list(efm, e) if not a.IsSame(f)])[0]
             c3, c2n = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, nb)
             t0, t1 = c3.FirstParameter(), c3.LastParameter()
-            jumps = []
+            jumps, where = [], []
             for k in range(n):
                 t = t0 + (t1 - t0) * (k + 0.5) / n
                 p, uvn = c3.Value(t), c2n.Value(t)
@@ -104,7 +105,10 @@ def curvature_jumps(shell, res, n: int = 40) -> list[np.ndarray]:
                 D = E.T @ (Kf - Kn) @ E
                 kn = np.abs(np.linalg.eigvalsh(E.T @ Kn @ E)).max()
                 jumps.append(np.abs(np.linalg.eigvalsh(D)).max() / (kn + 1.0 / size))
+                where.append((p.X(), p.Y(), p.Z()))
             out.append(np.array(jumps))
+            if points is not None:
+                points.append(np.array(where))
     return out
 
 
@@ -221,24 +225,33 @@ def neighbours_mismatch_at(shell, point) -> float:
 
 def test_corners_whose_neighbours_disagree_are_reported_and_met_elsewhere():
     """A vertex blend: at each corner two cylinders of crossing axes meet, so no surface
-    is G2 to both there.  The report gives their mismatch (checked here), the fill is
-    G2 away from the corners and no worse than that mismatch near them, and the G1
+    is G2 to both there.  The report gives their mismatch (checked here) and the radius
+    within which the fill is G1 only; beyond it the fill is G2 (measured here), and the G1
     bars hold on every edge."""
+    import re
     s = samples.box_corner()
     res = cqb.fill_holes(s.shell, s.holes, continuity="G2")
     assert_g1(boundary_figures(s.shell, res), "box_corner G2")
     vertex_notes = [n for n in res.report.notes if "curvatures differ" in n]
     assert len(vertex_notes) == 3
-    import re
+    zones = []
     for note in vertex_notes:
-        x, y, z, rel = map(float, re.search(r"at \(([-\d.e]+), ([-\d.e]+), ([-\d.e]+)\) .* differ by ([\d.e-]+)",
-                                            note).groups())
+        m = re.search(r"at \(([-\d.e]+), ([-\d.e]+), ([-\d.e]+)\) .* differ by ([\d.e-]+) .* G1 within ([\d.e-]+) ",
+                      note)
+        x, y, z, rel, radius = map(float, m.groups())
         assert rel == pytest.approx(neighbours_mismatch_at(s.shell, (x, y, z)), rel=0.05)
-    for e, j in zip(res.report.edges, curvature_jumps(s.shell, res)):
-        assert e.permitted > 0.3
-        assert j.max() <= e.permitted
-        mid = j[len(j) // 4: 3 * len(j) // 4]          # away from the corners
-        assert mid.max() <= 1e-2
+        zones.append((np.array([x, y, z]), radius))
+    for e in res.report.edges:
+        assert e.permitted > 0.3 and e.curvature <= 1e-2
+    # independently: the curvature jump along each edge beyond the G1 zones, and near
+    # the corners no worse than G1 (the G1 fill's jump there is about 2)
+    pts: list = []
+    jumps = curvature_jumps(s.shell, res, points=pts)
+    for j, P in zip(jumps, pts):
+        far = np.array([min(np.linalg.norm(p - q) - r for q, r in zones) > 0 for p in P])
+        assert far.sum() >= 20
+        assert j[far].max() <= 1.5e-2
+        assert j.max() <= 1.5
     assert res.report.ok
 
 

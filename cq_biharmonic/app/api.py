@@ -42,8 +42,9 @@ class EdgeReport:
             derivatives on both sides (:class:`~cq_biharmonic.occt.face.EdgeFigures`);
             NaN otherwise.
         permitted: G2 edges: the neighbours' own curvature mismatch at the edge's ends
-            (same measure); the edge's curvature is ok up to the larger of this and
-            :data:`CURVATURE_TOLERANCE`.
+            (same measure).  Where it is large the fill is G1 only near that vertex (the
+            report's notes say where), and ``curvature`` is measured away from it; it
+            must be within :data:`CURVATURE_TOLERANCE`.
     """
     hole: int
     loop: int
@@ -525,8 +526,8 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
                         "resolution, or fill the hole in smaller pieces")
 
 
-#: The relative curvature jump a G2 edge may have (EdgeReport.curvature), beyond what the
-#: neighbours' own mismatch at its ends permits: the fit's curvature tolerance.
+#: The relative curvature jump a G2 edge may have (EdgeReport.curvature): the fit's
+#: curvature tolerance.
 CURVATURE_TOLERANCE = 1e-2
 
 
@@ -534,7 +535,7 @@ def _edge_ok(f, opts: Options) -> bool:
     """Whether one edge's figures meet the tolerances (the angle along G1 and G2 edges, the
     curvature along G2 edges, up to what the neighbours permit)."""
     return (f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
-            and (f.continuity != "G2" or f.curvature <= max(CURVATURE_TOLERANCE, f.permitted)))
+            and (f.continuity != "G2" or not f.curvature > CURVATURE_TOLERANCE))
 
 
 def _where_missed(e) -> str:

@@ -63,6 +63,14 @@ FAIR = 0.1
 #: "laplacian" ((S_uu + S_vv)^2, the biharmonic patch's own energy, which lets harmonic
 #: wiggles go free: the fits then ripple at the knot spacing near the boundary).
 DOMAIN_ENERGY = "thin"
+#: Weight of the penalty on creases along the breaks' knot lines away from the breaks
+#: (see _add_crease_penalty), and how far (in starting knot spans) from a break a crease
+#: is free.
+CREASE = 10.0
+CREASE_FREE = 2.0
+CREASE_NEAR = "boundary"
+#: Breaks closer than this fraction of the starting knot span share one knot line.
+BREAK_MERGE = 0.05
 #: Knot spans along the longer side of the domain at the start.
 CELLS = 26
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
@@ -529,6 +537,7 @@ class _Setup:
     kappa: float
     ctol: np.ndarray
     W2: np.ndarray
+    brk: np.ndarray
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -557,8 +566,10 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     cells = CELLS if opts.cells is None else opts.cells
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
     brk = np.zeros((0, 2)) if d.breaks_uv is None else np.asarray(d.breaks_uv, float).reshape(-1, 2)
-    bu = _merge_close(brk[:, 0], 1e-6 * size)
-    bv = _merge_close(brk[:, 1], 1e-6 * size)
+    # breaks closer than a fraction of a span share one knot line (two would make a span
+    # too short to fit anything in, and a second derivative there that ruins the conditioning)
+    bu = _merge_close(brk[:, 0], BREAK_MERGE * ext[0] / cells0[0])
+    bv = _merge_close(brk[:, 1], BREAK_MERGE * ext[1] / cells0[1])
     k = opts.degree
     t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), k, bu),
                knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), k, bv))
@@ -572,7 +583,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa,
                   (np.full(int(g2.sum()), CURVATURE_TOL) if d.bnd_curv_tol is None
-                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)), W2)
+                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)), W2, brk)
 
 
 def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
@@ -589,6 +600,54 @@ def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmat
         return Gf + Lap.T @ Lap
     # thin plate: no harmonic wiggle goes free
     return Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
+
+
+def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
+    """Gf plus a penalty on the jump of the second derivative across the knot lines through
+    the breaks (multiplicity degree - 1, so the surface may crease along them): the data
+    need the crease only near the break itself, where the boundary's curvature jumps;
+    elsewhere along the line a crease is a flaw (a kink in reflection lines).  The jump
+    [S_uu] across u = u_b (and [S_vv] across v = v_b) is held at points along the line
+    over the domain, with weight min(1, d / (CREASE_FREE h0))^2 at distance d from the
+    nearest break, h0 the starting knot span; its scale: a jump of 1/h0^2 costs like a
+    point off the interior data by CREASE x sigma_i."""
+    d = st.data
+    pts, which, wts = [], [], []
+    size = float(np.max(st.ext))
+    lo = np.minimum(d.bnd_uv.min(0), d.int_uv.min(0)) if len(d.int_uv) else d.bnd_uv.min(0)
+    hi = np.maximum(d.bnd_uv.max(0), d.int_uv.max(0)) if len(d.int_uv) else d.bnd_uv.max(0)
+    spacing = np.sqrt(st.area / max(len(d.int_uv), 1))
+    for axis, lines in ((0, st.bu), (1, st.bv)):
+        other = 1 - axis
+        for c in lines:
+            t = np.arange(lo[other], hi[other], 0.5 * spacing)
+            P = np.empty((len(t), 2))
+            P[:, axis], P[:, other] = c, t
+            if len(d.int_uv):       # over the domain: near its interior mesh vertices
+                P = P[_nearest_distance(P, d.int_uv) < 1.5 * spacing]
+            if not len(P):
+                continue
+            dist = _nearest_distance(P, st.brk if CREASE_NEAR == "break" else st.data.bnd_uv[::4])
+            pts.append(P)
+            which.append(np.full(len(P), axis))
+            wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
+    if not pts:
+        return Gf
+    P, ax, w = np.vstack(pts), np.concatenate(which), np.concatenate(wts)
+    eps = 1e-9 * size
+    rows = []
+    for a in (0, 1):
+        sel = ax == a
+        if not sel.any():
+            continue
+        shift = np.zeros(2)
+        shift[a] = eps
+        order = (2, 0) if a == 0 else (0, 2)
+        J = S.design(P[sel] + shift, *order) - S.design(P[sel] - shift, *order)
+        rows.append(sp.diags(w[sel] * np.sqrt(0.5 * spacing)) @ J)
+    Jm = sp.vstack(rows).tocsr()
+    scale = CREASE * h0 ** 2 / st.sigma_i / np.sqrt(h0)
+    return Gf + (scale ** 2) * (Jm.T @ Jm)
 
 
 def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
@@ -611,6 +670,8 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     Gf = Bi.T @ Bi + (ws ** 2) * DtD
     if d.quad_uv is not None and ENERGY > 0:
         Gf = _add_fairness(Gf, S, st, h)
+    if len(st.brk) and CREASE > 0:
+        Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
     T = _tangent_rows(Bu, Bv, d.bnd_N[st.g1])
     out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=Bi.T @ (d.int_X * wi[:, None]),

@@ -81,9 +81,10 @@ class EdgeFigures:
         angle_deg: largest angle between the fill's normal and the adjacent face's.
         continuity: "G0", "G1" or "G2" (what was asked and imposed on this edge).
         curvature: G2 edges: the largest difference of normal curvature (over tangent
-            directions) between the fill and the adjacent face at the points measured,
-            relative to the face's largest principal curvature there plus 1/size of
-            the hole (its edges' bounding box diagonal); NaN otherwise.
+            directions) between the fill and the adjacent face at the points measured
+            (but near vertices where the fill is G1 only), relative to the face's largest
+            principal curvature there plus 1/size of the hole (its edges' bounding box
+            diagonal); NaN otherwise.
         permitted: G2 edges: the largest curvature mismatch of the neighbours themselves
             at the edge's ends (where it meets another face, or a seam or knot line of
             its own), same measure: what curvature continuity can reach near there.
@@ -158,7 +159,8 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
                   samples: list | None = None, n: int = 24,
-                  permitted: dict[int, float] | None = None) -> list[EdgeFigures]:
+                  permitted: dict[int, float] | None = None,
+                  g1_zones: list | None = None) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
     For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
@@ -169,7 +171,9 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
     between S's normal there and N (signed: a fold shows as ~180 degrees).  Along G2
     edges also the curvature jump (EdgeFigures.curvature) at the same points but the
-    edge's ends; ``permitted`` gives per G2 edge index its EdgeFigures.permitted."""
+    edge's ends and points within ``g1_zones`` ((point (3,), radius) pairs: about
+    vertices where the fill is G1 only); ``permitted`` gives per G2 edge index its
+    EdgeFigures.permitted."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 
     from .ribbons import sample_edge
@@ -215,7 +219,13 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 c = (nf * N).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
                 ang = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
             cont = continuity.get(le.index, "G1")
-            curv = _curvature_jump(fs, c2, le, np.asarray(ts, float)[1:-1], size) if cont == "G2" else float("nan")
+            curv = float("nan")
+            if cont == "G2":
+                keep = np.ones(len(ts), bool)
+                keep[[0, -1]] = False
+                for p, rad in g1_zones or []:
+                    keep &= np.linalg.norm(np.asarray(X) - p, axis=1) >= rad
+                curv = _curvature_jump(fs, c2, le, np.asarray(ts, float)[keep], size)
             out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0)))
     return out
 
@@ -252,7 +262,7 @@ def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
     Wf = shape_tensor(*(D[:, i] for i in range(5)))
     ok = np.isfinite(Wn).all((1, 2)) & np.isfinite(Wf).all((1, 2))
     if not ok.any():
-        return 0.0
+        return 0.0 if len(ts) == 0 else float("nan")
     kn = np.abs(np.linalg.eigvalsh(Wn[ok])).max(1)
     return float((np.abs(np.linalg.eigvalsh(Wf[ok] - Wn[ok])).max(1) / (kn + 1.0 / size)).max())
 

@@ -294,6 +294,7 @@ class _EdgeCurves:
     check_samples: list
     junctions: list = field(default_factory=list)
     permitted: dict = field(default_factory=dict)
+    zones: list = field(default_factory=list)
 
 
 def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> _EdgeCurves:
@@ -340,12 +341,26 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
         splines.append(row)
     v = {k: np.vstack(x) for k, x in rows.items()}
     junctions = _curvature_junctions(ends, v["X"])
-    kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL]
+    # where the edges continue smoothly, a knot line through the vertex lets the fill's
+    # curvature jump as the neighbours' does; at a corner it would crease the fill's inside
+    kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL and not j.corner]
     ctol = np.full(len(v["X"]), CURVATURE_TOL)
+    zones = []
     for j in junctions:
         if j.rel > (CURVATURE_TOL if j.corner else JUNCTION_EASE):   # as near as the neighbours permit
             d = np.linalg.norm(v["X"] - j.point, axis=1) / (CORNER_RELEASE * j.reach)
-            ctol = np.maximum(ctol, CORNER_SHARE * j.rel * np.clip(1.0 - d, 0.0, 1.0))
+            near = d < 1.0
+            if CORNER_SHARE is None:      # no curvature rows near the vertex: G1 there
+                v["W"][near] = np.nan
+                j.released = CORNER_RELEASE * j.reach
+                zones.append((j.point, j.released))
+                continue
+            # towards the vertex, the curvature asked turns into the mean of both
+            # neighbours' there (what keeps the jump to either within half their mismatch),
+            # and its tolerance grows towards CORNER_SHARE of the mismatch
+            sm = d[near] ** 2 * (3.0 - 2.0 * d[near])
+            v["W"][near] = sm[:, None, None] * v["W"][near] + (1.0 - sm)[:, None, None] * j.w_mid
+            ctol[near] = np.maximum(ctol[near], CORNER_SHARE * j.rel * (1.0 - sm))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
                       W=v["W"] if np.isfinite(v["W"]).any() else None, curvature_tol=ctol)
@@ -353,15 +368,16 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     for j in junctions:
         for k in j.edges:
             permitted[index[k]] = max(permitted.get(index[k], 0.0), j.rel)
-    return _EdgeCurves(pcurves, splines, br, check, junctions, permitted)
+    return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones)
 
 
-#: Where the neighbours' curvatures at a vertex differ (Junction.rel beyond the curvature
+#: Where the neighbours' curvatures at a corner differ (Junction.rel beyond the curvature
 #: tolerance), no surface is G2 to both there, and forcing it costs position, tangency and
-#: fairness: within CORNER_RELEASE times the shorter edge of the vertex the curvature
-#: tolerance grows towards CORNER_SHARE times the neighbours' own mismatch at the vertex.
-CORNER_RELEASE = 0.15
-CORNER_SHARE = 0.5
+#: fairness (ripples where the fit's rows from both sides fight): within CORNER_RELEASE
+#: times the shorter edge of the vertex the fill is G1 only.  (CORNER_SHARE, a number:
+#: the curvature tolerance grows there towards that share of the mismatch instead.)
+CORNER_RELEASE = 0.2
+CORNER_SHARE: float | None = None
 #: Where edges continue smoothly, a knot line of the fit through the vertex lets the fill's
 #: curvature jump as the neighbours' does (a seam of one face); beyond this mismatch (a
 #: plane meeting a fillet tangentially) the tolerance grows there as at corners.
@@ -381,6 +397,9 @@ class Junction:
         reach: the shorter of the two edges' lengths.
         corner: whether the loop has a corner there (else the edges continue smoothly,
             and a break in the fit lets the fill's curvature jump as the neighbours' does).
+        w_mid: (3, 3) the mean of the two neighbours' second fundamental forms there.
+        released: the radius (model units) about the vertex within which curvature
+            continuity is given up (G1 only), 0 where it is not.
     """
     point: np.ndarray
     uv: np.ndarray
@@ -388,6 +407,8 @@ class Junction:
     edges: tuple[int, int]
     reach: float = 0.0
     corner: bool = False
+    w_mid: np.ndarray | None = None
+    released: float = 0.0
 
 
 def _curvature_junctions(ends: list[tuple], X: np.ndarray) -> list[Junction]:
@@ -405,7 +426,7 @@ def _curvature_junctions(ends: list[tuple], X: np.ndarray) -> list[Junction]:
             continue
         kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
         rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
-        out.append(Junction(x0, uv, rel, (k, j), min(length, ends[k][5]), corner))
+        out.append(Junction(x0, uv, rel, (k, j), min(length, ends[k][5]), corner, 0.5 * (w0 + w1)))
     return out
 
 
@@ -421,8 +442,9 @@ def _g2_notes(loops: list[Loop], opts: Options, junctions: list[Junction]) -> li
         if j.rel > CURVATURE_TOL:
             x = j.point
             out.append(f"at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) the faces' own curvatures differ by {j.rel:.3g} "
-                       f"(relative): G2 is met as near as that permits there" +
-                       ("" if j.corner else "; the fill's curvature may jump there as theirs does"))
+                       "(relative): " + (f"no surface is G2 to both there: the fill is G1 within {j.released:.3g} of "
+                                         "that vertex" if j.released else
+                                         "the fill's curvature jumps there as theirs does"))
     return out
 
 
@@ -517,7 +539,8 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     face = make_face(bspline_surface(surf), loops, curves.pcurves)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     notes += _g2_notes(loops, opts, curves.junctions)
-    figs = measure_edges(face, loops, cont, samples=curves.check_samples, permitted=curves.permitted)
+    figs = measure_edges(face, loops, cont, samples=curves.check_samples, permitted=curves.permitted,
+                         g1_zones=curves.zones)
     settle_tolerances(loops, figs)
     held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
                            c.normal) for c in (through or [])]
