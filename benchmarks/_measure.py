@@ -692,3 +692,103 @@ def command_line() -> str:
 
 def today() -> str:
     return datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
+
+
+def _curvature_tensor(surf, u, v):
+    """(K (3, 3), n (3,)) of a Geom surface at (u, v) from OCCT's principal curvatures and
+    directions (GeomLProp_SLProps), relative to the surface's own normal; None where
+    undefined."""
+    import numpy as np
+    from OCP.GeomLProp import GeomLProp_SLProps
+    from OCP.gp import gp_Dir
+    p = GeomLProp_SLProps(surf, u, v, 2, 1e-9)
+    if not p.IsNormalDefined() or not p.IsCurvatureDefined():
+        return None
+    n = p.Normal()
+    nv = np.array([n.X(), n.Y(), n.Z()])
+    if p.IsUmbilic():
+        return p.MaxCurvature() * (np.eye(3) - np.outer(nv, nv)), nv
+    d1, d2 = gp_Dir(), gp_Dir()
+    p.CurvatureDirections(d1, d2)
+    a, b = np.array([d1.X(), d1.Y(), d1.Z()]), np.array([d2.X(), d2.Y(), d2.Z()])
+    return p.MaxCurvature() * np.outer(a, a) + p.MinCurvature() * np.outer(b, b), nv
+
+
+def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
+    """How fair the fill is inside, from its surface alone (any filler's):
+
+    * ``h_std``: the standard deviation of the mean curvature over a grid of points of
+      the trimmed fill (``samples`` x ``samples`` in its parameter box, those inside);
+    * ``crease``: the largest jump of the curvature tensor across the surface's C1 knot
+      lines (B-spline knots of multiplicity degree - 1 or more), at points of the lines
+      inside the fill farther than a tenth of the hole's size from its edges, relative
+      to the larger principal curvature there plus 1/size (a crease shows in reflection
+      lines as a kink across the fill); 0 without such lines.
+
+    size: the diagonal of the bounding box of the hole's edges."""
+    import numpy as np
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepClass import BRepClass_FaceClassifier
+    from OCP.BRepTools import BRepTools
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_IN
+    pts = [q for h in holes for w in h for q in _hole_points(w)]
+    P = np.array(pts)
+    size = float(np.linalg.norm(P.max(0) - P.min(0))) or 1.0
+    hs, crease = [], 0.0
+    for f in fill_faces:
+        face = topods(f)
+        surf = static(BRep_Tool, "Surface")(face)
+        u0, u1, v0, v1 = static(BRepTools, "UVBounds")(face)
+        cls = BRepClass_FaceClassifier()
+
+        def inside(u, v, face=face, cls=cls):
+            cls.Perform(face, gp_Pnt2d(u, v), 1e-9)
+            return cls.State() == TopAbs_IN
+        for u in np.linspace(u0, u1, samples + 2)[1:-1]:
+            for v in np.linspace(v0, v1, samples + 2)[1:-1]:
+                if inside(u, v):
+                    t = _curvature_tensor(surf, u, v)
+                    if t is not None:
+                        hs.append(0.5 * np.trace(t[0]))
+        if not isinstance(surf, Geom_BSplineSurface):
+            continue
+        for axis in (0, 1):
+            deg = surf.UDegree() if axis == 0 else surf.VDegree()
+            nk = surf.NbUKnots() if axis == 0 else surf.NbVKnots()
+            for i in range(2, nk):
+                mult = surf.UMultiplicity(i) if axis == 0 else surf.VMultiplicity(i)
+                if mult < deg - 1:
+                    continue
+                c = surf.UKnot(i) if axis == 0 else surf.VKnot(i)
+                span = (u1 - u0) if axis == 0 else (v1 - v0)
+                eps = 1e-7 * span
+                for t in np.linspace(v0 if axis == 0 else u0, v1 if axis == 0 else u1, samples):
+                    uv = (c, t) if axis == 0 else (t, c)
+                    if not inside(*uv):
+                        continue
+                    x = surf.Value(*uv)
+                    if np.min(np.linalg.norm(P - [x.X(), x.Y(), x.Z()], axis=1)) < 0.1 * size:
+                        continue
+                    lo = (c - eps, t) if axis == 0 else (t, c - eps)
+                    hi = (c + eps, t) if axis == 0 else (t, c + eps)
+                    a, b = _curvature_tensor(surf, *lo), _curvature_tensor(surf, *hi)
+                    if a is None or b is None:
+                        continue
+                    k = max(np.abs(np.linalg.eigvalsh(a[0])).max(), np.abs(np.linalg.eigvalsh(b[0])).max())
+                    crease = max(crease, float(np.abs(np.linalg.eigvalsh(a[0] - b[0])).max() / (k + 1.0 / size)))
+    return dict(h_std=float(np.std(hs)) if hs else float("nan"), crease=crease)
+
+
+def _hole_points(wire, n: int = 24) -> list:
+    """Points along the edges of one hole wire."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.TopAbs import TopAbs_EDGE
+    out = []
+    for e in sub_shapes(topods(wire), TopAbs_EDGE):
+        c = BRepAdaptor_Curve(e)
+        for k in range(n + 1):
+            q = c.Value(c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * k / n)
+            out.append((q.X(), q.Y(), q.Z()))
+    return out

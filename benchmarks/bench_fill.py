@@ -3,6 +3,8 @@
 For every sample of ``cq_biharmonic.app.samples.SAMPLES`` the hole(s) are filled by
 
 * ``project``: ``cq_biharmonic.fill_holes(sample.shell, sample.holes)`` (fill and sew);
+* ``project_g2``: the same with ``continuity="G2"`` (curvature continuity), side by side
+  with G1 for its cost;
 * ``occt_default``: ``BRepOffsetAPI_MakeFilling()`` with its default parameters, every
   hole edge added with its adjacent face as support, order ``GeomAbs_G1``;
 * ``occt_tuned``: the same with ``BRepOffsetAPI_MakeFilling(3, 30, 6, False, 1e-5, 1e-5,
@@ -25,6 +27,8 @@ Every figure is measured here, from the shapes, never taken from the project's r
 * valid: BRepCheck_Analyzer on the result; closed: one solid, no free edges;
   vol err: |V - V_intact| / V_intact against the intact solid the hole was cut from;
 * size: degrees (u, v) and poles of the fill's Geom_BSplineSurface;
+* h std, crease: the spread of the fill's mean curvature and the largest curvature jump
+  across its C1 knot lines away from the hole's edges (``_measure.fairness_figures``);
 * success: a fill was made and the result is one closed, valid solid;
   bars: also gap <= 1e-6 and angle <= 0.01 deg (the project's default tolerances).
 
@@ -50,7 +54,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _measure as ms  # noqa: E402
 
-METHODS = ("project", "occt_default", "occt_tuned")
+METHODS = ("project", "project_g2", "occt_default", "occt_tuned")
 TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 MARK = "@@bench_fill "
@@ -67,6 +71,12 @@ def fill_project(sample, order):
     return res.faces, res.shape, res
 
 
+def fill_project_g2(sample, order):
+    import cq_biharmonic as cqb
+    res = cqb.fill_holes(sample.shell, sample.holes, continuity="G2")
+    return res.faces, res.shape, res
+
+
 def _fill_occt(sample, params, order):
     faces = ms.occt_filling(sample.shell, sample.holes, params, order)
     return faces, ms.sew(sample.shell, faces), None
@@ -80,7 +90,8 @@ def fill_occt_tuned(sample, order):
     return _fill_occt(sample, TUNED, order)
 
 
-FILLERS = {"project": fill_project, "occt_default": fill_occt_default, "occt_tuned": fill_occt_tuned}
+FILLERS = {"project": fill_project, "project_g2": fill_project_g2, "occt_default": fill_occt_default,
+           "occt_tuned": fill_occt_tuned}
 
 
 def worker(case: str, method: str, repeat: int, timeout: float, points: int, order_name: str) -> dict:
@@ -112,8 +123,11 @@ def worker(case: str, method: str, repeat: int, timeout: float, points: int, ord
     row.update(ms.boundary_figures(faces, sample.shell, sample.holes, n=points))
     row.update(ms.solid_figures(solid, sample.volume))
     row["sizes"] = ms.surface_sizes(faces)
+    row.update(ms.fairness_figures(faces, sample.shell, sample.holes))
     if res is not None:  # the project's own figures, for the JSON dump only
-        row.update(own_max_gap=res.report.max_gap, own_max_angle_deg=res.report.max_angle_deg)
+        row.update(own_max_gap=res.report.max_gap, own_max_angle_deg=res.report.max_angle_deg,
+                   own_curvature=max((e.curvature for e in res.report.edges if e.continuity == "G2"),
+                                     default=None))
     return row
 
 
@@ -150,7 +164,7 @@ def _size(sizes) -> tuple[str, str]:
 def table_row(r) -> list[str]:
     if r["status"] != "done":
         what = {"n/a": "n/a"}.get(r["status"], r["status"].upper())
-        return [r["case"], r["method"], what] + [""] * 9 + [r.get("note", "")]
+        return [r["case"], r["method"], what] + [""] * 11 + [r.get("note", "")]
     ok = r["closed"] and r["valid"]
     bars = ok and r["max_gap"] <= GAP_BAR and r["max_angle_deg"] <= ANGLE_BAR
     deg, poles = _size(r["sizes"])
@@ -162,11 +176,11 @@ def table_row(r) -> list[str]:
     return [r["case"], r["method"], "yes" if ok else "NO", "yes" if bars else "no",
             f"{r['time_s']:.3g}", f"{r['max_gap']:.1e}", f"{r['max_angle_deg']:.2g}",
             "yes" if r["valid"] else "NO", "yes" if r["closed"] else "NO", f"{r['vol_err']:.1e}",
-            deg, poles, "; ".join(note)]
+            f"{r['h_std']:.2g}", f"{r['crease']:.2g}", deg, poles, "; ".join(note)]
 
 
 HEADER = ["case", "method", "success", "bars", "time [s]", "max gap", "max angle [deg]", "valid",
-          "closed solid", "vol err", "degree (u,v)", "poles"]
+          "closed solid", "vol err", "h std", "crease", "degree (u,v)", "poles"]
 
 
 def main(argv=None) -> int:
@@ -239,11 +253,12 @@ def write_readme_table(rows, started) -> None:
         if d is None or d.get("success") in ("n/a", "", None):
             return "n/a" if len(keys) == 1 else " / ".join(["n/a"] * len(keys))
         return " / ".join(d.get(k, "") for k in keys)
-    hdr = ["case", "project: bars, time [s], gap, angle [deg], poles",
+    hdr = ["case", "project: bars, time [s], gap, angle [deg], poles", "project G2: bars, time [s], h std",
            "OCCT default: bars, time [s], gap, angle [deg]", "OCCT tuned: bars, time [s], gap, angle [deg], poles"]
     lines = []
     for case, m in by.items():
         lines.append([case, cell(m.get("project"), "bars", "time [s]", "max gap", "max angle [deg]", "poles"),
+                      cell(m.get("project_g2"), "bars", "time [s]", "h std"),
                       cell(m.get("occt_default"), "bars", "time [s]", "max gap", "max angle [deg]"),
                       cell(m.get("occt_tuned"), "bars", "time [s]", "max gap", "max angle [deg]", "poles")])
     body = (f"Measured {started} by `python benchmarks/bench_fill.py` (all figures measured by the "

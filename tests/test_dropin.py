@@ -287,12 +287,38 @@ def test_make_surface_patch_tangent_to_a_cylinder():
         print(f"cylinder cap: OCCT failed: {type(e).__name__} {e}")
 
 
-def test_make_surface_patch_refuses_c2_until_it_exists():
-    quad = bd.Wire.make_polygon([(0, 0, 0), (4, 0, 1), (4, 4, 0), (0, 4, 1)], close=True)
-    box = bd.Solid.make_box(4, 4, 4)
-    with pytest.raises(cqb.FillError, match="C2"):
-        cqb.make_surface_patch(edge_face_constraints=[(quad.edges()[0], box.faces()[0], bd.ContinuityLevel.C2)],
-                               edge_constraints=quad.edges()[1:])
+def _rim_curvatures(face, edge, n: int = 12) -> np.ndarray:
+    """(n, 2) principal curvature magnitudes of ``face`` at points just inside the edge
+    (OCCT's GeomLProp at the projections of points on the edge)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.GeomLProp import GeomLProp_SLProps
+
+    from cq_biharmonic.occt.compat import static
+    surf = static(BRep_Tool, "Surface")(face.wrapped)
+    c = BRepAdaptor_Curve(edge.wrapped)
+    out = []
+    for k in range(n):
+        p = c.Value(c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * (k + 0.5) / n)
+        u, v = GeomAPI_ProjectPointOnSurf(p, surf).LowerDistanceParameters()
+        pr = GeomLProp_SLProps(surf, u, v, 2, 1e-9)
+        out.append(sorted((abs(pr.MaxCurvature()), abs(pr.MinCurvature()))))
+    return np.array(out)
+
+
+def test_make_surface_patch_c2_meets_the_curvature():
+    """A cap cut off a ball of radius 10: with ContinuityLevel.C2 the new face's principal
+    curvatures at the rim are the ball's 1/10 (within 1%); with C1 they are not."""
+    ball = bd.Solid.make_sphere(10)
+    low = ball.split(bd.Plane.XY.offset(6), keep=bd.Keep.BOTTOM)
+    face = low.faces().filter_by(bd.GeomType.SPHERE)[0]
+    rim = face.edges().filter_by(bd.GeomType.CIRCLE).sort_by(bd.Axis.Z)[-1]
+    g2 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C2)])
+    g1 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C1)])
+    assert valid(g2) and figures(g2, rim, face)[0] <= GAP and figures(g2, rim, face)[1] <= ANGLE
+    assert np.abs(_rim_curvatures(g2, rim) - 0.1).max() <= 1e-3
+    assert np.abs(_rim_curvatures(g1, rim) - 0.1).max() > 3e-3
 
 
 def _tilted(p, deg=30.0):

@@ -648,8 +648,11 @@ def _warn_missed(report: Report) -> None:
     what = (["the filled shape is not valid"] if not report.valid else []) + (
         [f"{len(bad)} place(s) miss the tolerances (gap {report.tolerance:g}, angle {report.angle_tolerance:g} "
          f"deg): {'; '.join(bad[:5])}"] if bad else [])
+    curv = any(e.continuity == "G2" and e.curvature > CURVATURE_TOLERANCE for e in report.edges)
     warnings.warn("; ".join(what) + "; the result is returned as it is (strict=True raises instead); raise "
-                  "resolution or relax tolerance/angle_tolerance", FillWarning, stacklevel=4)
+                  "resolution or relax tolerance/angle_tolerance" +
+                  ("; a curvature jump beyond 1e-2: fill those edges G1 (edge_continuity)" if curv else ""),
+                  FillWarning, stacklevel=4)
 
 
 def fill_hole(shape, loops=None, **options) -> FillResult:

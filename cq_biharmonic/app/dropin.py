@@ -41,15 +41,12 @@ def _edges(ts: Any) -> list:
 
 
 def _level(k: int, c: Any) -> str:
-    """A build123d ``ContinuityLevel`` (or "C0"/"C1"/"G0"/"G1") as this package's continuity."""
+    """A build123d ``ContinuityLevel`` (or "C0"/"C1"/"C2"/"G0"/"G1"/"G2") as this package's continuity."""
     name = getattr(c, "name", c)
     level = _LEVELS.get(str(name).upper()) if isinstance(name, str) else None
     if level is None:
         raise FillError(f"edge_face_constraints[{k}]: continuity {c!r} must be a ContinuityLevel "
-                        "(C0, C1) or 'G0'/'G1'")
-    if level == "G2":
-        raise FillError(f"edge_face_constraints[{k}]: curvature continuity (C2) is not available yet; "
-                        "use ContinuityLevel.C1 (tangent) or C0")
+                        "(C0, C1, C2) or 'G0'/'G1'/'G2'")
     return level
 
 
@@ -227,8 +224,8 @@ def make_surface_patch(edge_face_constraints: Iterable[tuple[Any, Any, Any]] | N
 
     Args:
         edge_face_constraints: (edge, face, ContinuityLevel) triples: the fill meets the
-            edge (C0) or is also tangent to the face across it (C1); C2 (curvature) raises
-            FillError until curvature continuity exists.
+            edge (C0), is also tangent to the face across it (C1), or also meets its
+            curvature (C2, the package's G2).
         edge_constraints: edges without a face (filled C0).
         point_constraints: points the fill passes through.
         **options: options of :func:`cq_biharmonic.fill_holes`.
