@@ -695,23 +695,23 @@ def today() -> str:
 
 
 def _curvature_tensor(surf, u, v):
-    """(K (3, 3), n (3,)) of a Geom surface at (u, v) from OCCT's principal curvatures and
-    directions (GeomLProp_SLProps), relative to the surface's own normal; None where
-    undefined."""
+    """(K (3, 3), n (3,)) of a Geom surface at (u, v): the curvature tensor as a 3D form on
+    tangent vectors (II(a, b) = a . K b), relative to the surface's own normal n, from its
+    first and second derivatives (D2); None where the normal vanishes.  (Not from
+    GeomLProp_SLProps: under OCCT 8 its mean and largest curvatures read 0 on some
+    B-spline surfaces.)"""
     import numpy as np
-    from OCP.GeomLProp import GeomLProp_SLProps
-    from OCP.gp import gp_Dir
-    p = GeomLProp_SLProps(surf, u, v, 2, 1e-9)
-    if not p.IsNormalDefined() or not p.IsCurvatureDefined():
+    from OCP.gp import gp_Pnt, gp_Vec
+    p, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+    surf.D2(u, v, p, du, dv, duu, dvv, duv)
+    J = np.array([[du.X(), dv.X()], [du.Y(), dv.Y()], [du.Z(), dv.Z()]])
+    n = np.cross(J[:, 0], J[:, 1])
+    if np.linalg.norm(n) < 1e-300:
         return None
-    n = p.Normal()
-    nv = np.array([n.X(), n.Y(), n.Z()])
-    if p.IsUmbilic():
-        return p.MaxCurvature() * (np.eye(3) - np.outer(nv, nv)), nv
-    d1, d2 = gp_Dir(), gp_Dir()
-    p.CurvatureDirections(d1, d2)
-    a, b = np.array([d1.X(), d1.Y(), d1.Z()]), np.array([d2.X(), d2.Y(), d2.Z()])
-    return p.MaxCurvature() * np.outer(a, a) + p.MinCurvature() * np.outer(b, b), nv
+    n /= np.linalg.norm(n)
+    L, M, N = (np.dot([w.X(), w.Y(), w.Z()], n) for w in (duu, duv, dvv))
+    Ji = J @ np.linalg.inv(J.T @ J)
+    return Ji @ np.array([[L, M], [M, N]]) @ Ji.T, n
 
 
 def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:

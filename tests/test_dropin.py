@@ -288,12 +288,14 @@ def test_make_surface_patch_tangent_to_a_cylinder():
 
 
 def _rim_curvatures(face, edge, n: int = 12) -> np.ndarray:
-    """(n, 2) principal curvature magnitudes of ``face`` at points just inside the edge
-    (OCCT's GeomLProp at the projections of points on the edge)."""
+    """(n, 2) principal curvature magnitudes of ``face`` at points just inside the edge:
+    the eigenvalues of I^-1 II from the surface's derivatives (OCCT's D2) at the
+    projections of points on the edge.  (Not GeomLProp_SLProps: under OCCT 8 its
+    MeanCurvature and MaxCurvature read 0 on these surfaces.)"""
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-    from OCP.GeomLProp import GeomLProp_SLProps
+    from OCP.gp import gp_Pnt, gp_Vec
 
     from cq_biharmonic.occt.compat import static
     surf = static(BRep_Tool, "Surface")(face.wrapped)
@@ -302,8 +304,15 @@ def _rim_curvatures(face, edge, n: int = 12) -> np.ndarray:
     for k in range(n):
         p = c.Value(c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * (k + 0.5) / n)
         u, v = GeomAPI_ProjectPointOnSurf(p, surf).LowerDistanceParameters()
-        pr = GeomLProp_SLProps(surf, u, v, 2, 1e-9)
-        out.append(sorted((abs(pr.MaxCurvature()), abs(pr.MinCurvature()))))
+        q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+        surf.D2(u, v, q, du, dv, duu, dvv, duv)
+        a, b = np.array([du.X(), du.Y(), du.Z()]), np.array([dv.X(), dv.Y(), dv.Z()])
+        nrm = np.cross(a, b)
+        nrm /= np.linalg.norm(nrm)
+        first = np.array([[a @ a, a @ b], [a @ b, b @ b]])
+        second = np.array([[np.dot([duu.X(), duu.Y(), duu.Z()], nrm), np.dot([duv.X(), duv.Y(), duv.Z()], nrm)],
+                           [np.dot([duv.X(), duv.Y(), duv.Z()], nrm), np.dot([dvv.X(), dvv.Y(), dvv.Z()], nrm)]])
+        out.append(sorted(np.abs(np.linalg.eigvals(np.linalg.solve(first, second)).real)))
     return np.array(out)
 
 

@@ -12,15 +12,16 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from test_fill import assert_g1, boundary_figures
 
 pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import _measure as ms  # noqa: E402
-
 import cq_biharmonic as cqb  # noqa: E402
 import cq_biharmonic.core.fit as fit  # noqa: E402
 from cq_biharmonic.app import samples  # noqa: E402
+
+import _measure as ms  # noqa: E402
 
 
 @pytest.fixture(scope="module")

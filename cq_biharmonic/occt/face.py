@@ -240,8 +240,8 @@ def _loops_size(loops: list[Loop]) -> float:
             static(BRepBndLib, "Add")(le.edge, box)
     if box.IsVoid():
         return 1.0
-    x0, y0, z0, x1, y1, z1 = box.Get()
-    return float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0])) or 1.0
+    lo, hi = box.CornerMin(), box.CornerMax()      # (Bnd_Box.Get has no binding in OCP 8)
+    return float(lo.Distance(hi)) or 1.0
 
 
 def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:

@@ -235,7 +235,8 @@ def curvature_breaks(le: LoopEdge, t: np.ndarray) -> np.ndarray:
 
     Returns (#k,) parameters, empty without a face or a pcurve, or on a C2 surface."""
     from OCP.GeomAbs import GeomAbs_C2
-    from OCP.TColStd import TColStd_Array1OfReal
+
+    from .compat import array1_real
     if le.face is None:
         return np.zeros(0)
     c2d = _pcurve(le)
@@ -246,7 +247,7 @@ def curvature_breaks(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     for k, (nb, get) in enumerate(((surf.NbUIntervals, surf.UIntervals), (surf.NbVIntervals, surf.VIntervals))):
         n = nb(GeomAbs_C2)
         if n > 1:
-            arr = TColStd_Array1OfReal(1, n + 1)
+            arr = array1_real(1, n + 1)
             get(arr, GeomAbs_C2)
             lines += [(k, arr.Value(i)) for i in range(2, n + 1)]
     if not lines:
