@@ -144,6 +144,10 @@ def test_holes_json(open_step, capsys):
     # the corner blend's boundary: three quarter circles of radius 2.5
     assert hole["length"] == pytest.approx(3 * 0.5 * 3.141592653589793 * 2.5, rel=1e-6)
     assert max(hole["size"]) == pytest.approx(2.5, rel=1e-6)
+    # each edge, by its position along the loop (what --edge-continuity LOOP.EDGE takes)
+    assert [e["edge"] for e in hole["edge_list"]] == [0, 1, 2]
+    assert all(e["adjacent"] == "cylinder" and e["length"] == pytest.approx(0.5 * 3.141592653589793 * 2.5)
+               for e in hole["edge_list"])
 
 
 def test_holes_of_a_closed_solid(tmp_path, capsys):

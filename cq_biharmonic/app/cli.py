@@ -114,8 +114,19 @@ def _hole_rows(loops) -> list[dict]:
         size = _bbox([le.edge for le in lp.edges])
         dx, dy, dz = (v if v > 1e-6 * max(size) else 0.0 for v in size)
         rows.append(dict(hole=i, edges=len(lp.edges), corners=len(lp.corners), length=lp.length(),
-                         size=[dx, dy, dz], adjacent=types))
+                         size=[dx, dy, dz], adjacent=types, edge_list=[_edge_row(k, le) for k, le in
+                                                                       enumerate(lp.edges)]))
     return rows
+
+
+def _edge_row(k: int, le) -> dict:
+    """One edge of a hole for the listing: its position along the loop (the EDGE of
+    ``--edge-continuity LOOP.EDGE=LEVEL``), length, midpoint and adjacent surface type."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    c = BRepAdaptor_Curve(le.edge)
+    m = c.Value(0.5 * (c.FirstParameter() + c.LastParameter()))
+    return dict(edge=k, length=le.length(), mid=[m.X(), m.Y(), m.Z()],
+                adjacent=_surface_name(le.face) if le.face is not None else "none")
 
 
 def _adjacent_text(types: dict) -> str:
@@ -251,7 +262,8 @@ def cmd_holes(args, log: _Log) -> int:
         print(f"{r['hole']:4d} {r['edges']:5d} {r['corners']:7d} {r['length']:10.4g}  {size:<28} "
               f"{_adjacent_text(r['adjacent'])}")
     print(f"fill them with: {PROG} fill {args.file} -o OUT.step [--hole N ...] "
-          "(--hole 0,1 fills loops 0 and 1 as one multiply connected hole, outer first)")
+          "(--hole 0,1 fills loops 0 and 1 as one multiply connected hole, outer first; "
+          "--edge-continuity N.K=G2 gives edge K of hole N its own continuity: --json lists the edges)")
     return 0
 
 
