@@ -43,7 +43,7 @@ def _count(shape, kind) -> int:
     return n
 
 
-def _check_solid(path: Path, volume: float):
+def _check_solid(path: Path, volume: float, rtol: float = VOLUME_RTOL):
     r = STEPControl_Reader()
     assert r.ReadFile(str(path)) == IFSelect_RetDone, f"{path} does not read back"
     r.TransferRoots()
@@ -54,7 +54,7 @@ def _check_solid(path: Path, volume: float):
     assert all(w.IsNull() or _count(w, TopAbs_EDGE) == 0 for w in (fb.GetClosedWires(), fb.GetOpenWires()))
     props = GProp_GProps()
     static(BRepGProp, "VolumeProperties")(shape, props)
-    assert props.Mass() == pytest.approx(volume, rel=VOLUME_RTOL)
+    assert props.Mass() == pytest.approx(volume, rel=rtol)
 
 
 def _run(script: str, cwd: Path, *args) -> str:
@@ -95,3 +95,11 @@ def test_step_in_out(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         ["sphere_two_holes_filled.step"] + (["sphere_two_holes_filled.png"]
                                             if importlib.util.find_spec("matplotlib") else []))
+
+
+@_needs("build123d")
+def test_curvature_g2(tmp_path):
+    stdout = _run("curvature_g2.py", tmp_path, tmp_path / "out")
+    assert "curv.jump" in stdout and "   0    0    0   G2" in stdout
+    # the fill meets the ball's curvature at the rim but is flatter inside: 1.4% of the ball
+    _check_solid(tmp_path / "out" / "cap_g2.step", BALL, rtol=0.02)
