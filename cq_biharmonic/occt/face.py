@@ -256,7 +256,7 @@ def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
     for k, t in enumerate(ts.tolist()):
         c2.D0(t, uv)
         fs.D2(uv.X(), uv.Y(), q, du, dv, duu, dvv, duv)
-        D[k] = [(g.X(), g.Y(), g.Z()) for g in (du, dv, duu, duv, dvv)]
+        D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
     # the fill's normal S_u x S_v and the face's outward normal agree (the fill is
     # oriented with its neighbours), so the two tensors are relative to the same normal
     Wf = shape_tensor(*(D[:, i] for i in range(5)))

@@ -202,7 +202,7 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
             uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
             u, w = uvp.X(), uvp.Y()
         surf.D2(u, w, q, du, dv, duu, dvv, duv)
-        D[k] = [(g.X(), g.Y(), g.Z()) for g in (du, dv, duu, duv, dvv)]
+        D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
     return flip * shape_tensor(*(D[:, i] for i in range(5)))
 
 
