@@ -4,6 +4,7 @@
 
 For every hole of the corpus:
 
+* ``project_g2``: the same with ``continuity="G2"`` (only with ``--methods``);
 * ``project``: ``cq_biharmonic.fill_holes(shell, holes)`` at its default options (fill
   and assembly into the solid); a ``FillError`` is reported with its message;
 * ``occt``: ``BRepOffsetAPI_MakeFilling(3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)``
@@ -67,7 +68,7 @@ import real_corpus as rc  # noqa: E402
 TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 WRONG_ANGLE, WRONG_GAP = 0.5, 1e-4
-METHODS = ("project", "occt")
+METHODS = ("project", "occt", "project_g2")
 MARK = "@@bench_real "
 RESULTS = Path(__file__).with_name("RESULTS_real.md")
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -105,6 +106,12 @@ def fill_project(c):
     return res.shape, list(res.faces)
 
 
+def fill_project_g2(c):
+    import cq_biharmonic as cqb
+    res = cqb.fill_holes(c.shell, c.holes, continuity="G2")
+    return res.shape, list(res.faces)
+
+
 def fill_occt(c):
     faces = ms.occt_filling(c.shell, c.holes, TUNED)
     tol = max(1e-4, 1e-6 * rc.diagonal(c.body))
@@ -112,7 +119,7 @@ def fill_occt(c):
     return shape, fills
 
 
-FILLERS = {"project": fill_project, "occt": fill_occt}
+FILLERS = {"project": fill_project, "project_g2": fill_project_g2, "occt": fill_occt}
 
 
 def input_figures(c) -> dict:
@@ -377,7 +384,8 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=120.0,
                     help="seconds one fill may take before it is stopped (default %(default)s)")
     ap.add_argument("--points", type=int, default=50, help="points per hole edge (default %(default)s)")
-    ap.add_argument("--methods", default=",".join(METHODS), help="comma-separated, among %(default)s")
+    ap.add_argument("--methods", default="project,occt",
+                    help=f"comma-separated, among {','.join(METHODS)} (default %(default)s)")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows as JSON")
     ap.add_argument("--no-results", action="store_true",
                     help="do not write benchmarks/RESULTS_real.md and the README table")
