@@ -595,24 +595,11 @@ def surface_sizes(fill_faces) -> list[tuple[int, int, int, int]]:
 
 
 def sew(shell, fill_faces, tol=1e-4):
-    """Sew the shell's faces and the fill into a solid, as a plain-OCCT user would:
-    BRepBuilderAPI_Sewing, then BRepBuilderAPI_MakeSolid and ShapeFix_Solid when the
-    sewing gives one shell of all the faces; else the raw sewn shape."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
-    from OCP.ShapeFix import ShapeFix_Solid
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL
-    faces = sub_shapes(shell, TopAbs_FACE) + [topods(f) for f in fill_faces]
-    sewer = BRepBuilderAPI_Sewing(tol)
-    for f in faces:
-        sewer.Add(f)
-    sewer.Perform()
-    sewn = sewer.SewedShape()
-    shells = sub_shapes(sewn, TopAbs_SHELL)
-    if len(shells) != 1 or len(sub_shapes(shells[0], TopAbs_FACE)) != len(faces):
-        return sewn
-    fix = ShapeFix_Solid(BRepBuilderAPI_MakeSolid(shells[0]).Solid())
-    fix.Perform()
-    return fix.Solid()
+    """Sew the shell's faces and the fill into a solid, as a plain-OCCT user would
+    (:func:`sew_fill`'s shape: BRepBuilderAPI_Sewing, then BRepBuilderAPI_MakeSolid and
+    ShapeFix_Solid when the sewing gives one closed shell of all the faces; else the
+    sewn shape or the open shell)."""
+    return sew_fill(shell, fill_faces, tol)[0]
 
 
 # --- reporting -----------------------------------------------------------------------------

@@ -68,7 +68,6 @@ DOMAIN_ENERGY = "thin"
 #: is free.
 CREASE = 10.0
 CREASE_FREE = 2.0
-CREASE_NEAR = "boundary"
 #: Breaks closer than this fraction of the starting knot span share one knot line.
 BREAK_MERGE = 0.05
 #: Knot spans along the longer side of the domain at the start.
@@ -461,9 +460,6 @@ class FitData:
             shared this is the neighbour's normal curvature across the edge (see
             the module docstring).  The right-hand side is taken at the
             previous iterate (G2_ROUNDS solves of one factorisation).
-        bnd_curv_tol: (#b,) the curvature tolerance of each G2 sample (relative, as
-            CURVATURE_TOL: looser near vertices where the neighbours' curvatures
-            disagree), or None: CURVATURE_TOL everywhere.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -477,7 +473,6 @@ class FitData:
     quad_w: np.ndarray | None = None
     breaks_uv: np.ndarray | None = None
     bnd_W: np.ndarray | None = None
-    bnd_curv_tol: np.ndarray | None = None
 
 
 @dataclass
@@ -535,7 +530,6 @@ class _Setup:
     good: np.ndarray
     g2: np.ndarray
     kappa: float
-    ctol: np.ndarray
     W2: np.ndarray
     brk: np.ndarray
 
@@ -544,8 +538,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     """Centre the data, pad the parameter box, and place the starting knots."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
-                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
-                data.bnd_curv_tol)
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -581,9 +574,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa,
-                  (np.full(int(g2.sum()), CURVATURE_TOL) if d.bnd_curv_tol is None
-                   else np.maximum(np.asarray(d.bnd_curv_tol, float)[g2], CURVATURE_TOL)), W2, brk)
+                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk)
 
 
 def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
@@ -605,11 +596,11 @@ def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmat
 def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
     """Gf plus a penalty on the jump of the second derivative across the knot lines through
     the breaks (multiplicity degree - 1, so the surface may crease along them): the data
-    need the crease only near the break itself, where the boundary's curvature jumps;
-    elsewhere along the line a crease is a flaw (a kink in reflection lines).  The jump
+    need the crease only at the boundary, where its curvature jumps at the break;
+    inside the domain a crease is a flaw (a kink in reflection lines).  The jump
     [S_uu] across u = u_b (and [S_vv] across v = v_b) is held at points along the line
     over the domain, with weight min(1, d / (CREASE_FREE h0))^2 at distance d from the
-    nearest break, h0 the starting knot span; its scale: a jump of 1/h0^2 costs like a
+    boundary, h0 the starting knot span; its scale: a jump of 1/h0^2 costs like a
     point off the interior data by CREASE x sigma_i."""
     d = st.data
     pts, which, wts = [], [], []
@@ -627,7 +618,7 @@ def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> s
                 P = P[_nearest_distance(P, d.int_uv) < 1.5 * spacing]
             if not len(P):
                 continue
-            dist = _nearest_distance(P, st.brk if CREASE_NEAR == "break" else st.data.bnd_uv[::4])
+            dist = _nearest_distance(P, st.data.bnd_uv[::4])
             pts.append(P)
             which.append(np.full(len(P), axis))
             wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
@@ -693,7 +684,7 @@ def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np
     1 / (|S_u|^2 + |S_v|^2) of the first."""
     W = st.W2
     scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
-    w2 = 1.0 / (G2_MARGIN * st.ctol * st.kappa * scale) ** 2
+    w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
     T2 = A["T2"]
     solve = _factor(K + T2.T @ sp.diags(w2) @ T2)
     for _ in range(G2_ROUNDS):
@@ -725,12 +716,6 @@ def _curvature_errors(st: _Setup, A: dict, x: np.ndarray) -> np.ndarray:
     return np.abs(A["T2"] @ x.ravel() - c) / scale / st.kappa
 
 
-def _curvature_score(st: _Setup, curv: np.ndarray) -> np.ndarray:
-    """(#g2,) the G2 samples' curvature errors over their tolerances, times CURVATURE_TOL
-    (so FitReport.curvature compares with CURVATURE_TOL wherever the tolerance is looser)."""
-    return curv / st.ctol * CURVATURE_TOL
-
-
 def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None) -> tuple:
     """Fit with one pair of margins, refining the knots locally until the fit is good
     enough or refining stops helping; returns the best (score, surface, report) so far."""
@@ -760,7 +745,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             x = _curvature_rows(st, A, K, rhs, Su, Sv)
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
-        curv = _curvature_score(st, _curvature_errors(st, A, x)) if st.g2.any() else np.zeros(0)
+        curv = _curvature_errors(st, A, x) if st.g2.any() else np.zeros(0)
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r,
                         float(curv.max()) if len(curv) else 0.0)
         score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)

@@ -50,8 +50,6 @@ class BoundaryRows:
         W: (#b,3,3) the neighbours' second fundamental forms at the samples (3D tensors,
             II(a, b) = a . W b, relative to N) where the patch must meet their curvature
             (G2), NaN elsewhere; None: no G2 samples.
-        curvature_tol: (#b,) the curvature tolerance at each sample (relative, as
-            :data:`~cq_biharmonic.core.fit.CURVATURE_TOL`), or None: that everywhere.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -61,7 +59,6 @@ class BoundaryRows:
     chk_N: np.ndarray
     breaks_uv: np.ndarray | None = None
     W: np.ndarray | None = None
-    curvature_tol: np.ndarray | None = None
 
 
 class Patch:
@@ -180,7 +177,7 @@ class Patch:
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk,
-                       bnd_W=rows.W, bnd_curv_tol=rows.curvature_tol)
+                       bnd_W=rows.W)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -192,10 +189,9 @@ class Patch:
         uv, X, N, cuv, cX = self.interior.rows()
         cN = np.full((len(cX), 3), np.nan)
         W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
-        ct = None if rows.curvature_tol is None else np.concatenate((rows.curvature_tol, np.full(len(uv), 1.0)))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W, ct)
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -303,13 +304,12 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     between them and at the edges' ends, where two edges' data meet."""
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
-    ends: list[tuple] = []
-    index: list[int] = []
+    ends: list[_EdgeEnd] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
-        off, row, first = 0, [], len(ends)
-        for le, r, kk in zip(lp.edges, rl, smp.kinks[li]):
+        off, row = 0, []
+        for ei, (le, r, kk) in enumerate(zip(lp.edges, rl, smp.kinks[li])):
             m = (len(r.t) - 1) // 2
             pts = P[(off + np.arange(m + 1)) % len(P)]
             tt = r.t[0::2]
@@ -327,8 +327,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             g2 = _continuity(le, opts) == "G2"
             W = shape_tensors(le, r.t) if g2 else np.full((len(r.t), 3, 3), np.nan)
             rows["W"].append(W[:-1])
-            ends.append((li, pts[0], W[0], W[-1], r.X[0], le.length(), len(ends) - first in lp.corners))
-            index.append(le.index)
+            ends.append(_EdgeEnd(li, le.index, pts[0], r.X[0], W[0], W[-1], le.length(), ei in lp.corners))
             if g2:     # where the face's own curvature jumps, the fill's may too
                 kinks_uv += [spl(np.array([tb]))[0] for tb in curvature_breaks(le, r.t)]
             tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
@@ -344,43 +343,31 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
     # where the edges continue smoothly, a knot line through the vertex lets the fill's
     # curvature jump as the neighbours' does; at a corner it would crease the fill's inside
     kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL and not j.corner]
-    ctol = np.full(len(v["X"]), CURVATURE_TOL)
     zones = []
-    for j in junctions:
-        if j.rel > (CURVATURE_TOL if j.corner else JUNCTION_EASE):   # as near as the neighbours permit
-            d = np.linalg.norm(v["X"] - j.point, axis=1) / (CORNER_RELEASE * j.reach)
-            near = d < 1.0
-            if CORNER_SHARE is None:      # no curvature rows near the vertex: G1 there
-                v["W"][near] = np.nan
-                j.released = CORNER_RELEASE * j.reach
-                zones.append((j.point, j.released))
-                continue
-            # towards the vertex, the curvature asked turns into the mean of both
-            # neighbours' there (what keeps the jump to either within half their mismatch),
-            # and its tolerance grows towards CORNER_SHARE of the mismatch
-            sm = d[near] ** 2 * (3.0 - 2.0 * d[near])
-            v["W"][near] = sm[:, None, None] * v["W"][near] + (1.0 - sm)[:, None, None] * j.w_mid
-            ctol[near] = np.maximum(ctol[near], CORNER_SHARE * j.rel * (1.0 - sm))
+    for j in junctions:     # no curvature rows near vertices whose neighbours disagree: G1 there
+        if j.rel > (CURVATURE_TOL if j.corner else JUNCTION_EASE):
+            j.released = CORNER_RELEASE * j.reach
+            v["W"][np.linalg.norm(v["X"] - j.point, axis=1) < j.released] = np.nan
+            zones.append((j.point, j.released))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
-                      W=v["W"] if np.isfinite(v["W"]).any() else None, curvature_tol=ctol)
+                      W=v["W"] if np.isfinite(v["W"]).any() else None)
     permitted: dict[int, float] = {}
     for j in junctions:
-        for k in j.edges:
-            permitted[index[k]] = max(permitted.get(index[k], 0.0), j.rel)
+        for index in j.edges:
+            permitted[index] = max(permitted.get(index, 0.0), j.rel)
     return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones)
 
 
 #: Where the neighbours' curvatures at a corner differ (Junction.rel beyond the curvature
 #: tolerance), no surface is G2 to both there, and forcing it costs position, tangency and
-#: fairness (ripples where the fit's rows from both sides fight): within CORNER_RELEASE
-#: times the shorter edge of the vertex the fill is G1 only.  (CORNER_SHARE, a number:
-#: the curvature tolerance grows there towards that share of the mismatch instead.)
+#: fairness (ripples where the fit's rows from both sides fight, as seen in zebra pictures
+#: of weaker or blended rows there): within CORNER_RELEASE times the shorter edge of the
+#: vertex the fill is G1 only.
 CORNER_RELEASE = 0.2
-CORNER_SHARE: float | None = None
 #: Where edges continue smoothly, a knot line of the fit through the vertex lets the fill's
 #: curvature jump as the neighbours' does (a seam of one face); beyond this mismatch (a
-#: plane meeting a fillet tangentially) the tolerance grows there as at corners.
+#: plane meeting a fillet tangentially) the fill is G1 near it as at corners.
 JUNCTION_EASE = 0.25
 
 
@@ -393,11 +380,10 @@ class Junction:
         rel: the largest difference of normal curvature between the two neighbours
             there (over tangent directions), relative to their largest curvature plus
             1/size of the loop: what curvature continuity can reach at that vertex.
-        edges: (edge index before, edge index after) in the loop's order.
+        edges: the shape indices of the edge before and the edge after.
         reach: the shorter of the two edges' lengths.
         corner: whether the loop has a corner there (else the edges continue smoothly,
             and a break in the fit lets the fill's curvature jump as the neighbours' does).
-        w_mid: (3, 3) the mean of the two neighbours' second fundamental forms there.
         released: the radius (model units) about the vertex within which curvature
             continuity is given up (G1 only), 0 where it is not.
     """
@@ -407,26 +393,38 @@ class Junction:
     edges: tuple[int, int]
     reach: float = 0.0
     corner: bool = False
-    w_mid: np.ndarray | None = None
     released: float = 0.0
 
 
-def _curvature_junctions(ends: list[tuple], X: np.ndarray) -> list[Junction]:
-    """The junctions of consecutive G2 edges (``ends``: per edge in loop order, (loop,
-    domain start point, W at the start, W at the end, start point)) and the neighbours'
-    curvature mismatch at each; a mismatch beyond CURVATURE_TOL gets the fit a break
-    there (the fill's curvature may jump as the neighbours' does)."""
+class _EdgeEnd(NamedTuple):
+    """One G2-relevant edge of a loop as the junctions see it: its loop, shape index,
+    domain and model start points, the neighbour's tensors W at its start and end
+    (NaN when not G2), its length and whether a corner of the loop is at its start."""
+    loop: int
+    index: int
+    uv: np.ndarray
+    point: np.ndarray
+    w_start: np.ndarray
+    w_end: np.ndarray
+    length: float
+    corner: bool
+
+
+def _curvature_junctions(ends: list[_EdgeEnd], X: np.ndarray) -> list[Junction]:
+    """The junctions of consecutive G2 edges (``ends``: the loops' edges in order) and the
+    neighbours' curvature mismatch at each, relative to their largest curvature plus
+    1/size of the samples X (#b, 3)."""
     size = float(np.linalg.norm(np.ptp(X, axis=0))) or 1.0
     out = []
-    for j, (li, uv, w0, _, x0, length, corner) in enumerate(ends):
-        prev = [k for k in range(len(ends)) if ends[k][0] == li]
-        k = prev[(prev.index(j) - 1) % len(prev)]
-        w1 = ends[k][3]
+    for j, e in enumerate(ends):
+        before = ends[j - 1] if j > 0 and ends[j - 1].loop == e.loop else \
+            [f for f in ends if f.loop == e.loop][-1]      # the loop's last edge
+        w0, w1 = e.w_start, before.w_end
         if not (np.isfinite(w0).all() and np.isfinite(w1).all()):
             continue
         kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
         rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
-        out.append(Junction(x0, uv, rel, (k, j), min(length, ends[k][5]), corner, 0.5 * (w0 + w1)))
+        out.append(Junction(e.point, e.uv, rel, (before.index, e.index), min(e.length, before.length), e.corner))
     return out
 
 

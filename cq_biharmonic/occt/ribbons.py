@@ -139,36 +139,51 @@ def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
     surf = BRepAdaptor_Surface(le.face)
     c2d = _pcurve(le)
     flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
-    q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-    uv = gp_Pnt2d()
-    proj = None
-    ns, own_dir = [], []
     own = own and c2d is not None and _own_parameterisation(surf)
-    duv = gp_Vec2d()
-    for k, tk in enumerate(t.tolist()):
-        if c2d is not None:
-            if own:
-                c2d.D1(tk, uv, duv)
-            else:
-                c2d.D0(tk, uv)
-            u, w = uv.X(), uv.Y()
-        else:
-            if proj is None:
-                proj = _surface_projector(le.face)
-            uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
-            u, w = uvp.X(), uvp.Y()
+    UV, dUV = _face_params(le, c2d, t, X, own)
+    q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    ns, own_dir = [], []
+    for k, (u, w) in enumerate(UV.tolist()):
         surf.D1(u, w, q, du, dv)
         n = du.Crossed(dv)
         ns.append((n.X(), n.Y(), n.Z()))
         if own:
             # the pcurve's normal in (u, v), mapped by the surface's Jacobian
-            a, b = -duv.Y(), duv.X()
+            a, b = -dUV[k, 1], dUV[k, 0]
             own_dir.append((a * du.X() + b * dv.X(), a * du.Y() + b * dv.Y(), a * du.Z() + b * dv.Z()))
     Nr = np.array(ns, float).reshape(m, 3)
     mag = np.linalg.norm(Nr, axis=1, keepdims=True)
     ok = mag[:, 0] > 1e-300
     N[ok] = flip * Nr[ok] / mag[ok]
     return N, own_dir
+
+
+def _face_params(le: LoopEdge, c2d, t: np.ndarray, X: np.ndarray | None,
+                 derivative: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """(UV (m, 2), dUV): the adjacent face's surface parameters at the (m,) edge
+    parameters ``t``, through the edge's pcurve ``c2d`` or, where it has none, by
+    projecting the edge's points X (m, 3) (the edge's own when X is None); with
+    ``derivative`` (a pcurve only) also dUV (m, 2), the pcurve's derivative."""
+    m = len(t)
+    UV = np.empty((m, 2))
+    dUV = np.empty((m, 2)) if derivative else None
+    if c2d is not None:
+        uv, duv = gp_Pnt2d(), gp_Vec2d()
+        for k, tk in enumerate(np.asarray(t, float).tolist()):
+            if dUV is not None:
+                c2d.D1(tk, uv, duv)
+                dUV[k] = duv.X(), duv.Y()
+            else:
+                c2d.D0(tk, uv)
+            UV[k] = uv.X(), uv.Y()
+        return UV, dUV
+    if X is None:
+        X = _curve_samples(le, np.asarray(t, float))[0]
+    proj = _surface_projector(le.face)
+    for k in range(m):
+        uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
+        UV[k] = uvp.X(), uvp.Y()
+    return UV, dUV
 
 
 def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
@@ -185,22 +200,11 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     if le.face is None:
         return np.full((m, 3, 3), np.nan)
     surf = BRepAdaptor_Surface(le.face)
-    c2d = _pcurve(le)
     flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
+    UV, _ = _face_params(le, _pcurve(le), t, None)
     q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
-    uv = gp_Pnt2d()
-    proj = None
-    X = _curve_samples(le, t)[0] if c2d is None else None
     D = np.empty((m, 5, 3))
-    for k, tk in enumerate(t.tolist()):
-        if c2d is not None:
-            c2d.D0(tk, uv)
-            u, w = uv.X(), uv.Y()
-        else:
-            if proj is None:
-                proj = _surface_projector(le.face)
-            uvp = proj.ValueOfUV(gp_Pnt(*X[k]), 1e-9)
-            u, w = uvp.X(), uvp.Y()
+    for k, (u, w) in enumerate(UV.tolist()):
         surf.D2(u, w, q, du, dv, duu, dvv, duv)
         D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
     return flip * shape_tensor(*(D[:, i] for i in range(5)))
