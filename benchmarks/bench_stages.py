@@ -15,11 +15,19 @@ counted in the domain or mesh).  The time left over is "other" (argument checks,
 copy of the input, reports).  The first fill in the process is not timed (imports).
 
 Prints one table per case: stage, seconds (median of the runs), share of the total.
+
+With ``--memory`` it also prints the peak memory of one fill (the first case) at the
+default resolution and at 64k mesh vertices (``--memory-resolutions``), each in a fresh
+subprocess: the growth of the peak resident set (VmHWM, reset after the sample is built
+and one small fill has loaded every module) over the resident set before the fill.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import sys
 import time
 from collections import defaultdict
@@ -125,13 +133,65 @@ def run_case(name: str, repeat: int, resolution: int) -> tuple[list[tuple[str, f
     return med, statistics.median(totals), verts
 
 
+def _vm(key: str) -> float:
+    """A /proc/self/status figure (VmRSS, VmHWM) in MiB."""
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) / 1024
+    raise OSError(f"no {key} in /proc/self/status")
+
+
+def memory_worker(name: str, resolution: int) -> dict:
+    """Peak memory of one fill of sample ``name`` at ``resolution`` (run in a fresh process)."""
+    import warnings
+
+    import cq_biharmonic as cqb
+    from cq_biharmonic.app import samples
+    warnings.simplefilter("ignore")
+    s = getattr(samples, name)()
+    cqb.fill_holes(s.shell, s.holes, resolution=300)        # load every module first
+    with open("/proc/self/clear_refs", "w") as fh:           # reset VmHWM to the current RSS
+        fh.write("5")
+    before = _vm("VmRSS")
+    t0 = time.perf_counter()
+    res = cqb.fill_holes(s.shell, s.holes, resolution=resolution)
+    seconds = time.perf_counter() - t0
+    return dict(resolution=resolution, vertices=sum(h.mesh_vertices for h in res.holes), seconds=seconds,
+                before=before, peak=_vm("VmHWM"), ok=bool(res.report.ok))
+
+
+def memory_table(name: str, resolutions: list[int]) -> str:
+    rows = ["| resolution | mesh vertices | time [s] | RSS before [MiB] | peak [MiB] | peak growth [MiB] "
+            "| within the bars |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in resolutions:
+        out = subprocess.run([sys.executable, __file__, "--memory-worker", f"{name}:{r}"], capture_output=True,
+                             text=True, timeout=1800, env=dict(os.environ, OMP_NUM_THREADS="1"))
+        if out.returncode != 0:
+            rows.append(f"| {r} | failed: {out.stderr.strip().splitlines()[-1:]} | | | | | |")
+            continue
+        m = json.loads(out.stdout.strip().splitlines()[-1])
+        rows.append(f"| {m['resolution']} | {m['vertices']} | {m['seconds']:.2f} | {m['before']:.0f} | "
+                    f"{m['peak']:.0f} | {m['peak'] - m['before']:.0f} | {'yes' if m['ok'] else 'no'} |")
+    return "\n".join(rows)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", default=",".join(DEFAULT_CASES),
                     help="comma-separated sample names (default %(default)s: one edge, five edges, many faces)")
     ap.add_argument("--repeat", type=int, default=5, help="timed runs per case (default %(default)s)")
     ap.add_argument("--resolution", type=int, default=1500, help="fill_holes' resolution (default %(default)s)")
+    ap.add_argument("--memory", action="store_true", help="also the peak memory of one fill of the first case")
+    ap.add_argument("--memory-resolutions", default="1500,64000",
+                    help="resolutions for --memory (default %(default)s)")
+    ap.add_argument("--memory-worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.memory_worker:
+        name, r = args.memory_worker.rsplit(":", 1)
+        print(json.dumps(memory_worker(name, int(r))))
+        return 0
     for name in args.cases.split(","):
         med, total, verts = run_case(name, args.repeat, args.resolution)
         print(f"\n{name}: {total:.3f} s per fill (median of {args.repeat}), {verts} mesh vertices")
@@ -141,6 +201,10 @@ def main(argv=None) -> int:
             print(f"| {label} | {sec:.4f} | {100 * sec / total:.0f}% |")
         other = total - sum(sec for _, sec in med)
         print(f"| other (checks of the input, copy, reports) | {other:.4f} | {100 * other / total:.0f}% |")
+    if args.memory:
+        name = args.cases.split(",")[0]
+        print(f"\npeak memory of one fill of {name} (fresh process per row):")
+        print(memory_table(name, [int(r) for r in args.memory_resolutions.split(",")]))
     return 0
 
 

@@ -79,6 +79,12 @@ ENERGY = 3.0
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
 #: (tighter positions help where the data's curvature jumps) and the best fit kept.
 MARGINS = ((0.3, 0.5), (0.1, 0.3))
+#: The next pair of MARGINS is tried only when the best fit so far misses by at most this
+#: factor: tighter positions rescue near misses (on the real-parts corpus, fits within
+#: 2.5 times the tolerances came within them, and misses up to 12 times halved), never a
+#: fit that misses by more (its data disagree: a fold, a corner that is not twist
+#: compatible), which would only pay for the whole refinement again.
+RETRY_BELOW = 20.0
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -94,6 +100,11 @@ WEIGHT_FLOOR_ANGLE_DEG = 5e-3
 GOOD_ENOUGH = 0.8
 #: The knot spans holding points beyond this fraction of a tolerance are halved.
 REFINE_AT = 0.8
+#: No refinement beyond this many control points: every inserted knot adds a whole row
+#: of them, the banded factorisation grows with their number times the square of the
+#: shorter side, and on the real-parts corpus no fit that needed more met the
+#: tolerances (the largest that did had 6100).
+MAX_POLES = 8000
 
 
 def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix:
@@ -333,13 +344,10 @@ def _split_spans(t: np.ndarray, x: np.ndarray, k: int, breaks: np.ndarray | None
     return knot_vector(np.concatenate((u, mids)), k, breaks)
 
 
-def _nearest_distance(P: np.ndarray, Q: np.ndarray, chunk: int = 512) -> np.ndarray:
+def _nearest_distance(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """(#P,) distance from each point of P (#P,2) to the nearest point of Q (#Q,2)."""
-    out = np.empty(len(P))
-    for a in range(0, len(P), chunk):
-        d2 = ((P[a:a + chunk, None, :] - Q[None, :, :]) ** 2).sum(-1)
-        out[a:a + chunk] = np.sqrt(d2.min(axis=1))
-    return out
+    from scipy.spatial import cKDTree
+    return cKDTree(Q).query(P)[0]
 
 
 def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.ndarray]:
@@ -351,26 +359,36 @@ def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.nda
     return (0.5 * (a + b) + 0.5 * (b - a) * g).ravel(), (0.5 * (b - a) * w).ravel()
 
 
-def _gram_1d(t: np.ndarray, k: int, d: int) -> sp.csr_matrix:
-    """Gram matrix of the d-th derivatives of the degree-k B-splines on t: the integral of
-    B_i^(d) B_j^(d) over the knot range, exact by (k+1)-point Gauss quadrature per span."""
+def _grams_1d(t: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gram matrices of the 0th, 1st and 2nd derivatives of the degree-k B-splines on t
+    (the integral of B_i^(d) B_j^(d) over the knot range, exact by (k+1)-point Gauss
+    quadrature per span), in coordinate form on their common pattern:
+    (rows, cols) (#e,) and values (3, #e), duplicates summed."""
     g, w = _gauss_points(t, k, k + 1)
-    f, D = ders(g, t, k, d)
+    f, D = ders(g, t, k, 2)
     n = len(t) - k - 1
     r = np.arange(k + 1)
     rows = np.repeat((f[:, None] + r), k + 1, axis=1).ravel()
     cols = np.tile((f[:, None] + r), (1, k + 1)).ravel()
-    vals = (w[:, None, None] * D[d][:, :, None] * D[d][:, None, :]).ravel()
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    key, inv = np.unique(rows * n + cols, return_inverse=True)
+    vals = np.stack([np.bincount(inv, (w[:, None, None] * D[d][:, :, None] * D[d][:, None, :]).ravel(),
+                                 minlength=len(key)) for d in (0, 1, 2)])
+    return key // n, key % n, vals
 
 
 def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
     """The thin-plate energy of S over its whole parameter box as a quadratic form in the
     control points: integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 = P^T T P, with T built from
-    1D Gram matrices (tensor-product B-splines: T = G2u x G0v + 2 G1u x G1v + G0u x G2v)."""
-    g = {(c, d): _gram_1d(t, S.k, d) for c, t in (("u", S.tu), ("v", S.tv)) for d in (0, 1, 2)}
-    return (sp.kron(g["u", 2], g["v", 0]) + 2.0 * sp.kron(g["u", 1], g["v", 1])
-            + sp.kron(g["u", 0], g["v", 2])).tocsr()
+    1D Gram matrices (tensor-product B-splines: T = G2u x G0v + 2 G1u x G1v + G0u x G2v,
+    the three on one pattern, so summed entry by entry)."""
+    nv = len(S.tv) - S.k - 1
+    ru, cu, gu = _grams_1d(S.tu, S.k)
+    rv, cv, gv = _grams_1d(S.tv, S.k)
+    vals = np.outer(gu[2], gv[0]) + 2.0 * np.outer(gu[1], gv[1]) + np.outer(gu[0], gv[2])
+    rows = (ru[:, None] * nv + rv[None, :]).ravel()
+    cols = (cu[:, None] * nv + cv[None, :]).ravel()
+    n = (len(S.tu) - S.k - 1) * nv
+    return sp.csr_matrix((vals.ravel(), (rows, cols)), shape=(n, n))
 
 
 def _tangent_rows(Bu: sp.spmatrix, Bv: sp.spmatrix, N: np.ndarray) -> sp.csr_matrix:
@@ -387,18 +405,27 @@ def _tangent_rows(Bu: sp.spmatrix, Bv: sp.spmatrix, N: np.ndarray) -> sp.csr_mat
     return sp.csr_matrix((v, (r, c)), shape=(2 * Bu.shape[0], 3 * Bu.shape[1]))
 
 
-def _factor(K: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
+def _factor(K: sp.spmatrix, grid: tuple[int, int] | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """Factorise the normal equations  K P = rhs  by banded Cholesky; returns the solve
     rhs (n, 3) -> P (n, 3).
 
     K (3n, 3n) symmetric positive definite on the interleaved unknowns (3 * control
-    point + coordinate): I3 x G for the rows shared by x, y and z plus the coupling of
-    the tangent-plane (and curvature) rows, banded for tensor-product B-spline columns,
-    so the factorisation is linear in the number of unknowns.  Each solve takes one
-    step of iterative refinement."""
+    point + coordinate, control point iu * nv + iv): I3 x G for the rows shared by x, y
+    and z plus the coupling of the tangent-plane (and curvature) rows, banded for
+    tensor-product B-spline columns, so the factorisation is linear in the number of
+    unknowns.  Its bandwidth follows the inner index: with grid = (nu, nv) and nv > nu
+    the unknowns are renumbered iv * nu + iu first, which makes the band nu / nv as wide
+    (a long narrow domain refined along its length costs as much as a short one).  Each
+    solve takes one step of iterative refinement."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
     n = K.shape[0] // 3
-    U = sp.triu(K).tocoo()
+    perm = None
+    if grid is not None and grid[1] > grid[0]:
+        nu, nv = grid
+        cp = np.arange(n).reshape(nu, nv).T.ravel()        # new index iv * nu + iu -> old
+        perm = (3 * cp[:, None] + np.arange(3)).ravel()
+    Kp = K if perm is None else K[perm][:, perm]
+    U = sp.triu(Kp).tocoo()
     r, c, v = U.row, U.col, U.data
     bw = int((c - r).max())
     ab = np.zeros((bw + 1, 3 * n))
@@ -409,22 +436,24 @@ def _factor(K: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
     ab[bw] += 1e-12 * ab[bw] + 1e-300
     # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
     d = 1.0 / np.sqrt(ab[bw])
-    for k in range(bw + 1):
-        off = bw - k                      # row ab[k] holds the diagonal shifted by off
-        ab[k, off:] *= d[off:] * d[:len(d) - off]
+    ab[bw + r - c, c] *= d[r] * d[c]
     cb = cholesky_banded(ab, lower=False)
 
     def solve(rhs: np.ndarray) -> np.ndarray:
-        f = rhs.ravel()
+        f = rhs.ravel() if perm is None else rhs.ravel()[perm]
         x = d * cho_solve_banded((cb, False), d * f)
-        x += d * cho_solve_banded((cb, False), d * (f - K @ x))
+        x += d * cho_solve_banded((cb, False), d * (f - Kp @ x))
+        if perm is not None:
+            out = np.empty_like(x)
+            out[perm] = x
+            x = out
         return x.reshape(n, 3)
     return solve
 
 
-def _solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+def _solve(K: sp.spmatrix, rhs: np.ndarray, grid: tuple[int, int] | None = None) -> np.ndarray:
     """Solve the normal equations  K P = rhs  (see :func:`_factor`); rhs (n, 3), P (n, 3)."""
-    return _factor(K)(rhs)
+    return _factor(K, grid)(rhs)
 
 
 def _normal_rows(D: sp.spmatrix, N: np.ndarray) -> sp.csr_matrix:
@@ -577,20 +606,19 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk)
 
 
-def _add_fairness(Gf: sp.spmatrix, S: Surface, st: _Setup, h: float) -> sp.spmatrix:
-    """Gf plus the fairness energy over the domain (see DOMAIN_ENERGY) at knot span h, as
-    a quadratic form in the control points (its weight: a curvature of 1/size over the
-    domain costs like the interior's sigma); the terms added one by one, in order."""
+def _fairness_rows(S: Surface, st: _Setup, h: float) -> sp.csr_matrix:
+    """Rows R whose squares sum to the fairness energy over the domain (see
+    DOMAIN_ENERGY) at knot span h: R^T R is its quadratic form in the control points
+    (its weight: a curvature of 1/size over the domain costs like the interior's sigma)."""
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
     W = sp.diags(np.sqrt(d.quad_w) * we)
     if DOMAIN_ENERGY == "laplacian":
-        Lap = W @ (Suu + Svv)
-        return Gf + Lap.T @ Lap
+        return (W @ (Suu + Svv)).tocsr()
     # thin plate: no harmonic wiggle goes free
-    return Gf + (W @ Suu).T @ (W @ Suu) + 2.0 * (W @ Suv).T @ (W @ Suv) + (W @ Svv).T @ (W @ Svv)
+    return sp.vstack((W @ Suu, np.sqrt(2.0) * (W @ Suv), W @ Svv), format="csr")
 
 
 def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
@@ -658,9 +686,11 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     DtD = _thin_plate_gram(S)
     # fairness weight: a curvature of 1/size over the box costs like sigma_i
     ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
-    Gf = Bi.T @ Bi + (ws ** 2) * DtD
-    if d.quad_uv is not None and ENERGY > 0:
-        Gf = _add_fairness(Gf, S, st, h)
+    if d.quad_uv is not None and ENERGY > 0:      # one product for the interior and the fairness
+        Ri = sp.vstack((Bi, _fairness_rows(S, st, h)), format="csr")
+        Gf = Ri.T @ Ri + (ws ** 2) * DtD
+    else:
+        Gf = Bi.T @ Bi + (ws ** 2) * DtD
     if len(st.brk) and CREASE > 0:
         Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
@@ -686,7 +716,7 @@ def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np
     scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
     w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
     T2 = A["T2"]
-    solve = _factor(K + T2.T @ sp.diags(w2) @ T2)
+    solve = _factor(K + T2.T @ sp.diags(w2) @ T2, A["S"].P.shape[:2])
     for _ in range(G2_ROUNDS):
         c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
         x = solve(rhs.ravel() + T2.T @ (w2 * c))
@@ -734,10 +764,10 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         rhs = A["BtX"] * wp + A["rhs_f"]
         K = sp.kron(G, A["I3"], format="csr") + A["C"] * wa
         if not st.g2.any():
-            x = _solve(K, rhs)
+            x = _solve(K, rhs, A["S"].P.shape[:2])
         else:
             if near is None:      # the G1 fit starts the curvature rows
-                x = _solve(K, rhs)
+                x = _solve(K, rhs, A["S"].P.shape[:2])
                 Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
             else:                 # the previous refinement's surface does
                 uv2 = st.data.bnd_uv[st.g2]
@@ -759,8 +789,11 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         if len(curv):
             where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))
         # local refinement: halve the knot spans that hold bad points
-        tu = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
-        tv = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
+        tu_next = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
+        tv_next = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
+        if (len(tu_next) - k - 1) * (len(tv_next) - k - 1) > MAX_POLES:
+            break
+        tu, tv = tu_next, tv_next
     assert best is not None
     return best
 
@@ -775,7 +808,7 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     cache: dict = {}
     best = None
     for margins in MARGINS:
-        if best is not None and best[0] <= 1.0:
+        if best is not None and not 1.0 < best[0] <= RETRY_BELOW:
             break
         best = _refine(st, margins, cache, best)
     assert best is not None
