@@ -387,6 +387,9 @@ def main(argv=None) -> int:
     ap.add_argument("--methods", default="project,occt",
                     help=f"comma-separated, among {','.join(METHODS)} (default %(default)s)")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows as JSON")
+    ap.add_argument("--reuse", metavar="FILE",
+                    help="take the rows of a --json file of an earlier run for the methods it has and "
+                         "run only the others (OCCT's results do not depend on the package's code)")
     ap.add_argument("--no-results", action="store_true",
                     help="do not write benchmarks/RESULTS_real.md and the README table")
     ap.add_argument("--worker", nargs=2, metavar=("HOLE", "METHOD"), help=argparse.SUPPRESS)
@@ -413,9 +416,12 @@ def main(argv=None) -> int:
     methods = args.methods.split(",")
     started, t0 = ms.today(), time.perf_counter()
     rows_by = {}
+    reused = {}
+    if args.reuse:
+        reused = {(r["hole"], r["method"]): r for r in json.loads(Path(args.reuse).read_text())}
     for h in holes:
         for m in methods:
-            r = run_one(h.name, m, args)
+            r = reused.get((h.name, m)) or run_one(h.name, m, args)
             rows_by[(h.name, m)] = r
             print(f"{h.name:30s} {m:8s} {cell(r)}  [{r.get('wall_s', 0):.0f} s]", file=sys.stderr, flush=True)
     elapsed = time.perf_counter() - t0

@@ -196,10 +196,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             S, Su, Sv = [], [], []
             for t in np.asarray(ts, float).tolist():
                 c2.D0(t, uv)
-                fs.D1(uv.X(), uv.Y(), q, du, dv)
-                S.append((q.X(), q.Y(), q.Z()))
-                Su.append((du.X(), du.Y(), du.Z()))
-                Sv.append((dv.X(), dv.Y(), dv.Z()))
+                fs.D1(*uv.Coord(), q, du, dv)
+                S.append(q.Coord())
+                Su.append(du.Coord())
+                Sv.append(dv.Coord())
             gap = float(np.linalg.norm(np.array(S) - X, axis=1).max())
             if samples is not None:
                 # and the gap alone at n points uniform in t (where BRepCheck looks)
@@ -209,7 +209,7 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 for t in (t0 + (t1 - t0) * (np.arange(n) + 0.5) / n).tolist():
                     c3.D0(t, p)
                     c2.D0(t, uv)
-                    fs.D0(uv.X(), uv.Y(), q)
+                    fs.D0(*uv.Coord(), q)
                     gap = max(gap, p.Distance(q))
             has = (le.face is not None or le.normals is not None) and np.isfinite(N).all()
             ang = float("nan")
@@ -255,7 +255,7 @@ def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
     D = np.empty((len(ts), 5, 3))
     for k, t in enumerate(ts.tolist()):
         c2.D0(t, uv)
-        fs.D2(uv.X(), uv.Y(), q, du, dv, duu, dvv, duv)
+        fs.D2(*uv.Coord(), q, du, dv, duu, dvv, duv)
         D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
     # the fill's normal S_u x S_v and the face's outward normal agree (the fill is
     # oriented with its neighbours), so the two tensors are relative to the same normal

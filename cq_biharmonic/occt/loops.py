@@ -279,23 +279,21 @@ def loop_wire(loop: Loop):
 
 def face_pieces(shape) -> tuple[dict[int, int], object]:
     """The connected piece (an index) of every face of ``shape``, keyed by the face's
-    index in the face map that comes with it: faces sharing an edge are in one piece."""
+    index in the face map that comes with it: faces sharing an edge are in one piece
+    (OCCT's connexity blocks, one call however large the model)."""
+    from OCP.BOPTools import BOPTools_AlgoTools
+
+    from .compat import shape_list
     fmap = indexed_shape_map()
     for f in shapes(shape, TopAbs_FACE):
         fmap.Add(f)
-    parent = list(range(fmap.Size() + 1))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-    e2f = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
-    for k in range(1, e2f.Size() + 1):
-        ids = [fmap.FindIndex(f) for f in e2f.FindFromIndex(k)]
-        for a in ids[1:]:
-            parent[find(a)] = find(ids[0])
-    return {i: find(i) for i in range(1, fmap.Size() + 1)}, fmap
+    blocks = shape_list()
+    static(BOPTools_AlgoTools, "MakeConnexityBlocks")(shape, TopAbs_EDGE, TopAbs_FACE, blocks)
+    piece = {}
+    for k, block in enumerate(blocks):
+        for f in shapes(block, TopAbs_FACE):
+            piece.setdefault(fmap.FindIndex(f), k)
+    return {i: piece.get(i, -i) for i in range(1, fmap.Size() + 1)}, fmap
 
 
 def _loop_points(lp: Loop, n: int = 16) -> np.ndarray:

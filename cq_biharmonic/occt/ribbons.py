@@ -112,8 +112,8 @@ def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     xs, ds = [], []
     for tk in t.tolist():
         crv.D1(tk, p, v)
-        xs.append((p.X(), p.Y(), p.Z()))
-        ds.append((v.X(), v.Y(), v.Z()))
+        xs.append(p.Coord())
+        ds.append(v.Coord())
     X = np.array(xs, float).reshape(m, 3)
     D = np.array(ds, float).reshape(m, 3)
     if le.reversed:
@@ -145,8 +145,7 @@ def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
     ns, own_dir = [], []
     for k, (u, w) in enumerate(UV.tolist()):
         surf.D1(u, w, q, du, dv)
-        n = du.Crossed(dv)
-        ns.append((n.X(), n.Y(), n.Z()))
+        ns.append(du.Crossed(dv).Coord())
         if own:
             # the pcurve's normal in (u, v), mapped by the surface's Jacobian
             a, b = -dUV[k, 1], dUV[k, 0]
@@ -172,10 +171,10 @@ def _face_params(le: LoopEdge, c2d, t: np.ndarray, X: np.ndarray | None,
         for k, tk in enumerate(np.asarray(t, float).tolist()):
             if dUV is not None:
                 c2d.D1(tk, uv, duv)
-                dUV[k] = duv.X(), duv.Y()
+                dUV[k] = duv.Coord()
             else:
                 c2d.D0(tk, uv)
-            UV[k] = uv.X(), uv.Y()
+            UV[k] = uv.Coord()
         return UV, dUV
     if X is None:
         X = _curve_samples(le, np.asarray(t, float))[0]
