@@ -344,10 +344,23 @@ def _split_spans(t: np.ndarray, x: np.ndarray, k: int, breaks: np.ndarray | None
     return knot_vector(np.concatenate((u, mids)), k, breaks)
 
 
-def _nearest_distance(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """(#P,) distance from each point of P (#P,2) to the nearest point of Q (#Q,2)."""
-    from scipy.spatial import cKDTree
-    return cKDTree(Q).query(P)[0]
+def _nearest_distance(P: np.ndarray, Q: np.ndarray, chunk: int = 512) -> np.ndarray:
+    """(#P,) distance from each point of P (#P,2) to the nearest point of Q (#Q,2); inf
+    where Q is empty.  (Brute force: the sets are a few thousand points, and
+    scipy.spatial's tree costs a tenth of a second to import.)"""
+    out = np.full(len(P), np.inf)
+    if not len(Q):
+        return out
+    for a in range(0, len(P), chunk):
+        d2 = ((P[a:a + chunk, None, :] - Q[None, :, :]) ** 2).sum(-1)
+        out[a:a + chunk] = np.sqrt(d2.min(axis=1))
+    return out
+
+
+def _near_line(Q: np.ndarray, axis: int, c: float, width: float) -> np.ndarray:
+    """The points of Q (#Q,2) within ``width`` of the line {x[axis] = c}: the only ones
+    that can lie within ``width`` of a point on it."""
+    return Q[np.abs(Q[:, axis] - c) < width]
 
 
 def _gauss_points(t: np.ndarray, k: int, n: int = 2) -> tuple[np.ndarray, np.ndarray]:
@@ -643,10 +656,11 @@ def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> s
             P = np.empty((len(t), 2))
             P[:, axis], P[:, other] = c, t
             if len(d.int_uv):       # over the domain: near its interior mesh vertices
-                P = P[_nearest_distance(P, d.int_uv) < 1.5 * spacing]
+                P = P[_nearest_distance(P, _near_line(d.int_uv, axis, c, 1.5 * spacing)) < 1.5 * spacing]
             if not len(P):
                 continue
-            dist = _nearest_distance(P, st.data.bnd_uv[::4])
+            # the weight needs the distance to the boundary only up to CREASE_FREE h0
+            dist = _nearest_distance(P, _near_line(st.data.bnd_uv[::4], axis, c, CREASE_FREE * h0))
             pts.append(P)
             which.append(np.full(len(P), axis))
             wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
