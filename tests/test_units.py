@@ -6,13 +6,16 @@ import math
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
 from OCP.TopAbs import TopAbs_FACE
 
 from cq_biharmonic import FillError
 from cq_biharmonic.core import domain
-from cq_biharmonic.core.fit import FitData, FitOptions, basis, fit_surface, interpolate_curve, knot_vector
+from cq_biharmonic.core import fit as _fit
+from cq_biharmonic.core.fit import FitData, FitOptions, Surface, basis, fit_surface, interpolate_curve, knot_vector
 from cq_biharmonic.occt.compat import shapes
 
 # -- fit -----------------------------------------------------------------------------------------
@@ -64,6 +67,89 @@ def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
     # size of 2 (measured 1.7e-4), while the boundary rows hold to 1e-6
     X = S(inner[:200] * 0.95)
     assert np.abs(X[:, 2] - f(X[:, 0], X[:, 1])).max() < 3e-4
+
+
+def _spd_on_grid(nu, nv, seed=3):
+    """A random symmetric positive definite (3n, 3n) matrix on the fit's interleaved unknowns
+    with the fit's sparsity: poles within 3 of each other in u and v coupled, x, y, z too."""
+    rng = np.random.default_rng(seed)
+    iu, iv = np.divmod(np.arange(nu * nv), nv)
+    near = (np.abs(iu[:, None] - iu[None, :]) <= 3) & (np.abs(iv[:, None] - iv[None, :]) <= 3)
+    A = np.kron(near * rng.uniform(-1, 1, (nu * nv, nu * nv)), np.ones((3, 3)))
+    A = A + A.T
+    return sp.csr_matrix(A + np.diag(np.abs(A).sum(1) + 1.0))
+
+
+@pytest.mark.parametrize("grid", [(9, 4), (4, 9)])
+def test_banded_solve_renumbers_a_tall_grid_without_changing_the_solution(grid):
+    """The fit's banded Cholesky renumbers the poles along the shorter side of the grid
+    (the band then follows it); the solution is the one of a direct sparse solve."""
+    K = _spd_on_grid(*grid)
+    rhs = np.random.default_rng(4).normal(size=(K.shape[0] // 3, 3))
+    x = _fit._factor(K, grid)(rhs)
+    np.testing.assert_allclose(x.ravel(), spla.spsolve(K.tocsc(), rhs.ravel()), rtol=1e-10, atol=1e-12)
+
+
+def test_thin_plate_gram_is_the_quadrature_of_the_energy():
+    """P^T T P is the thin-plate energy of the surface over its parameter box: against a
+    fine midpoint rule of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 for random poles, on knots with
+    a double (break) knot."""
+    tu = knot_vector(np.linspace(0, 2, 7), 3)
+    tv = knot_vector(np.r_[np.linspace(0, 1, 5), 0.3], 3, breaks=np.array([0.3]))
+    nu, nv = len(tu) - 4, len(tv) - 4
+    P = np.random.default_rng(5).normal(size=(nu, nv, 3))
+    S = Surface(tu, tv, 3, P)
+    T = _fit._thin_plate_gram(S)
+    energy = sum(float(P[:, :, c].ravel() @ (T @ P[:, :, c].ravel())) for c in range(3))
+    m = 400
+    u, v = np.meshgrid((np.arange(m) + 0.5) * 2 / m, (np.arange(m) + 0.5) / m, indexing="ij")
+    uv = np.column_stack([u.ravel(), v.ravel()])
+    dens = (S(uv, 2, 0) ** 2).sum(1) + 2 * (S(uv, 1, 1) ** 2).sum(1) + (S(uv, 0, 2) ** 2).sum(1)
+    assert energy == pytest.approx(dens.mean() * 2.0, rel=1e-3)
+
+
+def test_nearest_distance_and_its_strip_filter():
+    rng = np.random.default_rng(6)
+    P, Q = rng.uniform(0, 1, (300, 2)), rng.uniform(0, 1, (700, 2))
+    d = _fit._nearest_distance(P, Q)
+    np.testing.assert_allclose(d, np.sqrt(((P[:, None] - Q[None]) ** 2).sum(-1)).min(1))
+    assert np.isinf(_fit._nearest_distance(P, Q[:0])).all()
+    line = np.column_stack([np.full(50, 0.4), np.linspace(0, 1, 50)])
+    near = _fit._near_line(Q, 0, 0.4, 0.1)          # the only points that can be within 0.1
+    full = _fit._nearest_distance(line, Q)
+    part = _fit._nearest_distance(line, near)
+    assert np.array_equal(full < 0.1, part < 0.1) and np.allclose(full[full < 0.1], part[full < 0.1])
+
+
+def test_refinement_stops_at_the_pole_budget(monkeypatch):
+    """No refinement beyond MAX_POLES control points: on a surface whose boundary waves
+    (z = 0.05 r^8 cos 12 theta on the unit disc) the starting knots cannot follow, the fit
+    refines to 52 x 51 poles unbudgeted; with a budget of 1200 it keeps the 29 x 29 it
+    started with and reports the miss."""
+    f = lambda u, v: 0.05 * (u * u + v * v) ** 4 * np.cos(12 * np.arctan2(v, u))   # noqa: E731
+
+    def pts(uv):
+        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
+
+    def normals(uv, e=1e-6):
+        u, v = uv[:, 0], uv[:, 1]
+        gu, gv = (f(u + e, v) - f(u - e, v)) / (2 * e), (f(u, v + e) - f(u, v - e)) / (2 * e)
+        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+    a = 2 * np.pi * np.arange(400) / 400
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / 400), np.sin(a + np.pi / 400)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    opts = FitOptions(1e-6, 0.01, max_refinements=4)
+    free, _ = fit_surface(data, opts)
+    assert free.P.shape[0] * free.P.shape[1] > 1200
+    monkeypatch.setattr(_fit, "MAX_POLES", 1200)
+    S, rep = fit_surface(data, opts)
+    assert S.P.shape[0] * S.P.shape[1] <= 1200
+    assert rep.gap > 1e-6 or rep.angle_deg > 0.01            # the miss is reported, not hidden
 
 
 # -- domain --------------------------------------------------------------------------------------
