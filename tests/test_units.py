@@ -152,6 +152,27 @@ def test_refinement_stops_at_the_pole_budget(monkeypatch):
     assert rep.gap > 1e-6 or rep.angle_deg > 0.01            # the miss is reported, not hidden
 
 
+def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypatch):
+    """Normals tilted 20 degrees towards the boundary's own direction (no surface through
+    the boundary has such a tangent plane: it must hold the curve's tangent): the fit
+    misses by far more than RETRY_BELOW times the tolerance, so the second pair of MARGINS
+    (tighter positions, for near misses) is not tried."""
+    a = 2 * np.pi * np.arange(200) / 200
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    X = np.column_stack([b, np.zeros(200)])
+    t = np.radians(20.0)
+    tangent = np.column_stack([-b[:, 1], b[:, 0]])
+    N = np.column_stack([np.sin(t) * tangent, np.full(200, np.cos(t))])
+    inner = 0.5 * b[::4]
+    data = FitData(b, X, N, inner, np.column_stack([inner, np.zeros(len(inner))]), b, X, N)
+    passes = []
+    refine = _fit._refine
+    monkeypatch.setattr(_fit, "_refine", lambda st, m, *a: passes.append(m) or refine(st, m, *a))
+    _, rep = fit_surface(data, FitOptions(1e-6, 0.01))
+    assert rep.angle_deg > _fit.RETRY_BELOW * 0.01
+    assert passes == [_fit.MARGINS[0]]
+
+
 # -- domain --------------------------------------------------------------------------------------
 
 
