@@ -252,11 +252,12 @@ def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
     Wn = shape_tensors(le, ts)
     q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
     uv = gp_Pnt2d()
-    D = np.empty((len(ts), 5, 3))
-    for k, t in enumerate(ts.tolist()):
+    rows = []
+    for t in ts.tolist():
         c2.D0(t, uv)
         fs.D2(*uv.Coord(), q, du, dv, duu, dvv, duv)
-        D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
+        rows += (du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
+    D = np.array(rows, float).reshape(len(ts), 5, 3)
     # the fill's normal S_u x S_v and the face's outward normal agree (the fill is
     # oriented with its neighbours), so the two tensors are relative to the same normal
     Wf = shape_tensor(*(D[:, i] for i in range(5)))

@@ -202,10 +202,11 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
     UV, _ = _face_params(le, _pcurve(le), t, None)
     q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
-    D = np.empty((m, 5, 3))
-    for k, (u, w) in enumerate(UV.tolist()):
+    rows = []
+    for u, w in UV.tolist():
         surf.D2(u, w, q, du, dv, duu, dvv, duv)
-        D[k] = [g.Coord() for g in (du, dv, duu, duv, dvv)]
+        rows += (du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
+    D = np.array(rows, float).reshape(m, 5, 3)
     return flip * shape_tensor(*(D[:, i] for i in range(5)))
 
 
