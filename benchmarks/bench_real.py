@@ -268,15 +268,15 @@ def summary(rows_by, holes, method) -> tuple[str, dict]:
              timeout=sum(r.get("status") == "timeout" for r in rs),
              na=sum(r.get("status") == "n/a" for r in rs),
              other=sum(r.get("status") in ("error", "crash") for r in rs))
-    who = "project" if method == "project" else "OCCT tuned"
+    who = {"project": "project", "project_g2": "project G2"}.get(method, "OCCT tuned")
     line = (f"**{who}**: {n['total']} holes: **{n['bars']} meet the bars** (valid closed, gap <= 1e-6, angle <= "
             f"0.01 deg); {n['in_tol']} within the input's own tolerance (those {n['bars']} included); "
             f"{n['ok']} closed and valid in all; **{n['wrong']} wrong** (closed and valid but angle > 0.5 deg or "
             f"gap > 1e-4; {n['folded']} of them folded, angle > 90 deg; {n['wrong_in_tol']} of them within the "
             f"input's own tolerance); {n['not_ok']} not closed or invalid")
-    line += f"; **{n['fillerror']} refused** (FillError)" if method == "project" else ""
+    line += f"; **{n['fillerror']} refused** (FillError)" if method.startswith("project") else ""
     line += f"; {n['timeout']} timeouts; {n['other']} errors or crashes"
-    line += f"; {n['na']} n/a (several loops)" if method != "project" else ""
+    line += f"; {n['na']} n/a (several loops)" if not method.startswith("project") else ""
     return line, n
 
 
@@ -351,7 +351,8 @@ LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a va
 
 
 def write_outputs(rows_by, holes, started, args, elapsed) -> str:
-    lines = [summary(rows_by, holes, m)[0] for m in METHODS]
+    present = {m for _, m in rows_by}
+    lines = [summary(rows_by, holes, m)[0] for m in METHODS if m in present]
     ratio, nr = time_ratio(rows_by, holes)
     lines.append(f"median time ratio project/OCCT over the {nr} holes where OCCT's result is closed and valid "
                  f"and the project filled: {ratio:.3g}")
@@ -360,9 +361,12 @@ def write_outputs(rows_by, holes, started, args, elapsed) -> str:
     for h in holes:
         kinds[h.kind] = kinds.get(h.kind, 0) + 1
     comp = ", ".join(f"{k} {v}" for k, v in kinds.items())
+    reused = sorted({m for (_, m), r in rows_by.items() if r.get("reused")})
     head = (f"Measured {started} by `{ms.command_line()}` (commit {ms.git_head()}; timeout {args.timeout:g} s per "
-            f"fill, {args.points} points per edge; the whole run took {elapsed / 60:.1f} min). "
-            f"{len(holes)} holes ({comp}).\n\n")
+            f"fill, {args.points} points per edge; the whole run took {elapsed / 60:.1f} min"
+            + (f"; the rows of {', '.join(reused)} taken from {Path(args.reuse).name} (written "
+               f"{time.strftime('%Y-%m-%d %H:%M', time.localtime(Path(args.reuse).stat().st_mtime))}), "
+               "an earlier run's --json" if reused else "") + f"). {len(holes)} holes ({comp}).\n\n")
     body = (head + summ + "\n\n" + LEGEND + "\n\n")
     if not args.no_results:
         RESULTS.write_text("# Real parts: the project vs OCCT's tuned filler\n\nWritten by "
@@ -418,7 +422,7 @@ def main(argv=None) -> int:
     rows_by = {}
     reused = {}
     if args.reuse:
-        reused = {(r["hole"], r["method"]): r for r in json.loads(Path(args.reuse).read_text())}
+        reused = {(r["hole"], r["method"]): dict(r, reused=True) for r in json.loads(Path(args.reuse).read_text())}
     for h in holes:
         for m in methods:
             r = reused.get((h.name, m)) or run_one(h.name, m, args)
