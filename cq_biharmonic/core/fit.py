@@ -38,11 +38,13 @@ r^4 e^x cos y; the interior data are the biharmonic solution's.)
 
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
 together: the unknowns are interleaved so that the normal equations are banded,
-and one banded Cholesky factorisation (refined once against the residual) solves them.  The
-knots are refined locally (the spans around the points that miss the
-tolerances are halved, degree unchanged) until the measured gap and normal
-angle at the samples and at check points between them meet the tolerances,
-or the refinement budget is spent.
+and one banded Cholesky factorisation (refined once against the residual) solves them;
+the band follows the shorter side of the pole grid.  The knots are refined locally
+(the spans around the points that miss the tolerances are halved, degree unchanged)
+until the measured gap and normal angle at the samples and at check points between
+them meet the tolerances, refining stops helping, the refinement budget is spent or
+the next halving would exceed MAX_POLES.  A near miss is fitted again with tighter
+position margins (MARGINS), starting at the knots the first pass ended with.
 
 Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geometry.
 """
