@@ -87,10 +87,6 @@ MARGINS = ((0.3, 0.5), (0.1, 0.3))
 #: fit that misses by more (its data disagree: a fold, a corner that is not twist
 #: compatible), which would only pay for the whole refinement again.
 RETRY_BELOW = 20.0
-#: The next pair of MARGINS starts at the knots of the best fit so far (the refinements
-#: its data asked for) instead of the starting knots: one factorisation where the whole
-#: refinement was made again, and on the real-parts corpus as good or better.
-RESTART_AT_BEST = True
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -766,18 +762,15 @@ def _curvature_errors(st: _Setup, A: dict, x: np.ndarray) -> np.ndarray:
     return np.abs(A["T2"] @ x.ravel() - c) / scale / st.kappa
 
 
-def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None,
-            start: tuple[Surface, int] | None = None) -> tuple:
+def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None) -> tuple:
     """Fit with one pair of margins, refining the knots locally until the fit is good
-    enough or refining stops helping; returns the best (score, surface, report) so far.
-    start: (a fit, its refinements): begin at its knots (and its surface for the G2
-    rows) instead of the starting knots."""
+    enough or refining stops helping; returns the best (score, surface, report) so far."""
     k, opts = st.opts.degree, st.opts
     pos_margin, ang_margin = margins
-    tu, tv = st.t_start if start is None else (start[0].tu, start[0].tv)
+    tu, tv = st.t_start
     prev = np.inf
-    near: Surface | None = None if start is None else start[0]
-    for r in range(0 if start is None else start[1], opts.max_refinements + 1):
+    near: Surface | None = None
+    for r in range(opts.max_refinements + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
         if key not in cache:
             cache[key] = _assemble(st, tu, tv, r)
@@ -831,14 +824,9 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     cache: dict = {}
     best = None
     for margins in MARGINS:
-        if best is None:
-            best = _refine(st, margins, cache, best)
-            continue
-        if not 1.0 < best[0] <= RETRY_BELOW:
+        if best is not None and not 1.0 < best[0] <= RETRY_BELOW:
             break
-        # the next margins start where the best fit so far is: its knots hold the
-        # refinements the data asked for (they are not made again from the start)
-        best = _refine(st, margins, cache, best, (best[1], best[2].refinements) if RESTART_AT_BEST else None)
+        best = _refine(st, margins, cache, best)
     assert best is not None
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
