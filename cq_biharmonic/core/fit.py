@@ -44,7 +44,9 @@ the band follows the shorter side of the pole grid.  The knots are refined local
 until the measured gap and normal angle at the samples and at check points between
 them meet the tolerances, refining stops helping, the refinement budget is spent or
 the next halving would exceed MAX_POLES.  A near miss is fitted again with tighter
-position margins (MARGINS), starting at the knots the first pass ended with.
+position margins (MARGINS), from the starting knots again (starting at the knots the
+first pass ended with saves factorisations, but on a bare star wire it missed the gap
+where the fresh pass met it).
 
 Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geometry.
 """
