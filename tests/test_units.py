@@ -39,19 +39,16 @@ def test_basis_is_a_partition_of_unity_and_knot_breaks_lower_continuity():
     np.testing.assert_allclose(np.asarray(basis(x, t, 3).sum(axis=1)).ravel(), 1.0, atol=1e-14)
 
 
-def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
-    """Boundary positions and tangent planes of z = f(u, v) = 0.3 (u^2 - v^2) + 0.1 u v^2 on
-    the unit disc, interior points of the same surface: the fit meets the tolerances at
-    its check points and lies on f inside (a bicubic reproduces f up to the knot spacing)."""
-    f = lambda u, v: 0.3 * (u * u - v * v) + 0.1 * u * v * v          # noqa: E731
-    fu = lambda u, v: 0.6 * u + 0.1 * v * v                          # noqa: E731
-    fv = lambda u, v: -0.6 * v + 0.2 * u * v                         # noqa: E731
-
+def _disc_data(f, grad):
+    """FitData of the surface z = f(u, v) over the unit disc: 400 boundary samples with
+    their tangent planes (grad(u, v) -> (f_u, f_v)), check points between them, and 800
+    random interior points; also returns the interior points."""
     def pts(uv):
         return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
 
     def normals(uv):
-        n = np.column_stack([-fu(uv[:, 0], uv[:, 1]), -fv(uv[:, 0], uv[:, 1]), np.ones(len(uv))])
+        gu, gv = grad(uv[:, 0], uv[:, 1])
+        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
     a = 2 * np.pi * np.arange(400) / 400
     b = np.column_stack([np.cos(a), np.sin(a)])
@@ -59,7 +56,15 @@ def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
     rng = np.random.default_rng(2)
     r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
     inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
-    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c)), inner
+
+
+def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
+    """Boundary positions and tangent planes of z = f(u, v) = 0.3 (u^2 - v^2) + 0.1 u v^2 on
+    the unit disc, interior points of the same surface: the fit meets the tolerances at
+    its check points and lies on f inside (a bicubic reproduces f up to the knot spacing)."""
+    f = lambda u, v: 0.3 * (u * u - v * v) + 0.1 * u * v * v          # noqa: E731
+    data, inner = _disc_data(f, lambda u, v: (0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v))
     S, rep = fit_surface(data, FitOptions(1e-6, 0.01))
     assert rep.gap <= 1e-6 and rep.angle_deg <= 0.01, rep
     # inside, the fitted points lie near the surface: the interior data are held loosely
@@ -127,22 +132,8 @@ def test_refinement_stops_at_the_pole_budget(monkeypatch):
     refines to 52 x 51 poles unbudgeted; with a budget of 1200 it keeps the 29 x 29 it
     started with and reports the miss."""
     f = lambda u, v: 0.05 * (u * u + v * v) ** 4 * np.cos(12 * np.arctan2(v, u))   # noqa: E731
-
-    def pts(uv):
-        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
-
-    def normals(uv, e=1e-6):
-        u, v = uv[:, 0], uv[:, 1]
-        gu, gv = (f(u + e, v) - f(u - e, v)) / (2 * e), (f(u, v + e) - f(u, v - e)) / (2 * e)
-        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
-        return n / np.linalg.norm(n, axis=1, keepdims=True)
-    a = 2 * np.pi * np.arange(400) / 400
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / 400), np.sin(a + np.pi / 400)])
-    rng = np.random.default_rng(2)
-    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
-    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
-    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    e = 1e-6
+    data, _ = _disc_data(f, lambda u, v: ((f(u + e, v) - f(u - e, v)) / (2 * e), (f(u, v + e) - f(u, v - e)) / (2 * e)))
     opts = FitOptions(1e-6, 0.01, max_refinements=4)
     free, _ = fit_surface(data, opts)
     assert free.P.shape[0] * free.P.shape[1] > 1200
