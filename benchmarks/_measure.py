@@ -335,19 +335,22 @@ def _degenerated(edge) -> bool:
     return bool(static(BRep_Tool, "Degenerated")(edge))
 
 
-def edge_figures(fill_faces, shell, holes, n=50, body=None) -> list[dict]:
+def edge_figures(fill_faces, shell, holes, n=50, body=None, permits=None) -> list[dict]:
     """Per hole edge: gap and normal angle against the fill faces, as
     :func:`boundary_figures` measures them (n points per edge, ends excluded; each fill
     face's orientation chosen once by the median normal dot product over its points),
     with the edge's own tolerance and, given the intact ``body``, the intact model's own
     angle across the edge (between the removed face and the kept one, at the same points).
 
-    Degenerated edges (a pole's edge) are skipped.
+    Degenerated edges (a pole's edge) are skipped.  Given ``permits`` (a
+    :class:`DataPermits`), every point is also judged against what the data permit there.
 
     Returns:
         one dict per edge: hole, loop, edge, gap, angle_deg, tolerance, input_angle_deg
         (NaN without ``body``), outside (points whose nearest fill point lies outside every
-        trimmed fill face), points.
+        trimmed fill face), points; with ``permits`` also within_data (every point's gap
+        and angle within max(bar, what the data permit)) and beyond_deg, beyond_gap (the
+        largest excess of angle and gap over that).
     """
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
@@ -376,17 +379,23 @@ def edge_figures(fill_faces, shell, holes, n=50, body=None) -> list[dict]:
                            outside=0, points=n)
                 r = len(rows)
                 rows.append(row)
+                if permits is not None:
+                    row.update(within_data=True, beyond_deg=0.0, beyond_gap=0.0)
                 for k in range(n):
                     t = t0 + (t1 - t0) * (k + 0.5) / n
                     p = c3.Value(t)
                     i, d, u, v, inside = nearest_fill(ffs, p)
                     row["gap"] = max(row["gap"], d)
+                    if permits is not None:
+                        ga, aa = permits.allow(p.Coord())
+                        row["beyond_gap"] = max(row["beyond_gap"], d - ga)
+                        row["within_data"] &= d <= ga
                     row["outside"] += not inside
                     uv = c2.Value(t)
                     na = _normal(adj, uv.X(), uv.Y())
                     nf = _normal(ffs[i].face, u, v)
                     if na is not None and nf is not None:
-                        dots.append((r, i, na.Dot(nf)))
+                        dots.append((r, i, na.Dot(nf), permits.allow(p.Coord())[1] if permits is not None else 0.0))
                     if c2r is not None:
                         uvr = c2r.Value(t)
                         nr = _normal(removed, uvr.X(), uvr.Y())
@@ -396,19 +405,147 @@ def edge_figures(fill_faces, shell, holes, n=50, body=None) -> list[dict]:
                             row["input_angle_deg"] = a if math.isnan(ia) else max(ia, a)
     sign = {}
     for i in range(len(ffs)):
-        ds = [c for _, j, c in dots if j == i]
+        ds = [c for _, j, c, _ in dots if j == i]
         sign[i] = 1.0 if not ds or statistics.median(ds) >= 0 else -1.0
-    for r, i, c in dots:
+    for r, i, c, aa in dots:
         a = math.degrees(math.acos(max(-1.0, min(1.0, sign[i] * c))))
         rows[r]["angle_deg"] = a if math.isnan(rows[r]["angle_deg"]) else max(rows[r]["angle_deg"], a)
+        if permits is not None:
+            rows[r]["beyond_deg"] = max(rows[r]["beyond_deg"], a - aa)
+            rows[r]["within_data"] &= a <= aa
     return rows
 
 
-def own_edge_gap(fill_faces, m=21) -> float:
+class DataPermits:
+    """What the data of a cut shell's holes permit, measured from the shell alone (the
+    project's own measure, ``cq_biharmonic.occt.permits``, is not used): per hole edge
+    its offset (the largest distance, at n points, between its 3D curve and its face's
+    surface at its pcurve), and per corner (consecutive edges of a hole wire, in the
+    wire's order) the distance between the two edges' curves at their shared vertex and
+    the angle between the two faces' normals there.
+
+    At a corner whose faces meet at an angle a tangent-continuous fill has one normal:
+    where the loop turns (by more than 5 degrees) both edges' tangents lie in its tangent
+    plane, so it is their cross product; where it runs on smoothly, the mean of the two
+    faces' normals made perpendicular to the tangent.  On each edge of the corner the
+    fill must turn from that edge's face by the angle between the two.
+
+    :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
+    max(gap bar, the edge's offset) and the angle bar, raised within ``reach`` times the
+    shorter of a corner's two edges of it (a ball about the corner, on those two edges)
+    to the corner's gap and to the bar plus the corner's angle on that edge's side."""
+
+    def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50):
+        from OCP.BRep import BRep_Tool
+        from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+        from OCP.BRepTools import BRepTools_WireExplorer
+        from OCP.GCPnts import GCPnts_AbscissaPoint
+        from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+        from OCP.TopoDS import TopoDS
+        self.gap_bar, self.angle_bar = gap_bar, angle_bar
+        amap = edge_faces(shell)
+        self.samples: list = []
+        self.offsets: list = []
+        self.corners: list = []
+        for hole in holes:
+            for wire in hole:
+                edges = []
+                ex = BRepTools_WireExplorer(topods(wire))
+                while ex.More():
+                    if not _degenerated(ex.Current()):
+                        edges.append(static(TopoDS, "Edge")(ex.Current()))
+                    ex.Next()
+                if not edges:
+                    edges = [e for e in sub_shapes(wire, TopAbs_EDGE) if not _degenerated(e)]
+                lengths, first = [], len(self.samples)
+                for e in edges:
+                    fa = adjacent_face(amap, e)
+                    c3, c2, sf = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, fa), BRepAdaptor_Surface(fa)
+                    t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                    pts, off = [], 0.0
+                    for k in range(n + 1):
+                        t = t0 + (t1 - t0) * k / n
+                        p, uv = c3.Value(t), c2.Value(t)
+                        off = max(off, p.Distance(sf.Value(uv.X(), uv.Y())))
+                        pts.append(p.Coord())
+                    self.samples.append(pts)
+                    self.offsets.append(off)
+                    lengths.append(static(GCPnts_AbscissaPoint, "Length")(c3))
+                for ia in range(len(edges)):
+                    ib = (ia + 1) % len(edges)
+                    if ib == ia:
+                        continue
+                    a, b = edges[ia], edges[ib]
+                    fa, fb = adjacent_face(amap, a), adjacent_face(amap, b)
+                    shared = [v for v in sub_shapes(a, TopAbs_VERTEX)
+                              if any(v.IsSame(w) for w in sub_shapes(b, TopAbs_VERTEX))]
+                    for v in shared[:1] if len(edges) > 2 else shared[:2]:
+                        v = static(TopoDS, "Vertex")(v)
+                        ta = static(BRep_Tool, "Parameter")(v, a)
+                        tb = static(BRep_Tool, "Parameter")(v, b)
+                        pa, pb = BRepAdaptor_Curve(a).Value(ta), BRepAdaptor_Curve(b).Value(tb)
+                        ua = BRepAdaptor_Curve2d(a, fa).Value(ta)
+                        ub = BRepAdaptor_Curve2d(b, fb).Value(tb)
+                        na, nb = _normal(fa, ua.X(), ua.Y()), _normal(fb, ub.X(), ub.Y())
+                        ang, sides = 0.0, (0.0, 0.0)
+                        if na is not None and nb is not None:
+                            ang = math.degrees(na.Angle(nb))
+                            nc = _corner_normal(_tangent(a, ta), _tangent(b, tb), na, nb)
+                            sides = (math.degrees(na.Angle(nc)), math.degrees(nb.Angle(nc)))
+                        mid = tuple(0.5 * (x + y) for x, y in zip(pa.Coord(), pb.Coord()))
+                        self.corners.append((mid, pa.Distance(pb), ang, reach * min(lengths[ia], lengths[ib]),
+                                             (first + ia, first + ib), sides))
+
+    def allow(self, p) -> tuple[float, float]:
+        """(gap, angle in degrees) a fill may have at point p (3,) of a hole edge, the edge
+        the one whose samples come nearest (at a vertex, where two do, the larger
+        allowance; see the class)."""
+        dist = [min(math.dist(p, q) for q in pts) for pts in self.samples]
+        best = min(dist)
+        ga, aa = 0.0, 0.0
+        for edge in (k for k, d in enumerate(dist) if d <= best * (1 + 1e-6) + 1e-12):
+            g0, a0 = max(self.gap_bar, self.offsets[edge]), self.angle_bar
+            for c, g, _, r, pair, sides in self.corners:
+                if edge in pair and math.dist(p, c) <= r:
+                    side = sides[0] if edge == pair[0] else sides[1]
+                    g0, a0 = max(g0, g), max(a0, self.angle_bar + side)
+            ga, aa = max(ga, g0), max(aa, a0)
+        return ga, aa
+
+
+def _tangent(edge, t):
+    """The unit tangent (gp_Dir) of an edge's curve at t, along the edge's orientation."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.gp import gp_Pnt, gp_Vec
+    from OCP.TopAbs import TopAbs_REVERSED
+    p, v = gp_Pnt(), gp_Vec()
+    BRepAdaptor_Curve(edge).D1(t, p, v)
+    if edge.Orientation() == TopAbs_REVERSED:
+        v.Reverse()
+    return v.Normalized()
+
+
+def _corner_normal(ta, tb, na, nb):
+    """The one normal (gp_Dir) a tangent-continuous fill can have at a corner (see
+    DataPermits), from the loop's tangents ta (arriving) and tb (leaving) and the faces'
+    normals na, nb there (gp_Dir)."""
+    from OCP.gp import gp_Dir, gp_Vec
+    ta, tb = gp_Vec(ta.X(), ta.Y(), ta.Z()), gp_Vec(tb.X(), tb.Y(), tb.Z())
+    m = gp_Vec(na.X() + nb.X(), na.Y() + nb.Y(), na.Z() + nb.Z())
+    c = ta.Crossed(tb)
+    if c.Magnitude() > math.sin(math.radians(5.0)):
+        c.Normalize()
+        return gp_Dir(c if c.Dot(m) >= 0 else c.Reversed())
+    t = ta.Added(tb).Normalized()
+    m = m.Subtracted(t.Multiplied(m.Dot(t)))
+    return gp_Dir(m)
+
+
+def own_edge_gap(fill_faces, m=21, points: list | None = None) -> float:
     """Largest distance, over every edge of every fill face at m parameters (ends
     included), between the edge's 3D curve and the fill's surface at the edge's pcurve
     on that face: what sewing, meshing and BRepCheck rely on.  Degenerated edges are
-    skipped."""
+    skipped.  Given a list ``points``, (point (3,), distance) pairs are appended to it."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.TopAbs import TopAbs_EDGE
     worst = 0.0
@@ -423,7 +560,11 @@ def own_edge_gap(fill_faces, m=21) -> float:
             for k in range(m):
                 t = t0 + (t1 - t0) * k / (m - 1)
                 uv = c2.Value(t)
-                worst = max(worst, c3.Value(t).Distance(surf.Value(uv.X(), uv.Y())))
+                p = c3.Value(t)
+                d = p.Distance(surf.Value(uv.X(), uv.Y()))
+                worst = max(worst, d)
+                if points is not None:
+                    points.append((p.Coord(), d))
     return worst
 
 

@@ -38,8 +38,14 @@ package's report:
   (BRep_Tool.Tolerance, at least 1e-6), the fill edges' gap at most the largest of
   them, and every edge's angle at most the intact model's own angle across that edge
   (between the removed face and the kept one, at the same points; at least 0.01 deg);
-* wrong: ok (a valid-looking closed result) but angle > 0.5 deg or gap > 1e-4: folded
-  or off;
+* within what the data permit ("data"): ok, and at every point measured the gap at most
+  max(1e-6, the offset of the nearest hole edge from its own face, the gap between the
+  two edges' ends at a corner within 0.2 times the shorter of its edges) and the angle
+  at most 0.01 deg, plus, within such a corner's reach where its faces meet at an angle,
+  the angle between that edge's face and the one normal a tangent-continuous fill can
+  have at the corner (``_measure.DataPermits``, from the cut shell alone);
+* wrong: ok (a valid-looking closed result) but beyond what the data permit by more
+  than 0.5 deg or 1e-4: folded or off;
 * corner: the largest angle between the two faces around a hole corner (where it is not
   small, no G1 fill exists near that corner); input angle: the intact model's largest
   angle across the hole edges; vol err: against the intact solid; dev: largest distance
@@ -127,7 +133,10 @@ def input_figures(c) -> dict:
     from OCP.TopAbs import TopAbs_EDGE
     edges = [e for h in c.holes for w in h for e in ms.sub_shapes(w, TopAbs_EDGE) if not ms._degenerated(e)]
     from OCP.BRep import BRep_Tool
+    permits = ms.DataPermits(c.shell, c.holes, GAP_BAR, ANGLE_BAR)
     return dict(loops=sum(len(h) for h in c.holes), edges=len(edges), size=c.size,
+                corner_gap=max((c[1] for c in permits.corners), default=0.0),
+                offset=max(permits.offsets, default=0.0),
                 corner_deg=ms.corner_kink(c.shell, c.holes),
                 max_edge_tol=max(ms.static(BRep_Tool, "Tolerance")(e) for e in edges),
                 body_valid=c.body_valid, open_model=c.body_free_edges > 0, read_note=c.read_note)
@@ -140,8 +149,12 @@ def result_figures(c, shape, fills, points: int) -> dict:
     from OCP.GProp import GProp_GProps
     from OCP.TopAbs import TopAbs_SOLID
     fills = ms.faces_in(shape, fills)
-    rows = ms.edge_figures(fills, c.shell, c.holes, n=points, body=None if c.hole.kind == "delivered" else c.body)
-    own = ms.own_edge_gap(fills)
+    permits = ms.DataPermits(c.shell, c.holes, GAP_BAR, ANGLE_BAR)
+    rows = ms.edge_figures(fills, c.shell, c.holes, n=points, body=None if c.hole.kind == "delivered" else c.body,
+                           permits=permits)
+    own_points: list = []
+    own = ms.own_edge_gap(fills, points=own_points)
+    own_beyond = max((d - permits.allow(p)[0] for p, d in own_points), default=0.0)
     free = len(rc.free_edges(shape))
     solids = len(ms.sub_shapes(shape, TopAbs_SOLID))
     # the free edges the result may keep: the intact model's own, but for the holes it was delivered with
@@ -161,9 +174,13 @@ def result_figures(c, shape, fills, points: int) -> dict:
     in_tol = ok and own <= max_tol and all(
         r["gap"] <= max(GAP_BAR, r["tolerance"]) and (math.isnan(r["angle_deg"]) or r["angle_deg"] <= max(
             ANGLE_BAR, 0.0 if math.isnan(r["input_angle_deg"]) else r["input_angle_deg"])) for r in rows)
-    wrong = ok and (angle > WRONG_ANGLE or gap > WRONG_GAP)
+    beyond_deg = max(r["beyond_deg"] for r in rows)
+    beyond_gap = max(max(r["beyond_gap"] for r in rows), own_beyond)
+    in_data = ok and all(r["within_data"] for r in rows) and own_beyond <= 0.0
+    wrong = ok and not in_data and (beyond_deg > WRONG_ANGLE or beyond_gap > WRONG_GAP)
     out = dict(ok=ok, closed=closed, valid=valid, valid_on=valid_on, solids=solids, free_edges=free,
                gap=gap, edge_gap=edge_gap, own_gap=own, angle_deg=angle, bars=bars, in_tol=in_tol,
+               in_data=in_data, beyond_deg=beyond_deg, beyond_gap=beyond_gap,
                wrong=wrong, outside=sum(r["outside"] for r in rows), points=sum(r["points"] for r in rows),
                input_angle_deg=max((r["input_angle_deg"] for r in rows if not math.isnan(r["input_angle_deg"])),
                                    default=float("nan")))
@@ -242,6 +259,8 @@ def verdict(r) -> str:
         return "NOT CLOSED" if not r["closed"] else "INVALID"
     if r["bars"]:
         return "bars"
+    if r.get("in_data"):
+        return "data"
     if r["wrong"]:
         return "WRONG"
     return "tol" if r["in_tol"] else "ok"
@@ -260,6 +279,7 @@ def summary(rows_by, holes, method) -> tuple[str, dict]:
     rs = [rows_by[(h.name, method)] for h in holes if (h.name, method) in rows_by]
     done = [r for r in rs if r.get("status") == "done"]
     n = dict(total=len(rs), bars=sum(r["bars"] for r in done), in_tol=sum(r["in_tol"] for r in done),
+             in_data=sum(r.get("in_data", False) and not r["bars"] for r in done),
              ok=sum(r["ok"] for r in done), wrong=sum(r["wrong"] for r in done),
              folded=sum(r["wrong"] and r["angle_deg"] > 90 for r in done),
              wrong_in_tol=sum(r["wrong"] and r["in_tol"] for r in done),
@@ -270,10 +290,11 @@ def summary(rows_by, holes, method) -> tuple[str, dict]:
              other=sum(r.get("status") in ("error", "crash") for r in rs))
     who = {"project": "project", "project_g2": "project G2"}.get(method, "OCCT tuned")
     line = (f"**{who}**: {n['total']} holes: **{n['bars']} meet the bars** (valid closed, gap <= 1e-6, angle <= "
-            f"0.01 deg); {n['in_tol']} within the input's own tolerance (those {n['bars']} included); "
-            f"{n['ok']} closed and valid in all; **{n['wrong']} wrong** (closed and valid but angle > 0.5 deg or "
-            f"gap > 1e-4; {n['folded']} of them folded, angle > 90 deg; {n['wrong_in_tol']} of them within the "
-            f"input's own tolerance); {n['not_ok']} not closed or invalid")
+            f"0.01 deg); **{n['in_data']} more within what the data permit**; "
+            f"{n['in_tol']} within the input's own tolerance (the bars' included); "
+            f"{n['ok']} closed and valid in all; **{n['wrong']} wrong** (closed and valid but beyond what the data "
+            f"permit by more than 0.5 deg or 1e-4; {n['folded']} of them folded, angle > 90 deg; "
+            f"{n['wrong_in_tol']} of them within the input's own tolerance); {n['not_ok']} not closed or invalid")
     line += f"; **{n['fillerror']} refused** (FillError)" if method.startswith("project") else ""
     line += f"; {n['timeout']} timeouts; {n['other']} errors or crashes"
     line += f"; {n['na']} n/a (several loops)" if not method.startswith("project") else ""
@@ -290,9 +311,9 @@ def time_ratio(rows_by, holes) -> tuple[float, int]:
 
 
 def full_table(rows_by, holes) -> str:
-    hdr = ["hole", "kind", "model", "loops/edges", "size", "corner [deg]", "input angle [deg]", "edge tol",
-           "method", "verdict", "time [s]", "gap", "gap/size", "hole-edge gap", "fill-edge gap", "angle [deg]",
-           "vol err", "dev/size", "note"]
+    hdr = ["hole", "kind", "model", "loops/edges", "size", "corner [deg]", "corner gap", "edge offset",
+           "input angle [deg]", "edge tol", "method", "verdict", "time [s]", "gap", "gap/size", "hole-edge gap",
+           "fill-edge gap", "angle [deg]", "beyond data: gap / angle [deg]", "vol err", "dev/size", "note"]
     lines = []
     for h in holes:
         p = rows_by.get((h.name, "project"), {})
@@ -317,10 +338,13 @@ def full_table(rows_by, holes) -> str:
             lines.append([h.name, h.kind, h.model.replace(rc.PART, "part "),
                           f"{inp.get('loops', '')}/{inp.get('edges', '')}",
                           _g(inp.get("size"), "{:.3g}"), _g(inp.get("corner_deg"), "{:.2g}"),
+                          _g(inp.get("corner_gap")), _g(inp.get("offset")),
                           _g(r.get("input_angle_deg") if done else None, "{:.2g}"), _g(inp.get("max_edge_tol")),
                           m, verdict(r), _g(r.get("time_s"), "{:.3g}"), _g(r.get("gap")),
                           _g(r["gap"] / inp["size"] if done and inp.get("size") else None), _g(r.get("edge_gap")),
-                          _g(r.get("own_gap")), _g(r.get("angle_deg"), "{:.2g}"), _g(r.get("vol_err")),
+                          _g(r.get("own_gap")), _g(r.get("angle_deg"), "{:.2g}"),
+                          (f"{max(0.0, r['beyond_gap']):.1e} / {max(0.0, r['beyond_deg']):.2g}"
+                           if done and "beyond_gap" in r else ""), _g(r.get("vol_err")),
                           _g(r.get("dev_rel")), "; ".join(notes).replace("|", "/")])
     return ms.markdown_table(hdr, lines)
 
@@ -338,10 +362,16 @@ def readme_table(rows_by, holes) -> str:
 
 
 LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a valid shell with only "
-          "the model's own free edges) with gap <= 1e-6 and angle <= 0.01 deg; **tol** = closed and valid, "
+          "the model's own free edges) with gap <= 1e-6 and angle <= 0.01 deg; **data** = closed and valid, "
+          "misses the bars only where the data permit no less: every point's gap within max(1e-6, the nearest "
+          "hole edge's offset from its face, a corner's gap between its edges' ends within 0.2 times its shorter "
+          "edge) and angle within 0.01 deg plus, near a corner whose faces meet at an angle, the angle a "
+          "tangent-continuous fill must turn from that face there (`_measure.DataPermits`); "
+          "**tol** = closed and valid, "
           "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "
           "tolerance, every angle within the intact model's own angle across the edge); **ok** = closed and "
-          "valid, neither; **WRONG** = closed and valid but angle > 0.5 deg or gap > 1e-4 (folded or off); "
+          "valid, neither; **WRONG** = closed and valid but beyond what the data permit by more than 0.5 deg "
+          "or 1e-4 (folded or off); "
           "NOT CLOSED / INVALID; FillError (the package refused, message shown); timeout (stopped after "
           "--timeout s); n/a (OCCT's filler takes one loop). gap: hole edges to the fill and the fill's own "
           "edges (3D curve vs surface at the pcurve), the larger; angle: fill vs adjacent face normals along "

@@ -548,12 +548,12 @@ def test_g1_across_a_sharp_crease_is_never_a_silent_success():
     fails(shell, strict=True, match=".", before_fill=False)
 
 
-@pytest.mark.xfail(strict=True, reason="position is traded for tangency here: the fill misses the edges by "
-                   "3e-3 at the two corners where the hole crosses the crease.  Those corners turn by 20 degrees "
-                   "about the crease's axis, which lies in both faces' tangent planes, so the corners vanish in "
-                   "the projected domain (and in the development, which measures turning in the tangent planes); "
-                   "a C1 fit over a domain that is smooth there cannot follow the kink (a G0 fill misses by 2e-4 "
-                   "too).  Needs a domain that keeps the loop's 3D corners.")
+@pytest.mark.xfail(strict=True, reason="the loop's two corners where it crosses the crease turn by 20 "
+                   "degrees about the crease's axis, which lies in both faces' tangent planes, so they vanish "
+                   "in the projected domain (and in the development, which measures turning in the tangent "
+                   "planes): a C1 fit over a domain smooth there follows the boundary's kink only so far.  "
+                   "With its rows mended at the corners (test_permits) it misses the edges by 7e-6 near them "
+                   "(3e-3 before); the bars ask 1e-6.  Needs a domain that keeps the loop's 3D corners.")
 def test_g1_across_a_sharp_crease_reports_the_edges_that_miss():
     """The report says which edges miss (the ones through the crease), within the gap tolerance
     elsewhere; strict raises and names them."""
@@ -639,13 +639,43 @@ def test_a_missed_tolerance_is_a_warning_without_strict(pentagon):
 
 
 def test_a_fold_is_refused_whatever_strict_says():
-    """Across the crease a developed domain makes the fit fold over against the faces (the
-    normal turns about 180 degrees at the corners): a wrong result, so a FillError naming the
-    hole and the edge, never a returned shape."""
-    shell = crease_shell()
-    before = fingerprint(shell)
+    """The root fillet of the modelled turbine blade (a torus-like blend between the
+    twisted blade and its platform, benchmarks/parts.py): the fit folds over against the
+    faces (the normal turns about 180 degrees): a wrong result, so a FillError naming
+    the hole and the edge, never a returned shape."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import real_corpus as rc
+    c = rc.cut(rc.by_name("blade_root_fillet"))
+    before = fingerprint(c.shell)
     for strict in (False, True):
         with pytest.raises(cqb.FillError, match=r"hole 0: the fill folds over against the face across edge \d+ "
                                                 r"\(through \("):
-            cqb.fill_holes(shell, domain="develop", strict=strict)
-    assert fingerprint(shell) == before
+            cqb.fill_holes(c.shell, c.holes, strict=strict)
+    assert fingerprint(c.shell) == before
+
+
+def test_an_invalid_result_is_refused_whatever_strict_says(pentagon, monkeypatch):
+    """A filled shape BRepCheck calls invalid is a wrong result when the input was valid: a
+    FillError naming the fill face when it is the culprit, never a returned shape.  Where
+    the input itself is invalid no result can be valid: it is returned with a warning and
+    a note that says why.  (BRepCheck's verdict is replaced here, so each case is reached.)"""
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
+
+    from cq_biharmonic.occt import face
+    real = face.valid_shape
+    before = fingerprint(pentagon)
+    monkeypatch.setattr(face, "valid_shape", lambda s: s.ShapeType() != TopAbs_SOLID and real(s))
+    for strict in (False, True):
+        with pytest.raises(cqb.FillError, match="the filled shape is not valid .* though the input and every fill "
+                                                "face are"):
+            cqb.fill_holes(pentagon, strict=strict)
+    monkeypatch.setattr(face, "valid_shape", lambda s: s.ShapeType() not in (TopAbs_SOLID, TopAbs_FACE) and real(s))
+    with pytest.raises(cqb.FillError, match=r"hole 0 \(edge \d+, through \(.*\)\): its fill face is not valid"):
+        cqb.fill_holes(pentagon)
+    monkeypatch.setattr(face, "valid_shape", lambda s: False)
+    with pytest.warns(cqb.FillWarning, match="the filled shape is not valid"):
+        res = cqb.fill_holes(pentagon)
+    assert not res.report.valid and any("the input shape is not valid" in n for n in res.report.notes)
+    assert fingerprint(pentagon) == before

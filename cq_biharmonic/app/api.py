@@ -36,7 +36,8 @@ class EdgeReport:
         continuity: "G0", "G1" or "G2": what the edge got (G0 where it borders no face,
             G1 where G2 was asked but it has no face to take a curvature from; the
             report's notes say so).
-        ok: gap, (for G1 and G2) angle and (for G2) curvature within the tolerances.
+        ok: gap, (for G1 and G2) angle and (for G2) curvature within the tolerances, or,
+            where the data permit no less, within what they permit (``gap_allowed``).
         curvature: G2 edges: the largest relative curvature jump between the fill and
             the face across the edge, measured on the final face with OCCT's surface
             derivatives on both sides (:class:`~cq_biharmonic.occt.face.EdgeFigures`);
@@ -45,6 +46,13 @@ class EdgeReport:
             (same measure).  Where it is large the fill is G1 only near that vertex (the
             report's notes say where), and ``curvature`` is measured away from it; it
             must be within :data:`CURVATURE_TOLERANCE`.
+        gap_allowed, angle_allowed: what the gap and the angle may be where they are
+            largest: the tolerances, or more where the hole's data permit no less (an
+            edge lying off its face, a corner whose edges' ends are apart or whose faces
+            meet at an angle; measured before the fill, :mod:`cq_biharmonic.occt.permits`);
+            ``limit`` says which, and the report's notes name it.
+        gap_over, angle_over: the largest ratio, point by point along the edge, of the
+            gap (angle) to what it may be there: above 1 the edge misses somewhere.
     """
     hole: int
     loop: int
@@ -55,6 +63,11 @@ class EdgeReport:
     ok: bool
     curvature: float = float("nan")
     permitted: float = 0.0
+    gap_allowed: float = float("nan")
+    angle_allowed: float = float("nan")
+    limit: str = ""
+    gap_over: float = 0.0
+    angle_over: float = 0.0
 
 
 @dataclass
@@ -110,12 +123,15 @@ class Report:
 
     def __str__(self) -> str:
         g2 = any(e.continuity == "G2" for e in self.edges)
+        lim = any(e.limit for e in self.edges)
         lines = [f"{'hole':>4} {'loop':>4} {'edge':>4} {'cont':>4} {'gap':>10} {'angle(deg)':>11}"
-                 + (f" {'curv.jump':>9} {'permitted':>9}" if g2 else "") + "  ok"]
+                 + (f" {'curv.jump':>9} {'permitted':>9}" if g2 else "")
+                 + (f" {'gap allowed':>11} {'angle allowed':>13}" if lim else "") + "  ok"]
         for e in self.edges:
             curv = (f" {e.curvature:9.2e} {e.permitted:9.2e}" if e.continuity == "G2" else " " * 20) if g2 else ""
+            allowed = (f" {e.gap_allowed:11.2e} {e.angle_allowed:13.5f}" if e.limit else " " * 26) if lim else ""
             lines.append(f"{e.hole:4d} {e.loop:4d} {e.edge:4d} {e.continuity:>4} {e.gap:10.2e} "
-                         f"{e.angle_deg:11.5f}{curv}  {'yes' if e.ok else 'NO'}")
+                         f"{e.angle_deg:11.5f}{curv}{allowed}  {'yes' if e.ok else 'NO'}")
         lines.append(f"max gap {self.max_gap:.2e} (tolerance {self.tolerance:.1e}), max angle "
                      f"{self.max_angle_deg:.5f} deg (tolerance {self.angle_tolerance:g}); "
                      f"{'closed' if self.closed else 'open'}, {'valid' if self.valid else 'INVALID'}")
@@ -392,7 +408,12 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     filled (:mod:`cq_biharmonic.occt.validate`): non-manifold edges, inconsistently
     oriented faces, repeated edges or loops, zero-length edges, loops not nested as
     given raise FillError naming the edge or loop.  A missed tolerance without
-    ``strict`` is a :class:`~cq_biharmonic.errors.FillWarning`.
+    ``strict`` is a :class:`~cq_biharmonic.errors.FillWarning`.  Where the hole's data
+    permit less than the tolerances (edges off their faces, corners whose edges' ends
+    are apart or whose faces meet at an angle), the edges are held to what they permit
+    there (:mod:`cq_biharmonic.occt.permits`; the report's notes say where).  A fill that
+    folds over against a face, or a filled shape BRepCheck finds invalid (the input
+    being valid), is a FillError whatever ``strict`` says.
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
@@ -411,6 +432,8 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     pre_notes = grouping + _faceless_notes(groups, opts, strict)
     fills = _fill_groups(groups, per_hole, opts, progress)
     solid, closed, valid = assemble(work, [h.face for h in fills])
+    if not valid:
+        pre_notes.append(_refuse_invalid(ts, fills))
     report = _report(fills, opts, closed, valid, pre_notes, strict)
     return FillResult(wrap(solid), [wrap(h.face) for h in fills], report, fills)
 
@@ -508,7 +531,9 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
 
 
 #: A fill whose normal turns more than this (degrees) from the neighbour's along an edge
-#: has folded over against it: a wrong result, refused whatever ``strict`` says.
+#: has folded over against it: a wrong result, refused whatever ``strict`` says.  Near a
+#: corner where the data force the fill's normal away from a face (EdgeFigures.angle_allowed),
+#: the turn is counted beyond that.
 FOLD_DEG = 90.0
 
 
@@ -516,14 +541,43 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
     """Raise FillError when the fill folds over against a face along a G1 edge of hole ``hi``
     (a G0 edge asks nothing of the normal)."""
     folded = [f for f in h.figures if f.continuity != "G0" and not math.isnan(f.angle_deg)
-              and f.angle_deg > FOLD_DEG]
+              and f.angle_beyond > FOLD_DEG]
     if folded:
         f = folded[0]
         le = loops[f.loop].edges[f.edge]
+        creases = [c for c in (h.permits.corners if h.permits is not None else [])
+                   if c.angle_deg > 1.0 and any(g.continuity != "G0" and loops[g.loop].edges[g.edge].index in c.edges
+                                                for g in folded)]
+        if creases:
+            c = max(creases, key=lambda c: c.angle_deg)
+            x = c.point
+            hint = (f"  The faces meet at {c.angle_deg:.3g} degrees at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}), where "
+                    f"edges {c.edges[0]} and {c.edges[1]} meet: no surface is tangent to both there.  Fill those "
+                    "edges G0 (edge_continuity={edge: 'G0'}), or split the hole at that corner")
+        else:
+            hint = "  Try domain='develop', a higher resolution, or fill the hole in smaller pieces"
         raise FillError(f"hole {hi}: the fill folds over against the face across edge {le.index} "
                         f"({where(le.edge)}): its normal turns {f.angle_deg:.0f} degrees from the face's there "
-                        f"({len(folded)} edge(s) so); no fill is returned.  Try domain='develop', a higher "
-                        "resolution, or fill the hole in smaller pieces")
+                        f"({len(folded)} edge(s) so); no fill is returned.{hint}")
+
+
+def _refuse_invalid(ts, fills: list[HoleFill]) -> str:
+    """Raise FillError for a filled shape BRepCheck finds invalid when the input was valid:
+    a wrong result, refused whatever ``strict`` says.  Where the input itself is not
+    valid, no result can be; then this returns the report's note that says so."""
+    from ..occt.face import valid_shape
+    if not valid_shape(ts):
+        return ("the input shape is not valid (BRepCheck) either, so the filled one cannot be; "
+                "it is returned as it is (ShapeFix_Shape may mend the input)")
+    bad = [i for i, h in enumerate(fills) if not valid_shape(h.face)]
+    if bad:
+        h = fills[bad[0]]
+        le = h.loops[0].edges[0]
+        raise FillError(f"hole {bad[0]} (edge {le.index}, {where(le.edge)}): its fill face is not valid "
+                        f"(BRepCheck){f' ({len(bad)} holes so)' if len(bad) > 1 else ''}; no shape is returned.  "
+                        "Try a higher resolution, domain='develop', or fill the hole in smaller pieces")
+    raise FillError("the filled shape is not valid (BRepCheck) though the input and every fill face are; no shape "
+                    "is returned.  Fill the holes one at a time (holes=[...]) to find the one that breaks it")
 
 
 #: The relative curvature jump a G2 edge may have (EdgeReport.curvature): the fit's
@@ -533,16 +587,22 @@ CURVATURE_TOLERANCE = 1e-2
 
 def _edge_ok(f, opts: Options) -> bool:
     """Whether one edge's figures meet the tolerances (the angle along G1 and G2 edges, the
-    curvature along G2 edges, up to what the neighbours permit)."""
-    return (f.gap <= opts.tolerance and (f.continuity == "G0" or f.angle_deg <= opts.angle_tolerance)
+    curvature along G2 edges, up to what the neighbours permit), point by point raised
+    where the data permit no less (EdgeFigures.within_gap, within_angle)."""
+    return (f.within_gap and (f.continuity == "G0" or math.isnan(f.angle_deg) or f.within_angle)
             and (f.continuity != "G2" or not f.curvature > CURVATURE_TOLERANCE))
 
 
 def _where_missed(e) -> str:
-    """One missed edge for a message: where, the gap, the angle (G1, G2), the curvature (G2)."""
+    """One missed edge for a message: where, the gap, the angle (G1, G2), the curvature (G2),
+    and how far beyond what it may be they go where the data permit less than the
+    tolerances."""
+    over = ""
+    if e.limit and max(e.gap_over, e.angle_over) > 1.0:
+        over = f", up to {max(e.gap_over, e.angle_over):.3g} times what the data permit"
     return (f"hole {e.hole} loop {e.loop} edge {e.edge} (gap {e.gap:.2e}"
             + (f", angle {e.angle_deg:.4f} deg" if e.continuity != "G0" else "")
-            + (f", curvature jump {e.curvature:.3g}" if e.continuity == "G2" else "") + ")")
+            + (f", curvature jump {e.curvature:.3g}" if e.continuity == "G2" else "") + over + ")")
 
 
 def _through_ok(t, opts: Options) -> bool:
@@ -607,8 +667,9 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     """The continuity report of the fills: one :class:`EdgeReport` per hole edge, the
     notes ``pre_notes`` then each fill's own.
 
-    Without ``strict``, a missed tolerance or an invalid shape is a
-    :class:`~cq_biharmonic.errors.FillWarning` (the result is still returned).
+    Without ``strict``, a missed tolerance, or an invalid shape from an invalid input, is a
+    :class:`~cq_biharmonic.errors.FillWarning` (the result is still returned; an invalid
+    result of a valid input never gets here, :func:`_refuse_invalid`).
 
     Raises:
         FillError: with ``strict``, an edge misses a tolerance or the shape is not valid.
@@ -617,7 +678,8 @@ def _report(fills: list[HoleFill], opts: Options, closed: bool, valid: bool, pre
     for hi, h in enumerate(fills):
         for f in h.figures:
             edges.append(EdgeReport(hi, f.loop, f.edge, f.gap, f.angle_deg, f.continuity, _edge_ok(f, opts),
-                                    f.curvature, f.permitted))
+                                    f.curvature, f.permitted, f.gap_allowed, f.angle_allowed, f.limit,
+                                    f.gap_over, f.angle_over))
     notes = pre_notes + [f"hole {i}: {n}" for i, h in enumerate(fills) for n in h.notes]
     through = [ThroughReport(hi, t.label, t.gap, t.angle_deg, _through_ok(t, opts)) for hi, h in enumerate(fills)
                for t in h.through]

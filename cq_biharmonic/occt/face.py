@@ -88,6 +88,15 @@ class EdgeFigures:
         permitted: G2 edges: the largest curvature mismatch of the neighbours themselves
             at the edge's ends (where it meets another face, or a seam or knot line of
             its own), same measure: what curvature continuity can reach near there.
+        gap_allowed, angle_allowed: what the gap and the angle may be where they are
+            largest: the tolerances, or more where the data permit no less
+            (:mod:`cq_biharmonic.occt.permits`); NaN when not measured against them.
+        gap_over, angle_over: the largest ratio, over the points measured, of the gap
+            (angle) to what it may be there (> 1: a miss somewhere; the angle along G1
+            and G2 edges only, 0 along G0 edges).
+        limit: what set the allowance beyond the tolerances there ("" for nothing).
+        angle_beyond: the largest excess (degrees) of the angle over what it may be, point
+            by point (a fold: the normal turned over beyond what the data force).
     """
     loop: int
     edge: int
@@ -96,6 +105,20 @@ class EdgeFigures:
     continuity: str
     curvature: float = float("nan")
     permitted: float = 0.0
+    gap_allowed: float = float("nan")
+    angle_allowed: float = float("nan")
+    gap_over: float = 0.0
+    angle_over: float = 0.0
+    limit: str = ""
+    angle_beyond: float = 0.0
+
+    @property
+    def within_gap(self) -> bool:
+        return self.gap_over <= 1.0
+
+    @property
+    def within_angle(self) -> bool:
+        return self.angle_over <= 1.0
 
 
 @dataclass
@@ -160,7 +183,8 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
                   samples: list | None = None, n: int = 24,
                   permitted: dict[int, float] | None = None,
-                  g1_zones: list | None = None) -> list[EdgeFigures]:
+                  g1_zones: list | None = None, permits=None,
+                  tolerances: tuple[float, float] | None = None) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
     For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
@@ -173,7 +197,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     edges also the curvature jump (EdgeFigures.curvature) at the same points but the
     edge's ends and points within ``g1_zones`` ((point (3,), radius) pairs: about
     vertices where the fill is G1 only); ``permitted`` gives per G2 edge index its
-    EdgeFigures.permitted."""
+    EdgeFigures.permitted.  With ``tolerances`` (gap, angle in degrees) every point is
+    judged against its allowance: those, raised where ``permits`` (a
+    :class:`~cq_biharmonic.occt.permits.Permits`) say the data permit no less
+    (EdgeFigures.gap_allowed and the rest)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 
     from .ribbons import sample_edge
@@ -200,25 +227,34 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 S.append(q.Coord())
                 Su.append(du.Coord())
                 Sv.append(dv.Coord())
-            gap = float(np.linalg.norm(np.array(S) - X, axis=1).max())
+            gaps = np.linalg.norm(np.array(S) - X, axis=1)
+            GX = np.asarray(X, float)
             if samples is not None:
                 # and the gap alone at n points uniform in t (where BRepCheck looks)
                 c3 = BRepAdaptor_Curve(le.edge)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
                 p = gp_Pnt()
+                more, PX = [], []
                 for t in (t0 + (t1 - t0) * (np.arange(n) + 0.5) / n).tolist():
                     c3.D0(t, p)
                     c2.D0(t, uv)
                     fs.D0(*uv.Coord(), q)
-                    gap = max(gap, p.Distance(q))
+                    more.append(p.Distance(q))
+                    PX.append(p.Coord())
+                gaps = np.concatenate((gaps, more))
+                GX = np.vstack((GX, np.array(PX, float).reshape(-1, 3)))
+            gap = float(gaps.max())
             has = (le.face is not None or le.normals is not None) and np.isfinite(N).all()
             ang = float("nan")
+            angs = np.zeros(0)
             if has:
                 nf = np.cross(np.array(Su), np.array(Sv))
-                # signed: a fill folded over against its neighbour shows as ~180 degrees
+                # signed: a fold shows as ~180 degrees
                 c = (nf * N).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
-                ang = float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
+                angs = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+                ang = float(angs.max())
             cont = continuity.get(le.index, "G1")
+            judged = _judge(le.index, GX, gaps, np.asarray(X, float), angs, cont, permits, tolerances)
             curv = float("nan")
             if cont == "G2":
                 keep = np.ones(len(ts), bool)
@@ -226,8 +262,33 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 for p, rad in g1_zones or []:
                     keep &= np.linalg.norm(np.asarray(X) - p, axis=1) >= rad
                 curv = _curvature_jump(fs, c2, le, np.asarray(ts, float)[keep], size)
-            out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0)))
+            out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged))
     return out
+
+
+def _judge(index: int, GX: np.ndarray, gaps: np.ndarray, AX: np.ndarray, angs: np.ndarray, cont: str,
+           permits, tolerances: tuple[float, float] | None) -> tuple[float, float, float, float, str, float]:
+    """(gap_allowed, angle_allowed, gap_over, angle_over, limit, angle_beyond) of one edge (see
+    EdgeFigures): the gaps (m,) at points GX (m, 3) and the angles (k,) at points AX
+    (k, 3) against their allowances."""
+    if tolerances is None:
+        return float("nan"), float("nan"), 0.0, 0.0, "", float(angs.max()) if len(angs) else 0.0
+    tol, atol = tolerances
+    if permits is None:
+        ga, aa = np.full(len(gaps), tol), np.full(len(angs), atol)
+        gw, aw = [""] * len(gaps), [""] * len(angs)
+    else:
+        ga, _, gw = permits.allowance(index, GX, tol, atol)
+        _, aa, aw = permits.allowance(index, AX, tol, atol) if len(angs) else (None, np.zeros(0), [])
+    i = int(np.argmax(gaps))
+    gap_allowed, gap_over, why = float(ga[i]), float((gaps / ga).max()), gw[i]
+    angle_allowed, angle_over, beyond = float("nan"), 0.0, 0.0
+    if cont != "G0" and len(angs):
+        j = int(np.argmax(angs))
+        angle_allowed, angle_over = float(aa[j]), float((angs / aa).max())
+        beyond = float((angs - aa).max()) + atol
+        why = why or aw[j]
+    return gap_allowed, angle_allowed, gap_over, angle_over, why, beyond
 
 
 def _loops_size(loops: list[Loop]) -> float:
@@ -299,16 +360,16 @@ def _close(faces: list) -> tuple[object, bool, bool]:
                      for w in (fb.GetClosedWires(), fb.GetOpenWires()))
     shell.Closed(closed)
     if not closed:
-        return shell, False, _valid(shell)
+        return shell, False, valid_shape(shell)
     solid = TopoDS_Solid()
     b.MakeSolid(solid)
     b.Add(solid, shell)
     static(BRepLib, "OrientClosedSolid")(solid)
-    return solid, True, _valid(solid)
+    return solid, True, valid_shape(solid)
 
 
-def _valid(shape) -> bool:
-    """BRepCheck's verdict on a whole result, its faces checked in parallel (OCCT's own
+def valid_shape(shape) -> bool:
+    """BRepCheck's verdict on a shape, its faces checked in parallel (OCCT's own
     threads: a 250-face part in 0.07 s instead of 0.10-0.15 s on two cores; the same
     verdict)."""
     return bool(BRepCheck_Analyzer(shape, True, True).IsValid())

@@ -39,6 +39,8 @@ from .face import (
     settle_tolerances,
 )
 from .loops import Loop
+from .permits import Permits
+from .permits import measure as measure_permits
 from .ribbons import (
     EdgeRibbon,
     arc_lengths,
@@ -88,6 +90,7 @@ class HoleFill:
     domain_method: str
     notes: list[str]
     through: list[ThroughFigures] = field(default_factory=list)
+    permits: Permits | None = None
 
 
 def _continuity(le, opts: Options) -> str:
@@ -298,14 +301,21 @@ class _EdgeCurves:
     zones: list = field(default_factory=list)
 
 
-def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> _EdgeCurves:
+def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
+                 permits: Permits | None = None) -> _EdgeCurves:
     """The pcurves (a spline per edge in its own parameter through its domain points),
     the fit rows at every sample (the odd ones placed by the pcurve), and check points
-    between them and at the edges' ends, where two edges' data meet."""
+    between them and at the edges' ends, where two edges' data meet (the check rows
+    mended at corners as the samples are, by ``permits``)."""
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[_EdgeEnd] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
+
+    def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if permits is None:
+            return X, N
+        return permits.points(le.index, X), permits.normals(le.index, X, N)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         off, row = 0, []
@@ -323,7 +333,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             uv[0::2] = pts[:-1]
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
-            rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])
+            rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
             g2 = _continuity(le, opts) == "G2"
             W = shape_tensors(le, r.t) if g2 else np.full((len(r.t), 3, 3), np.nan)
             rows["W"].append(W[:-1])
@@ -334,8 +344,9 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -
             rm = sample_edge(le, tm)
             check.append((tm, rm.X, rm.N))
             rows["cuv"].append(spl(tm))
-            rows["cX"].append(rm.X)
-            rows["cN"].append(rm.N if g1 else np.full_like(rm.N, np.nan))
+            cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
+            rows["cX"].append(cX)
+            rows["cN"].append(cN if g1 else np.full_like(rm.N, np.nan))
             off += m
         splines.append(row)
     v = {k: np.vstack(x) for k, x in rows.items()}
@@ -446,6 +457,57 @@ def _g2_notes(loops: list[Loop], opts: Options, junctions: list[Junction]) -> li
     return out
 
 
+def _mend_corners(loops: list[Loop], smp: _Samples, permits: Permits, opts: Options) -> None:
+    """Near corners whose edges' ends are apart or whose faces meet at an angle, the
+    edges' samples take what a tangent-continuous fill can meet: both ends moved to
+    their midpoint, the normals turned to the one the fill can have there, and the cross
+    directions with them, fully at the corner and not at all at its reach
+    (:meth:`~cq_biharmonic.occt.permits.Permits.points`, ``normals``).  So the solve and
+    the fit see data a surface can meet, instead of rows that fight there; the final
+    face is measured against the edges and faces as they are."""
+    if not permits.mends():
+        return
+    for lp, rl in zip(loops, smp.ribs):
+        for le, r in zip(lp.edges, rl):
+            X = permits.points(le.index, r.X)
+            if _tangent(le, opts) and r.has_face:
+                N = permits.normals(le.index, r.X, r.N)
+                skew = r.R - r.T                                      # along the edge: kept
+                tang = r.D / np.maximum(np.linalg.norm(r.D, axis=1, keepdims=True), 1e-300)
+                T = np.cross(N, tang)
+                T /= np.linalg.norm(T, axis=1, keepdims=True)
+                r.N, r.T, r.R = N, T, T + skew
+            r.X = X
+
+
+def _permit_notes(permits: Permits, figs: list[EdgeFigures], opts: Options) -> list[str]:
+    """What the report says of where the data permit less than the tolerances (edges
+    off their faces, corners whose edges' ends are apart or whose faces meet at an
+    angle) and whether the fill met what they permit there."""
+    out = []
+    missed = {f.limit for f in figs if f.limit and not (f.within_gap and f.within_angle)}
+    for index, off in permits.offsets.items():
+        if off > opts.tolerance:
+            out.append(f"edge {index} lies up to {off:.2g} off its face: the gap along it is held to that")
+    for c in permits.corners:
+        what, does = [], []
+        if c.gap > opts.tolerance:
+            what.append(f"their ends are {c.gap:.2g} apart")
+            does.append("meets them half way")
+        if c.normal is not None and c.angle_deg > opts.angle_tolerance:
+            what.append(f"their faces meet at {c.angle_deg:.3g} deg")
+            does.append(f"turns from the faces by up to {c.sides[0]:.3g} and {c.sides[1]:.3g} deg (the one normal "
+                        "a tangent-continuous surface can have there)")
+        if what:
+            x = c.point
+            out.append(f"at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}), where edges {c.edges[0]} and {c.edges[1]} meet, "
+                       f"{' and '.join(what)}: no surface meets both there; the fill {' and '.join(does)} at that "
+                       f"corner, back to the edges and faces within {c.reach:.3g} of it")
+    if missed:
+        out.append("the fill misses what the data permit at " + "; ".join(sorted(missed)))
+    return out
+
+
 def _breaks(loops: list[Loop], smp: _Samples, dom: Domain) -> list[np.ndarray]:
     """Smooth junctions where the neighbouring face changes (a plane meeting a fillet):
     the data's curvature jumps there, and the fit must be free to follow."""
@@ -520,10 +582,12 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
 
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
     smp = _sample(loops, opts)
+    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts))
+    _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
     core = Patch(bloops, opts.resolution, opts.domain)
     notes = [f"domain by {core.domain.method}"] if core.domain.method != "project" else []
-    curves = _edge_curves(loops, smp, core.domain, opts)
+    curves = _edge_curves(loops, smp, core.domain, opts, permits)
     U = _solve(core, loops, smp, curves, opts)
     if through:
         hb = sum(le.length() for lp in loops for le in lp.edges) / max(24, int(3.5 * math.sqrt(opts.resolution)))
@@ -538,8 +602,9 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     notes += _g2_notes(loops, opts, curves.junctions)
     figs = measure_edges(face, loops, cont, samples=curves.check_samples, permitted=curves.permitted,
-                         g1_zones=curves.zones)
+                         g1_zones=curves.zones, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance))
+    notes += _permit_notes(permits, figs, opts)
     settle_tolerances(loops, figs)
     held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
                            c.normal) for c in (through or [])]
-    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes, held)
+    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes, held, permits)

@@ -1,0 +1,165 @@
+"""What a hole's data permit (``cq_biharmonic.occt.permits``), and the fill held to it.
+
+The package measures, before it fills, where the data themselves permit less than the
+tolerances: corners where the hole's faces meet at an angle (no surface is tangent to
+both there), corners whose edges' ends are apart, edges lying off their faces.  These
+are checked against independent measures: the prism's own turn at a crease, and the
+benchmark's measure of the data (``benchmarks/_measure.DataPermits``, which reads the
+edges' curves at their shared vertices and takes nothing from the package).  Then the
+report: within a corner's reach an edge is held to the corner's angle, beyond it to the
+tolerances, and ``report.ok`` says so for exactly the edges that meet that, as an
+independent measurement of the result on the same terms confirms.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cq_biharmonic as cqb
+from cq_biharmonic.app.api import _options
+from cq_biharmonic.occt import hole as fill_module
+from cq_biharmonic.occt import permits
+from cq_biharmonic.occt.loops import Topology, loops_of
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from test_errors import crease_shell  # noqa: E402
+
+import _measure as ms  # noqa: E402
+import real_corpus as rc  # noqa: E402
+from test_fill import boundary_figures  # noqa: E402
+
+
+def _measured(shell, wires):
+    """The package's Permits of the hole bounded by ``wires`` of ``shell`` (G1 everywhere)."""
+    topo = Topology(shell)
+    loops = [lp for w in wires for lp in loops_of(topo, w)]
+    smp = fill_module._sample(loops, _options("G1", 1.0, 1e-6, 0.01, 1500, "auto"))
+    return permits.measure(loops, smp.ribs, lambda le: True)
+
+
+def test_a_crease_corner_is_the_prism_s_turn():
+    """A round hole across an edge of an 18-sided prism: the loop's two corners are where it
+    crosses the prism's edge, and the faces there meet at the prism's turn, 360/18 = 20
+    degrees; the edges meet (no gap) and lie on their faces."""
+    shell = crease_shell()
+    wires = [w for h in cqb.find_holes(shell) for w in h]
+    p = _measured(shell, wires)
+    assert len(p.corners) == 2
+    for c in p.corners:
+        assert abs(c.angle_deg - 20.0) < 1e-6, c
+        assert c.gap == 0.0
+    assert all(o == 0.0 for o in p.offsets.values()), p.offsets
+    assert p.limited(1e-6, 0.01) and not p.limited(1e-6, 25.0)
+
+
+def _bottle(name):
+    return rc.cut(rc.by_name(name))
+
+
+@pytest.mark.parametrize("name", ["bottle_shoulder", "bottle_shoulder_fillet"])
+def test_corner_gaps_agree_with_an_independent_measure(name):
+    """The bottle's shoulder (a loft, filleted) has hole corners whose edges' ends lie up to
+    1.5e-2 apart (inside their vertices' tolerance): the package's corner gaps are the
+    benchmark's, read at the shared vertices' parameters, and the corner angles agree."""
+    c = _bottle(name)
+    ours = _measured(c.shell, [w for h in c.holes for w in h])
+    theirs = ms.DataPermits(c.shell, c.holes, 0.0, 0.0)
+    got = sorted(x.gap for x in ours.corners)
+    want = sorted(c[1] if c[1] > permits.GAP_FLOOR else 0.0 for c in theirs.corners)
+    assert len(got) == len(want) == 4
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    assert max(got) > 1e-3                      # the data really are apart somewhere
+    np.testing.assert_allclose(sorted(x.angle_deg for x in ours.corners),
+                               sorted(c[2] for c in theirs.corners), atol=1e-6)
+    # and the angle each edge's face must turn by at the corner, from the edges' tangents
+    np.testing.assert_allclose(sorted(a for x in ours.corners for a in x.sides),
+                               sorted(a for c in theirs.corners for a in c[5]), atol=1e-6)
+
+
+def test_edges_are_held_to_what_the_data_permit():
+    """The bottle's neck fillet meets its neighbours at corners whose faces are 0.6 to 0.7
+    degrees apart: no fill is within 0.01 degrees there.  The report holds those edges to
+    the corners' angle near them (naming the corner) and to the tolerances elsewhere; it
+    is ok, and an independent measurement on the same terms agrees point by point."""
+    c = _bottle("bottle_neck_fillet")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                   # within what the data permit: no warning
+        res = cqb.fill_holes(c.shell, c.holes, strict=True)
+    rep = res.report
+    assert rep.ok and rep.max_angle_deg > 0.1, str(rep)
+    # the edges along the fillet's short sides reach their corners' angle, and say so
+    worst = [e for e in rep.edges if e.angle_deg > 0.1]
+    assert worst and all(e.limit.startswith("the corner of edges") and e.angle_deg <= e.angle_allowed
+                         for e in worst), str(rep)
+    assert any("their faces meet at 0.6" in n for n in rep.notes), rep.notes
+    data = ms.DataPermits(c.shell, c.holes, rep.tolerance, rep.angle_tolerance)
+    rows = ms.edge_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=50, permits=data)
+    assert all(r["within_data"] for r in rows), rows
+    assert max(r["angle_deg"] for r in rows) > 0.1       # the bars alone would fail it
+    own = []
+    ms.own_edge_gap(ms.faces_in(res.shape, res.faces), points=own)
+    assert all(d <= data.allow(p)[0] for p, d in own)
+
+
+def test_across_a_crease_position_is_kept_and_the_normal_is_what_the_data_force():
+    """Across the prism's crease the loop kinks at its two corners: a tangent-continuous
+    fill must hold both edges' tangents in its tangent plane there, so its normal is
+    their cross product, 90 degrees from both faces (the package and the independent
+    measure agree on that).  The fill keeps its position (measured independently: within
+    1e-5, where it missed by 3e-3 when the rows fought at the corners), turns its normal
+    as forced at the corners and back within their reach, and says so; the bars' 1e-6 it
+    misses by a few times near the corners, with a warning."""
+    shell = crease_shell()
+    wires = [w for h in cqb.find_holes(shell) for w in h]
+    p = _measured(shell, wires)
+    for c in p.corners:
+        assert c.sides == pytest.approx((90.0, 90.0), abs=1e-6), c
+    theirs = ms.DataPermits(shell, [wires], 1e-6, 0.01)
+    assert all(s == pytest.approx(90.0, abs=1e-6) for c in theirs.corners for s in c[5])
+    with pytest.warns(cqb.FillWarning):
+        res = cqb.fill_holes(shell)
+    fig = boundary_figures(shell, res)
+    assert fig.gap <= 1e-5 and fig.pcurve_gap <= 1e-5, fig
+    assert any("their faces meet at 20 deg" in n and "turns from the faces by up to 90 and 90 deg" in n
+               for n in res.report.notes), res.report.notes
+    rows = ms.edge_figures(ms.faces_in(res.shape, res.faces), shell, [wires], n=50, permits=theirs)
+    assert max(r["beyond_deg"] for r in rows) < 0.5, rows       # the angle is what the data force
+
+
+def test_mended_data_meet_at_the_corner_and_are_the_edges_beyond_its_reach():
+    """Permits.points and normals on a corner of two edges whose ends are 0.02 apart and
+    whose faces meet at 10 degrees: at the corner both edges' points are the middle of the
+    ends and their normals the corner's normal; from the reach on they are the edges' own;
+    in between they move monotonically (a smoothstep) and stay unit."""
+    a_end, b_start = np.array([0.0, 0.0, 0.0]), np.array([0.02, 0.0, 0.0])
+    na = np.array([0.0, 0.0, 1.0])
+    th = math.radians(10.0)
+    nb = np.array([0.0, math.sin(th), math.cos(th)])
+    nc = np.array([0.0, math.sin(th / 2), math.cos(th / 2)])
+    c = permits.Corner(0.5 * (a_end + b_start), 0.02, 10.0, (1, 2), 1.0, nc, (5.0, 5.0), (na, nb), (a_end, b_start))
+    p = permits.Permits({1: 0.0, 2: 0.0}, [c])
+    s = np.linspace(0.0, 1.5, 16)
+    XA = a_end - np.column_stack((s, 0 * s, 0 * s))                 # edge 1 arrives along +x
+    XB = b_start + np.column_stack((s, 0 * s, 0 * s))               # edge 2 leaves along +x
+    MA, MB = p.points(1, XA), p.points(2, XB)
+    np.testing.assert_allclose(MA[0], c.point, atol=1e-15)
+    np.testing.assert_allclose(MB[0], c.point, atol=1e-15)
+    far = np.linalg.norm(XA - c.point, axis=1) >= 1.0
+    np.testing.assert_array_equal(MA[far], XA[far])
+    shift = np.linalg.norm(MA - XA, axis=1)
+    assert np.all(np.diff(shift) <= 1e-15)
+    NA = p.normals(1, XA, np.tile(na, (len(s), 1)))
+    np.testing.assert_allclose(NA[0], nc, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(NA, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_array_equal(NA[far], np.tile(na, (int(far.sum()), 1)))
+    turn = np.degrees(np.arccos(np.clip(NA @ na, -1, 1)))
+    assert turn[0] == pytest.approx(5.0, abs=1e-6) and np.all(np.diff(turn) <= 1e-9)
+    # the allowance: the corner's gap and its side's angle (plus the tolerance) near it
+    g, ang, why = p.allowance(1, XA, 1e-6, 0.01)
+    assert g[0] == 0.02 and ang[0] == pytest.approx(5.01) and why[0].startswith("the corner of edges 1 and 2")
+    assert g[-1] == 1e-6 and ang[-1] == 0.01 and why[-1] == ""
