@@ -424,11 +424,11 @@ class DataPermits:
     wire's order) the distance between the two edges' curves at their shared vertex and
     the angle between the two faces' normals there.
 
-    At a corner whose faces meet at an angle a tangent-continuous fill has one normal:
-    where the loop turns (by more than 5 degrees) both edges' tangents lie in its tangent
-    plane, so it is their cross product; where it runs on smoothly, the mean of the two
-    faces' normals made perpendicular to the tangent.  On each edge of the corner the
-    fill must turn from that edge's face by the angle between the two.
+    At a corner whose faces meet at an angle, where the loop turns (by more than 5
+    degrees), a tangent-continuous fill has one normal: both edges' tangents lie in its
+    tangent plane, so it is their cross product, and on each edge of the corner the fill
+    must turn from that edge's face by the angle between the two; where the loop runs
+    on, the fill may lie anywhere between the two faces, up to their angle from either.
 
     :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
     max(gap bar, the edge's offset) and the angle bar, raised within ``reach`` times the
@@ -491,7 +491,8 @@ class DataPermits:
                         if na is not None and nb is not None:
                             ang = math.degrees(na.Angle(nb))
                             nc = _corner_normal(_tangent(a, ta), _tangent(b, tb), na, nb)
-                            sides = (math.degrees(na.Angle(nc)), math.degrees(nb.Angle(nc)))
+                            sides = (ang, ang) if nc is None else (math.degrees(na.Angle(nc)),
+                                                                   math.degrees(nb.Angle(nc)))
                         mid = tuple(0.5 * (x + y) for x, y in zip(pa.Coord(), pb.Coord()))
                         self.corners.append((mid, pa.Distance(pb), ang, reach * min(lengths[ia], lengths[ib]),
                                              (first + ia, first + ib), sides))
@@ -528,17 +529,16 @@ def _tangent(edge, t):
 def _corner_normal(ta, tb, na, nb):
     """The one normal (gp_Dir) a tangent-continuous fill can have at a corner (see
     DataPermits), from the loop's tangents ta (arriving) and tb (leaving) and the faces'
-    normals na, nb there (gp_Dir)."""
+    normals na, nb there (gp_Dir); None where the loop runs on (turns by 5 degrees or
+    less): the fill may then lie anywhere between the faces."""
     from OCP.gp import gp_Dir, gp_Vec
     ta, tb = gp_Vec(ta.X(), ta.Y(), ta.Z()), gp_Vec(tb.X(), tb.Y(), tb.Z())
     m = gp_Vec(na.X() + nb.X(), na.Y() + nb.Y(), na.Z() + nb.Z())
     c = ta.Crossed(tb)
-    if c.Magnitude() > math.sin(math.radians(5.0)):
-        c.Normalize()
-        return gp_Dir(c if c.Dot(m) >= 0 else c.Reversed())
-    t = ta.Added(tb).Normalized()
-    m = m.Subtracted(t.Multiplied(m.Dot(t)))
-    return gp_Dir(m)
+    if c.Magnitude() <= math.sin(math.radians(5.0)):
+        return None
+    c.Normalize()
+    return gp_Dir(c if c.Dot(m) >= 0 else c.Reversed())
 
 
 def own_edge_gap(fill_faces, m=21, points: list | None = None) -> float:

@@ -582,7 +582,7 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
 
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
     smp = _sample(loops, opts)
-    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts))
+    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
     core = Patch(bloops, opts.resolution, opts.domain)

@@ -65,9 +65,11 @@ class Corner:
         reach: the radius about ``point`` within which the allowance is the corner's
             (``CORNER_REACH`` times the shorter edge).
         normal: (3,) the one normal a tangent-continuous fill can have at the corner
-            (see :func:`measure`), or None where the faces agree (or a side is G0).
+            where the loop turns there (see :func:`_corner_normal`); None where the faces
+            agree (within the angle tolerance), a side is G0, or the loop runs on.
         sides: the angles (degrees) between ``normal`` and the face before, and the
-            face after: how far the fill must turn from each at the corner itself.
+            face after: how far the fill must turn from each at the corner itself (where
+            the loop runs on, the faces' angle on both sides: the fill lies between).
         faces: the two faces' unit normals (3,) at the corner (before, after).
         ends: the two edges' end points (3,) there (before, after).
     """
@@ -93,9 +95,12 @@ class Permits:
     Attributes:
         offsets: per edge shape index its offset from its face (model units).
         corners: every corner of every loop.
+        tolerance: corner gaps up to this are left to the fit (it meets both ends
+            within it); beyond, the ends are mended (:meth:`points`).
     """
     offsets: dict[int, float] = field(default_factory=dict)
     corners: list[Corner] = field(default_factory=list)
+    tolerance: float = 0.0
 
     def allowance(self, index: int, X: np.ndarray, tolerance: float,
                   angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -120,7 +125,7 @@ class Permits:
             if index not in c.edges:
                 continue
             near = np.linalg.norm(X - c.point, axis=1) <= c.reach
-            side = c.side_deg(index) + angle_tolerance if c.normal is not None else 0.0
+            side = c.side_deg(index) + angle_tolerance if c.faces is not None else 0.0
             g = near & (c.gap > gap)
             a = near & (side > ang)
             gap[g] = c.gap
@@ -169,7 +174,7 @@ class Permits:
         X = np.asarray(X, float).reshape(-1, 3)
         out = X.copy()
         for c in self.corners:
-            if index not in c.edges or c.gap <= 0.0 or c.ends is None:
+            if index not in c.edges or c.gap <= self.tolerance or c.ends is None:
                 continue
             own = c.ends[0] if index == c.edges[0] else c.ends[1]
             x = np.linalg.norm(X - own, axis=1) / c.reach
@@ -179,7 +184,7 @@ class Permits:
 
     def mends(self) -> bool:
         """Whether any corner's data are mended (its ends apart, or its faces at an angle)."""
-        return any(c.gap > 0.0 or c.normal is not None for c in self.corners)
+        return any(c.gap > self.tolerance or c.normal is not None for c in self.corners)
 
     def limited(self, tolerance: float, angle_tolerance: float) -> bool:
         """Whether the data permit less than the tolerances anywhere."""
@@ -210,7 +215,8 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
-def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent) -> Permits:
+def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance: float = 0.0,
+            angle_tolerance: float = 0.0) -> Permits:
     """Measure what the data of one hole permit.
 
     Args:
@@ -218,11 +224,14 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent) -> Permits
         ribs: per loop, per edge, its samples in traversal order (ends included).
         tangent: ``tangent(le)`` says whether the fill must be tangent along an edge
             (only then do the faces' normals at its corners count).
+        tolerance, angle_tolerance: what the fill is asked; a corner's gap or angle
+            within them is recorded but not mended (the fit meets both sides within
+            them), so a hole whose data agree is filled as it always was.
 
     Returns:
         The hole's :class:`Permits`.
     """
-    out = Permits()
+    out = Permits(tolerance=tolerance)
     for lp, rl in zip(loops, ribs):
         lengths = [le.length() for le in lp.edges]
         for le, r in zip(lp.edges, rl):
@@ -239,9 +248,13 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent) -> Permits
             c = Corner(0.5 * (ra.X[-1] + rb.X[0]), gap if gap > GAP_FLOOR else 0.0,
                        ang if ang > ANGLE_FLOOR_DEG else 0.0, (a.index, b.index),
                        CORNER_REACH * min(lengths[k - 1], lengths[k]), ends=(ra.X[-1].copy(), rb.X[0].copy()))
-            if c.angle_deg > 0.0:
-                c.normal = _corner_normal(ra.D[-1], rb.D[0], ra.N[-1], rb.N[0])
-                c.sides = (_angle_deg(c.normal, ra.N[-1]), _angle_deg(c.normal, rb.N[0]))
+            if c.angle_deg > angle_tolerance:
+                nc = _corner_normal(ra.D[-1], rb.D[0], ra.N[-1], rb.N[0])
+                if nc is None:      # the loop runs on: the fill may lie between the faces
+                    c.sides = (c.angle_deg, c.angle_deg)
+                else:
+                    c.normal = nc
+                    c.sides = (_angle_deg(nc, ra.N[-1]), _angle_deg(nc, rb.N[0]))
                 c.faces = (ra.N[-1] / np.linalg.norm(ra.N[-1]), rb.N[0] / np.linalg.norm(rb.N[0]))
             out.corners.append(c)
     return out
@@ -253,22 +266,19 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent) -> Permits
 TURN_DEG = 5.0
 
 
-def _corner_normal(ta: np.ndarray, tb: np.ndarray, na: np.ndarray, nb: np.ndarray) -> np.ndarray:
+def _corner_normal(ta: np.ndarray, tb: np.ndarray, na: np.ndarray, nb: np.ndarray) -> np.ndarray | None:
     """The normal (3,) a tangent-continuous fill has at a corner where the loop arrives
-    along ta and leaves along tb (3,) between faces of normals na, nb (3,, unit).
+    along ta and leaves along tb (3,) between faces of normals na, nb (3,, unit), or None
+    where the loop runs on smoothly.
 
     Where the loop turns, both tangents lie in the fill's tangent plane, so its normal is
     ta x tb (the sign of na + nb): the faces' normals need not be, and each is that far
-    from it.  Where the loop runs on smoothly, the fill may turn about the tangent: the
-    mean of the two normals, made perpendicular to it."""
+    from it.  Where the loop runs on, the fill may turn about the tangent anywhere between
+    the two faces' normals, and the fit finds where."""
     ta = ta / np.linalg.norm(ta)
     tb = tb / np.linalg.norm(tb)
-    m = na + nb
     c = np.cross(ta, tb)
-    if np.linalg.norm(c) > math.sin(math.radians(TURN_DEG)):
-        c = c / np.linalg.norm(c)
-        return c if float(np.dot(c, m)) >= 0.0 else -c
-    t = ta + tb
-    t = t / np.linalg.norm(t)
-    m = m - np.dot(m, t) * t
-    return m / np.linalg.norm(m)
+    if np.linalg.norm(c) <= math.sin(math.radians(TURN_DEG)):
+        return None
+    c = c / np.linalg.norm(c)
+    return c if float(np.dot(c, na + nb)) >= 0.0 else -c
