@@ -234,6 +234,8 @@ def test_fill_to_brep_with_options(open_step, tmp_path, capsys):
     assert rc == 0
     shape = files.read_shape(out)
     assert _count(shape, TopAbs_SOLID) == 1 and BRepCheck_Analyzer(shape).IsValid()
+    # valid is not close (edge tolerances grow to cover gaps): the fill's own edges, measured
+    assert _fill_edge_gap(shape) <= 1e-6
     assert "G0" not in capsys.readouterr().err  # quiet
 
 
@@ -392,3 +394,89 @@ def test_console_script():
         pytest.skip("the cq-biharmonic console script is not installed next to this Python")
     p = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0 and "cq-biharmonic" in p.stdout
+
+
+def test_fill_options_reach_the_fill(open_step, tmp_path, capsys):
+    """The command line's options change the fill as they say: --continuity G0 gives G0
+    edges whose normals are no longer held to the faces' (the fill's angle there is
+    measured on the written shape, against the input's faces), --resolution the mesh's
+    size, --tolerance the tolerance the report judges by."""
+    import json
+
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.TopAbs import TopAbs_FACE
+
+    from cq_biharmonic.occt.compat import shapes as sub
+    src, _ = open_step
+    docs, angles = {}, {}
+    for name, extra in (("g1", []), ("g0", ["--continuity", "G0", "--resolution", "600", "--tolerance", "1e-5"])):
+        out, rep = tmp_path / f"{name}.brep", tmp_path / f"{name}.json"
+        assert cli.main(["fill", str(src), "-o", str(out), "--report", str(rep), "-q", *extra]) == 0
+        docs[name] = json.loads(rep.read_text())
+        shape = files.read_shape(out)
+        fill = [f for f in sub(shape, TopAbs_FACE) if _is_bspline_fill(f)]
+        angles[name] = max(_edge_angles(shape, f, BRepAdaptor_Curve, BRepAdaptor_Curve2d) for f in fill)
+    capsys.readouterr()
+    g1, g0 = docs["g1"], docs["g0"]
+    assert {e["continuity"] for e in g1["edges"]} == {"G1"} and {e["continuity"] for e in g0["edges"]} == {"G0"}
+    assert angles["g1"] < 0.02 < 0.1 < angles["g0"], angles
+    n1, n0 = g1["holes"][0]["mesh_vertices"], g0["holes"][0]["mesh_vertices"]
+    assert 0.25 < n0 / 600 < 2.0 and n1 > 1.8 * n0, (n1, n0)
+    assert g1["tolerance"] == 1e-6 and g0["tolerance"] == 1e-5
+
+
+def _is_bspline_fill(face) -> bool:
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_BSplineSurface
+    return BRepAdaptor_Surface(face).GetType() == GeomAbs_BSplineSurface
+
+
+def _edge_angles(shape, fill, Curve, Curve2d) -> float:
+    """The largest angle (degrees) between the fill's normal and its neighbour's along the
+    fill's edges in ``shape`` (through each face's pcurve, at 21 points per edge)."""
+    import math
+
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
+    from cq_biharmonic.occt.compat import downcast, static
+    from cq_biharmonic.occt.compat import shapes as sub
+    amap = TopTools_IndexedDataMapOfShapeListOfShape()
+    static(TopExp, "MapShapesAndAncestors")(shape, TopAbs_EDGE, TopAbs_FACE, amap)
+
+    def normal(face, e, t):
+        uv = Curve2d(e, face).Value(t)
+        n = BRepLProp_SLProps(BRepAdaptor_Surface(face), uv.X(), uv.Y(), 1, 1e-9).Normal()
+        return n.Reversed() if face.Orientation() == TopAbs_REVERSED else n
+    worst = 0.0
+    for e in sub(fill, TopAbs_EDGE):
+        other = [downcast(f) for f in amap.FindFromKey(e) if not f.IsSame(fill)]
+        if not other:
+            continue
+        c = Curve(e)
+        for k in range(21):
+            t = c.FirstParameter() + (c.LastParameter() - c.FirstParameter()) * (k + 0.5) / 21
+            worst = max(worst, math.degrees(normal(fill, e, t).Angle(normal(other[0], e, t))))
+    return worst
+
+
+def _fill_edge_gap(shape) -> float:
+    """The largest distance, over the B-spline fill faces' edges at 21 parameters each (ends
+    included), between the edge's 3D curve and the face's surface at the edge's pcurve."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+
+    from cq_biharmonic.occt.compat import shapes as sub
+    worst = 0.0
+    for f in (f for f in sub(shape, TopAbs_FACE) if _is_bspline_fill(f)):
+        s = BRepAdaptor_Surface(f)
+        for e in sub(f, TopAbs_EDGE):
+            c3, c2 = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, f)
+            for k in range(21):
+                t = c3.FirstParameter() + (c3.LastParameter() - c3.FirstParameter()) * k / 20
+                uv = c2.Value(t)
+                worst = max(worst, c3.Value(t).Distance(s.Value(uv.X(), uv.Y())))
+    return worst

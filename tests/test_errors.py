@@ -478,7 +478,8 @@ def test_short_edge_next_to_long_ones():
 @pytest.mark.parametrize("corner", ["near 180", "near 0"])
 def test_extreme_corners(corner):
     """Corners turning by 1 degree (almost straight: not a corner of the patch) and a 4-degree spike:
-    a fill within the tolerances, or a FillError, never a wrong solid."""
+    a fill within the tolerances (both fill; a FillError would be a regression), never a
+    wrong solid."""
     if corner == "near 180":
         pts = [(-3, -2), (0, -2 - 3 * math.tan(math.radians(1))), (3, -2), (3, 2), (-3, 2)]
     else:
@@ -486,12 +487,7 @@ def test_extreme_corners(corner):
         pts = [(-3, 0), (4, -h), (4, h)]
     shell = open_shell(sphere(), prism(pts))
     before = fingerprint(shell)
-    try:
-        res = cqb.fill_holes(shell, strict=True)
-    except cqb.FillError as e:
-        assert fingerprint(shell) == before
-        assert str(e)
-        return
+    res = cqb.fill_holes(shell, strict=True)
     assert fingerprint(shell) == before
     check_closed_valid_solid(res, 4 / 3 * math.pi * 1000)
     assert_g1(boundary_figures(shell, res), corner)
@@ -535,15 +531,14 @@ def crease_shell():
 
 def test_g1_across_a_sharp_crease_is_never_a_silent_success():
     """Whatever the fill does with an impossible G1 request, it does not pass it off as a success:
-    a FillError, or a report that is not ok; strict always raises; the input is unchanged."""
+    the fill comes back (position kept within 1e-5, measured independently) with a report
+    that is not ok and a warning; strict raises; the input is unchanged."""
     shell = crease_shell()
     before = fingerprint(shell)
-    try:
+    with pytest.warns(cqb.FillWarning, match="miss"):
         res = cqb.fill_holes(shell)
-    except cqb.FillError as e:
-        assert str(e)
-    else:
-        assert not res.report.ok, str(res.report)
+    assert not res.report.ok, str(res.report)
+    assert boundary_figures(shell, res).gap <= 1e-5
     assert fingerprint(shell) == before
     fails(shell, strict=True, match=".", before_fill=False)
 
@@ -570,17 +565,14 @@ def test_g1_across_a_sharp_crease_reports_the_edges_that_miss():
 
 def test_touching_loops_figure_eight():
     """Two square holes in a box's top face touching at one vertex: one figure-eight loop.
-    It fills (a valid solid within the tolerances) or fails with a FillError."""
+    It fills (a valid solid within the tolerances; a FillError would be a regression)."""
     tool = compound_of([prism([(2, 2), (5, 2), (5, 5), (2, 5)], 5, 10), prism([(5, 5), (8, 5), (8, 8), (5, 8)], 5, 10)])
     shell = open_shell(box(), tool)
     before = fingerprint(shell)
-    try:
-        res = cqb.fill_holes(shell, strict=True)
-    except cqb.FillError:
-        assert fingerprint(shell) == before
-        return
+    res = cqb.fill_holes(shell, strict=True)
     assert fingerprint(shell) == before
     check_closed_valid_solid(res, 1000.0)
+    assert boundary_figures(shell, res).gap <= 1e-6
 
 
 # --------------------------------------------------------------------------- determinism, input kept

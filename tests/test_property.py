@@ -203,5 +203,11 @@ if SEED is not None:
 
 
 def test_zz_outcomes():
-    """Print what the property test's examples did (visible with -s; always passes)."""
+    """What the property test's examples did (printed, visible with -s): the random holes
+    are all fillable (smooth bodies, simple loops), so most must fill; a regression that
+    makes them fail with FillError (which the property itself accepts) shows here.  (All
+    25 filled when this was written.)"""
     print("\nproperty test outcomes:", dict(OUTCOMES))
+    total = sum(OUTCOMES.values())
+    if total:
+        assert OUTCOMES["filled"] >= 0.8 * total, dict(OUTCOMES)
