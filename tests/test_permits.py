@@ -163,3 +163,16 @@ def test_mended_data_meet_at_the_corner_and_are_the_edges_beyond_its_reach():
     g, ang, why = p.allowance(1, XA, 1e-6, 0.01)
     assert g[0] == 0.02 and ang[0] == pytest.approx(5.01) and why[0].startswith("the corner of edges 1 and 2")
     assert g[-1] == 1e-6 and ang[-1] == 0.01 and why[-1] == ""
+
+
+def test_the_corner_normal_is_forced_only_where_the_loop_turns():
+    """Where the loop turns, both edges' tangents lie in the fill's tangent plane: its normal
+    is their cross product (on the faces' side); where it runs on (turns by 5 degrees or
+    less), no normal is forced and the fill may lie between the faces."""
+    na, nb = np.array([0.0, 0.0, 1.0]), np.array([0.0, math.sin(0.2), math.cos(0.2)])
+    ta, tb = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.3])
+    n = permits._corner_normal(ta, tb, na, nb)
+    want = np.cross(ta, tb) / np.linalg.norm(np.cross(ta, tb))
+    np.testing.assert_allclose(n, want if want @ (na + nb) > 0 else -want, atol=1e-12)
+    tb = np.array([1.0, math.tan(math.radians(4.0)), 0.0])
+    assert permits._corner_normal(ta, tb, na, nb) is None

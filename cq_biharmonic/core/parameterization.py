@@ -179,7 +179,8 @@ def _ring_gradient_weights(
     else:
         if svr[-1] <= 1e-10 * svr[0]:
             raise FillError(
-                f"boundary vertex {i}: too few mesh neighbours to estimate a gradient"
+                f"the domain's mesh is too coarse near its boundary point {i} to give the fill's slope "
+                "across the edge there; try a higher resolution (e.g. resolution=6000)"
             )
     # the first two rows of the pseudo-inverse of X, from the same SVD
     keep = svr > 1e-15 * svr[0]
