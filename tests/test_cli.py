@@ -439,13 +439,10 @@ def _edge_angles(shape, fill, Curve, Curve2d) -> float:
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepLProp import BRepLProp_SLProps
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
-    from OCP.TopExp import TopExp
-    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
-    from cq_biharmonic.occt.compat import downcast, static
+    from cq_biharmonic.occt.compat import ancestors, downcast
     from cq_biharmonic.occt.compat import shapes as sub
-    amap = TopTools_IndexedDataMapOfShapeListOfShape()
-    static(TopExp, "MapShapesAndAncestors")(shape, TopAbs_EDGE, TopAbs_FACE, amap)
+    amap = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
 
     def normal(face, e, t):
         uv = Curve2d(e, face).Value(t)
