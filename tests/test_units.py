@@ -284,3 +284,18 @@ def test_the_ribbon_of_a_cylinders_rim_is_its_surface_frame():
     np.testing.assert_allclose(r.N, radial, atol=1e-9)
     np.testing.assert_allclose(r.T, np.tile([0.0, 0.0, 1.0], (len(t), 1)), atol=1e-9)
     assert r.has_face
+
+
+def test_an_unmeasured_angle_or_curvature_is_not_a_success():
+    """An edge's figures whose angle (G1) or curvature (G2) could not be measured (NaN: no
+    normal or curvature of the face at any point) do not pass as within the tolerances;
+    along a G0 edge the angle is not asked."""
+    from cq_biharmonic.app.api import _edge_ok, _options
+    from cq_biharmonic.occt.face import EdgeFigures
+    opts = _options("G1", 1.0, 1e-6, 0.01, 1500, "auto")
+    assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1"), opts)
+    assert not _edge_ok(EdgeFigures(0, 0, 1e-7, float("nan"), "G1"), opts)
+    assert _edge_ok(EdgeFigures(0, 0, 1e-7, float("nan"), "G0"), opts)
+    assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=1e-3), opts)
+    assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=float("nan")), opts)
+    assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1", gap_over=1.5), opts)

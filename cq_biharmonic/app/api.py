@@ -588,9 +588,11 @@ CURVATURE_TOLERANCE = 1e-2
 def _edge_ok(f, opts: Options) -> bool:
     """Whether one edge's figures meet the tolerances (the angle along G1 and G2 edges, the
     curvature along G2 edges, up to what the neighbours permit), point by point raised
-    where the data permit no less (EdgeFigures.within_gap, within_angle)."""
-    return (f.within_gap and (f.continuity == "G0" or math.isnan(f.angle_deg) or f.within_angle)
-            and (f.continuity != "G2" or not f.curvature > CURVATURE_TOLERANCE))
+    where the data permit no less (EdgeFigures.within_gap, within_angle).  An angle or a
+    curvature that could not be measured (NaN: the face has no normal or curvature at any
+    point measured) is not a success."""
+    return (f.within_gap and (f.continuity == "G0" or (not math.isnan(f.angle_deg) and f.within_angle))
+            and (f.continuity != "G2" or (not math.isnan(f.curvature) and f.curvature <= CURVATURE_TOLERANCE)))
 
 
 def _where_missed(e) -> str:

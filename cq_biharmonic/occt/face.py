@@ -244,17 +244,19 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 gaps = np.concatenate((gaps, more))
                 GX = np.vstack((GX, np.array(PX, float).reshape(-1, 3)))
             gap = float(gaps.max())
-            has = (le.face is not None or le.normals is not None) and np.isfinite(N).all()
+            # the angle where the face has a normal (not at a pole or apex of its surface)
+            fin = np.isfinite(np.asarray(N, float)).all(1)
+            has = (le.face is not None or le.normals is not None) and bool(fin.any())
             ang = float("nan")
             angs = np.zeros(0)
             if has:
-                nf = np.cross(np.array(Su), np.array(Sv))
+                nf = np.cross(np.array(Su)[fin], np.array(Sv)[fin])
                 # signed: a fold shows as ~180 degrees
-                c = (nf * N).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
+                c = (nf * np.asarray(N, float)[fin]).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
                 angs = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
                 ang = float(angs.max())
             cont = continuity.get(le.index, "G1")
-            judged = _judge(le.index, GX, gaps, np.asarray(X, float), angs, cont, permits, tolerances)
+            judged = _judge(le.index, GX, gaps, np.asarray(X, float)[fin], angs, cont, permits, tolerances)
             curv = float("nan")
             if cont == "G2":
                 keep = np.ones(len(ts), bool)
