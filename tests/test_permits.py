@@ -176,3 +176,75 @@ def test_the_corner_normal_is_forced_only_where_the_loop_turns():
     np.testing.assert_allclose(n, want if want @ (na + nb) > 0 else -want, atol=1e-12)
     tb = np.array([1.0, math.tan(math.radians(4.0)), 0.0])
     assert permits._corner_normal(ta, tb, na, nb) is None
+
+
+def _face_pleat_deg(face, n: int = 60) -> float:
+    """The largest angle (degrees) between the normals of neighbouring points of a grid of
+    n x n over the face's parameter box, both points inside the trimmed face (OCCT's own
+    classifier and derivatives): near 180 where the surface folds over."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepClass import BRepClass_FaceClassifier
+    from OCP.BRepLProp import BRepLProp_SLProps
+    from OCP.BRepTools import BRepTools
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_IN
+
+    from cq_biharmonic.occt.compat import static
+    u0, u1, v0, v1 = static(BRepTools, "UVBounds")(face)
+    us, vs = np.linspace(u0, u1, n), np.linspace(v0, v1, n)
+    s = BRepAdaptor_Surface(face)
+    N = np.full((n, n, 3), np.nan)
+    for i, u in enumerate(us):
+        for j, v in enumerate(vs):
+            p = BRepLProp_SLProps(s, u, v, 1, 1e-9)
+            if p.IsNormalDefined():
+                d = p.Normal()
+                N[i, j] = (d.X(), d.Y(), d.Z())
+    inside: dict = {}
+
+    def ins(i, j):
+        if (i, j) not in inside:
+            inside[i, j] = BRepClass_FaceClassifier(face, gp_Pnt2d(us[i], vs[j]), 1e-9).State() == TopAbs_IN
+        return inside[i, j]
+    angles = []
+    for di, dj in ((1, 0), (0, 1)):
+        c = (N[di:, dj:] * N[:n - di, :n - dj]).sum(-1)
+        for i, j in zip(*np.nonzero(np.isfinite(c))):
+            angles.append((float(np.degrees(np.arccos(np.clip(c[i, j], -1, 1)))), i, j, di, dj))
+    # the largest angles first: the first pair with both points inside the face decides
+    for a, i, j, di, dj in sorted(angles, reverse=True):
+        if ins(i + di, j + dj) and ins(i, j):
+            return a
+    return 0.0
+
+
+def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
+    """The mouse's back group: the fill may not fold over inside the hole, where the edges'
+    checks cannot see it (measured on the final face: neighbouring normals over a 120 x 120
+    grid of its trimmed parameter box stay within 90 degrees; the fill at the default
+    resolution folded there: 173 degrees, returned without an error before).  A fit that
+    folds inside is filled again at another resolution (the notes say so), and refused
+    when every one folds."""
+    from cq_biharmonic.core.patch import Patch
+    c = _bottle("mouse_back_group")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    assert _face_pleat_deg(ms.topods(res.faces[0]), 120) < 90.0
+    real = Patch.fold
+    calls = []
+
+    def first_folds(self, U, surf):
+        calls.append(len(self.mesh.V))
+        return (120.0, 0) if len(calls) == 1 else real(self, U, surf)
+    monkeypatch.setattr(Patch, "fold", first_folds)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(crease_shell())
+    assert len(calls) == 2 and calls[1] > 2 * calls[0]
+    assert any("the fill folded over inside the hole" in n and "filled at resolution 3750" in n
+               for n in res.report.notes), res.report.notes
+    monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (120.0, 0))
+    with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
+                                            r"at 3750, 750; no fill is returned"):
+        cqb.fill_holes(crease_shell())

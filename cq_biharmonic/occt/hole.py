@@ -91,6 +91,7 @@ class HoleFill:
     notes: list[str]
     through: list[ThroughFigures] = field(default_factory=list)
     permits: Permits | None = None
+    inner_fold: tuple[float, np.ndarray] = (0.0, np.zeros(3))
 
 
 def _continuity(le, opts: Options) -> str:
@@ -598,6 +599,7 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
     surf, rep = core.fit(U, curves.rows, fopts)
     _check_orientation(surf, curves.rows)
+    fold_deg, at = core.fold(U, surf)
     face = make_face(bspline_surface(surf), loops, curves.pcurves)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     notes += _g2_notes(loops, opts, curves.junctions)
@@ -607,4 +609,5 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     settle_tolerances(loops, figs)
     held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
                            c.normal) for c in (through or [])]
-    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes, held, permits)
+    return HoleFill(face, loops, figs, rep, len(core.mesh.V), core.domain.method, notes, held, permits,
+                    (fold_deg, U[at] if at >= 0 else np.zeros(3)))
