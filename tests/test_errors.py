@@ -642,8 +642,8 @@ def test_a_fold_is_refused_whatever_strict_says():
     c = rc.cut(rc.by_name("blade_root_fillet"))
     before = fingerprint(c.shell)
     for strict in (False, True):
-        with pytest.raises(cqb.FillError, match=r"hole 0: the fill folds over against the face across edge \d+ "
-                                                r"\(through \("):
+        with pytest.raises(cqb.FillError, match=r"hole 0.*the fill folds over (against the face across edge \d+ "
+                                                r"\(through \(|inside the hole near \()"):
             cqb.fill_holes(c.shell, c.holes, strict=strict)
     assert fingerprint(c.shell) == before
 

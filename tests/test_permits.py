@@ -236,7 +236,7 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
 
     def first_folds(self, U, surf):
         calls.append(len(self.mesh.V))
-        return (120.0, 0) if len(calls) == 1 else real(self, U, surf)
+        return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
     monkeypatch.setattr(Patch, "fold", first_folds)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -244,7 +244,7 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     assert len(calls) == 2 and calls[1] > 2 * calls[0]
     assert any("the fill folded over inside the hole" in n and "filled at resolution 3750" in n
                for n in res.report.notes), res.report.notes
-    monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (120.0, 0))
+    monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (170.0, 0))
     with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
                                             r"at 3750, 750; no fill is returned"):
         cqb.fill_holes(crease_shell())

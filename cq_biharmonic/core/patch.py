@@ -158,25 +158,20 @@ class Patch:
 
     # -- fit ---------------------------------------------------------------------------
     def fold(self, U: np.ndarray, surf: Surface) -> tuple[float, int]:
-        """(angle in degrees, vertex): the largest angle, over the mesh's vertices off the
-        boundary, between the fitted surface's normal and the patch's own there (the
-        area-weighted normal of the triangles of U (#V,3) around the vertex, oriented as
-        the domain), and where.  Beyond 90 degrees the fit has folded over inside the
-        hole where the patch it fits does not (the boundary rows do not see it)."""
+        """(angle in degrees, vertex): the largest angle between the fitted surface's normals
+        at the two ends of an edge of the domain's mesh, and a vertex of that edge.  Where
+        the fit folds over inside the hole (a pleat the boundary rows do not see) its
+        normal reverses between neighbouring vertices: 155 to 180 degrees on the folds
+        seen, at most 91 elsewhere on the real-parts corpus (beside corners whose faces
+        meet at 30 degrees).  The patch's own normals are not the reference: near a
+        spike of the domain its triangles turn over where the fit is smooth.  U (#V,3)
+        is the patch (only the vertex is taken from it)."""
         V, F = self.mesh.V, self.mesh.F
-        a3 = np.cross(U[F[:, 1]] - U[F[:, 0]], U[F[:, 2]] - U[F[:, 0]])
-        e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
-        a3 *= np.sign(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])[:, None]
-        vn = np.zeros((len(V), 3))
-        for k in range(3):
-            np.add.at(vn, F[:, k], a3)
-        inner = np.setdiff1d(np.arange(len(V)), self.boundary)
-        if not len(inner):
-            return 0.0, -1
-        n = vn[inner] / np.maximum(np.linalg.norm(vn[inner], axis=1, keepdims=True), 1e-300)
-        c = (n * surf.normals(V[inner])).sum(1)
+        n = surf.normals(V)
+        E = np.vstack((F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]))
+        c = (n[E[:, 0]] * n[E[:, 1]]).sum(1)
         i = int(np.argmin(c))
-        return float(np.degrees(np.arccos(np.clip(c[i], -1.0, 1.0)))), int(inner[i])
+        return float(np.degrees(np.arccos(np.clip(c[i], -1.0, 1.0)))), int(E[i, 0])
 
     def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
             rotate: bool = False) -> tuple[Surface, FitReport]:
