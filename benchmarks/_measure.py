@@ -438,9 +438,8 @@ class DataPermits:
     def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50):
         from OCP.BRep import BRep_Tool
         from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
-        from OCP.BRepTools import BRepTools_WireExplorer
         from OCP.GCPnts import GCPnts_AbscissaPoint
-        from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+        from OCP.TopAbs import TopAbs_VERTEX
         from OCP.TopoDS import TopoDS
         self.gap_bar, self.angle_bar = gap_bar, angle_bar
         amap = edge_faces(shell)
@@ -449,14 +448,7 @@ class DataPermits:
         self.corners: list = []
         for hole in holes:
             for wire in hole:
-                edges = []
-                ex = BRepTools_WireExplorer(topods(wire))
-                while ex.More():
-                    if not _degenerated(ex.Current()):
-                        edges.append(static(TopoDS, "Edge")(ex.Current()))
-                    ex.Next()
-                if not edges:
-                    edges = [e for e in sub_shapes(wire, TopAbs_EDGE) if not _degenerated(e)]
+                edges = wire_edges(wire)
                 lengths, first = [], len(self.samples)
                 for e in edges:
                     fa = adjacent_face(amap, e)
@@ -541,6 +533,21 @@ def _corner_normal(ta, tb, na, nb):
     return gp_Dir(c if c.Dot(m) >= 0 else c.Reversed())
 
 
+def wire_edges(wire) -> list:
+    """The wire's edges but degenerated ones, in the wire's order and orientation
+    (BRepTools_WireExplorer; explorer order where it finds none)."""
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+    edges = []
+    ex = BRepTools_WireExplorer(topods(wire))
+    while ex.More():
+        if not _degenerated(ex.Current()):
+            edges.append(static(TopoDS, "Edge")(ex.Current()))
+        ex.Next()
+    return edges or [e for e in sub_shapes(wire, TopAbs_EDGE) if not _degenerated(e)]
+
+
 def own_edge_gap(fill_faces, m=21, points: list | None = None) -> float:
     """Largest distance, over every edge of every fill face at m parameters (ends
     included), between the edge's 3D curve and the fill's surface at the edge's pcurve
@@ -575,21 +582,13 @@ def corner_kink(shell, holes) -> float:
     be tangent to both faces at the corner (a G1 fill must miss the angle near it)."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.BRepTools import BRepTools_WireExplorer
-    from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX
+    from OCP.TopAbs import TopAbs_VERTEX
     from OCP.TopoDS import TopoDS
     amap = edge_faces(shell)
     worst = 0.0
     for hole in holes:
         for wire in hole:
-            edges = []
-            ex = BRepTools_WireExplorer(topods(wire))
-            while ex.More():
-                if not _degenerated(ex.Current()):
-                    edges.append(static(TopoDS, "Edge")(ex.Current()))
-                ex.Next()
-            if not edges:  # fall back to explorer order
-                edges = [e for e in sub_shapes(wire, TopAbs_EDGE) if not _degenerated(e)]
+            edges = wire_edges(wire)
             for a, b in zip(edges, edges[1:] + edges[:1]):
                 fa, fb = adjacent_face(amap, a), adjacent_face(amap, b)
                 if fa.IsSame(fb):

@@ -360,3 +360,24 @@ def test_fill_of_a_bare_wire_with_the_normals_given_along_it():
     # or the FillWarning would fail this test); those stray from the exact ones by up to
     # 0.09 degrees between list entries 5 degrees apart (measured)
     assert np.degrees(np.arccos(np.clip(np.abs((n2 * want).sum(1)), 0.0, 1.0))).max() <= 0.12
+
+
+def test_the_drop_in_calls_refill_or_refuse_a_fit_folded_inside(monkeypatch):
+    """The drop-in calls take the same guard as fill_holes against a fit that folds over
+    inside the hole (core.patch.Patch.fold, replaced here so each case is reached): filled
+    again at another resolution when that one does not fold, refused when none does."""
+    from cq_biharmonic.core.patch import Patch
+    real = Patch.fold
+    calls = []
+
+    def first_folds(self, U, surf):
+        calls.append(len(self.mesh.V))
+        return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
+    monkeypatch.setattr(Patch, "fold", first_folds)
+    wire, edges = saddle_wire()
+    ours = cqb.fill(wire)
+    assert len(calls) == 2 and calls[1] > 2 * calls[0]
+    assert valid(ours) and all(figures(ours, e)[0] <= GAP for e in edges)
+    monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (170.0, 0))
+    with pytest.raises(cqb.FillError, match="folds over inside the hole near"):
+        cqb.fill(wire)

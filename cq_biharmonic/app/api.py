@@ -541,8 +541,8 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     """Fill hole ``hi``; where the fit folds over inside the hole (its normals at
     neighbouring mesh vertices more than INNER_FOLD_DEG apart,
     :meth:`~cq_biharmonic.core.patch.Patch.fold`: a pleat the edges' checks cannot see),
-    fill it again at other resolutions
-    (REFOLD_FACTORS) and keep the first that does not fold, saying so in its notes.
+    fill it again at other resolutions (REFOLD_FACTORS) and keep the first that does not
+    fold, saying so in its notes.
 
     Raises:
         FillError: every resolution tried folds."""
@@ -550,25 +550,23 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     h = fill_hole_loops(loops, opts, through)
     if h.inner_fold[0] <= INNER_FOLD_DEG:
         return h
-    first = h.inner_fold
+    (deg, x), tried = h.inner_fold, []
     for f in REFOLD_FACTORS:
         res = int(min(MAX_RESOLUTION, max(300, round(opts.resolution * f))))
+        tried.append(str(res))
         try:
             h2 = fill_hole_loops(loops, dataclasses.replace(opts, resolution=res), through)
         except FillError:
             continue
         if h2.inner_fold[0] <= INNER_FOLD_DEG:
-            x = first[1]
             h2.notes.append(f"at resolution {opts.resolution} the fill folded over inside the hole near "
-                            f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {first[0]:.0f} degrees "
+                            f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {deg:.0f} degrees "
                             f"between neighbouring points); filled at resolution {res} instead")
             return h2
-    x = first[1]
-    tried = ", ".join(str(int(min(MAX_RESOLUTION, max(300, round(opts.resolution * f))))) for f in REFOLD_FACTORS)
     raise FillError(f"the fill folds over inside the hole near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): its normal "
-                    f"turns {first[0]:.0f} degrees between neighbouring points there, at resolution "
-                    f"{opts.resolution} and at "
-                    f"{tried}; no fill is returned.  Try domain='develop', or fill the hole in smaller pieces")
+                    f"turns {deg:.0f} degrees between neighbouring points there, at resolution {opts.resolution} "
+                    f"and at {', '.join(tried)}; no fill is returned.  Try domain='develop', or fill the hole in "
+                    "smaller pieces")
 
 
 #: A fill whose normal turns more than this (degrees) from the neighbour's along an edge

@@ -55,9 +55,8 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     """Fill one hole from (TopoDS edge, face or None) pairs in groups, and wrap its face."""
     from ..occt.constraints import through_items
     from ..occt.given import given_loops
-    from ..occt.hole import fill_hole_loops
     from ..occt.validate import check_holes
-    from .api import _options, _plain, _refuse_folds, _report
+    from .api import _options, _plain, _refuse_folds, _report, _unfolded
     strict = bool(options.get("strict", False))
     opts = _options(options.pop("continuity", "G1"), options.pop("tension", 1.0), options.pop("tolerance", 1e-6),
                     options.pop("angle_tolerance", 0.01), options.pop("resolution", 1500),
@@ -70,7 +69,7 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     opts.per_edge = {le.index: per_edge.get(le.index, opts.continuity if le.face is not None or
                                             le.normals is not None else "G0")
                      for lp in loops for le in lp.edges}
-    hf = fill_hole_loops(loops, opts, through)
+    hf = _unfolded(0, loops, opts, through)           # refilled, or refused, where the fit folds inside
     _refuse_folds(0, loops, hf)
     _refuse_invalid(hf)
     _report([hf], opts, True, True, [], strict)     # warns (or with strict raises) on a missed tolerance
@@ -80,8 +79,8 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
 def _refuse_invalid(hf) -> None:
     """Raise FillError when OCCT's BRepCheck finds the new face invalid (as build123d's
     make_surface_patch raises on an invalid face): a face alone has no solid to check."""
-    from OCP.BRepCheck import BRepCheck_Analyzer
-    if not BRepCheck_Analyzer(hf.face).IsValid():
+    from ..occt.face import valid_shape
+    if not valid_shape(hf.face):
         raise FillError("the fill's face is not valid (OCCT's BRepCheck); try a higher resolution or "
                         "domain='develop'")
 

@@ -17,18 +17,22 @@ What is measured, from the edges' own samples (:class:`~cq_biharmonic.occt.ribbo
   first edge's end and the next one's start (vertex tolerances cover up to 1e-2 in
   imported models; the fill's one corner point cannot lie on both ends), and, where
   both edges are to be tangent (G1 or G2) to faces, the **angle** between the two
-  faces' normals there (the faces meet at a crease through the corner: no surface is
-  tangent to both at that point).  Within ``CORNER_REACH`` times the shorter of the two
-  edges of the corner (in model distance from the corner, on those two edges only),
-  the allowance is the corner's gap and angle; beyond, the edge's own.
+  faces' normals there.  Where the loop turns at such a corner, both edges' tangents
+  lie in a tangent-continuous fill's tangent plane, so its normal there is forced
+  (:func:`_corner_normal`), and on each side the fill must turn from that face by the
+  angle between the two; where the loop runs on, it may lie between the faces.
 
-:meth:`Permits.allowance` gives the allowance at any points of an edge.  The fit takes
-the corners' part for its rows (it does not refine for what no surface can meet
-there); an edge's offset does not stop the fit from following the edge's curve (which
-it interpolates), so the fit does not take it, and
-:func:`~cq_biharmonic.occt.face.measure_edges` judges the final face by it.  The
-report names every edge whose allowance exceeds the tolerances and why
-(the notes of :func:`cq_biharmonic.occt.hole.fill_hole_loops`).
+Within ``CORNER_REACH`` times the shorter of the corner's two edges (on those two
+edges only) the allowance is the corner's gap and its side's angle plus the angle
+tolerance; beyond, the edge's own.  :meth:`Permits.allowance` gives it at any points
+of an edge, and :func:`~cq_biharmonic.occt.face.measure_edges` judges the final face by
+it.  The data the hole is filled to are mended there (:meth:`Permits.points`,
+:meth:`Permits.normals`): both ends moved to their middle, the faces' normals turned
+to the forced one, fully at the corner and not at all at the reach, so the solve and
+the fit see data a surface can meet.  Corners within the tolerances are left alone.
+An edge's offset does not stop the fill from following the edge's curve (which it
+interpolates), so nothing is mended for it.  The report names what the data permit
+and why (the notes of :func:`cq_biharmonic.occt.hole.fill_hole_loops`).
 """
 from __future__ import annotations
 
