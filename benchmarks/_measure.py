@@ -846,6 +846,10 @@ def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
 
     * ``h_std``: the standard deviation of the mean curvature over a grid of points of
       the trimmed fill (``samples`` x ``samples`` in its parameter box, those inside);
+    * ``ripple``: the root mean square of the mean curvature less its local mean (over the
+      grid points within an eighth of the parameter box's larger side): the curvature's
+      oscillation at scales below an eighth of the fill, such as bumps at the knot
+      spacing, with its trend across the fill removed (1/length, like ``h_std``);
     * ``crease``: the largest jump of the curvature tensor across the surface's C1 knot
       lines (B-spline knots of multiplicity degree - 1 or more), at points of the lines
       inside the fill farther than a tenth of the hole's size from its edges, relative
@@ -863,7 +867,7 @@ def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
     pts = [q for h in holes for w in h for q in _hole_points(w)]
     P = np.array(pts)
     size = float(np.linalg.norm(P.max(0) - P.min(0))) or 1.0
-    hs, crease = [], 0.0
+    hs, crease, wiggle = [], 0.0, []
     for f in fill_faces:
         face = topods(f)
         surf = static(BRep_Tool, "Surface")(face)
@@ -873,12 +877,19 @@ def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
         def inside(u, v, face=face, cls=cls):
             cls.Perform(face, gp_Pnt2d(u, v), 1e-9)
             return cls.State() == TopAbs_IN
-        for u in np.linspace(u0, u1, samples + 2)[1:-1]:
-            for v in np.linspace(v0, v1, samples + 2)[1:-1]:
+        grid, hf = [], []
+        for i, u in enumerate(np.linspace(u0, u1, samples + 2)[1:-1]):
+            for j, v in enumerate(np.linspace(v0, v1, samples + 2)[1:-1]):
                 if inside(u, v):
                     t = _curvature_tensor(surf, u, v)
                     if t is not None:
                         hs.append(0.5 * np.trace(t[0]))
+                        grid.append((i, j))
+                        hf.append(hs[-1])
+        if grid:
+            G, Hf = np.array(grid, float), np.array(hf)
+            near = ((G[:, None, :] - G[None, :, :]) ** 2).sum(-1) <= (samples / 8.0) ** 2
+            wiggle += list(Hf - (near @ Hf) / near.sum(1))
         if not isinstance(surf, Geom_BSplineSurface):
             continue
         for axis in (0, 1):
@@ -905,7 +916,8 @@ def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
                         continue
                     k = max(np.abs(np.linalg.eigvalsh(a[0])).max(), np.abs(np.linalg.eigvalsh(b[0])).max())
                     crease = max(crease, float(np.abs(np.linalg.eigvalsh(a[0] - b[0])).max() / (k + 1.0 / size)))
-    return dict(h_std=float(np.std(hs)) if hs else float("nan"), crease=crease)
+    return dict(h_std=float(np.std(hs)) if hs else float("nan"), crease=crease,
+                ripple=float(np.sqrt(np.mean(np.square(wiggle)))) if wiggle else float("nan"))
 
 
 def _hole_points(wire, n: int = 24) -> list:

@@ -254,10 +254,9 @@ def test_batch_outputs_are_valid_closed_solids(batch_run, parts):
         new = [f for f in shapes(shape, TopAbs_FACE) if BRepAdaptor_Surface(f).GetType() == GeomAbs_BSplineSurface]
         assert len(new) == holes, name                       # the inputs have no B-spline faces of their own
         assert _gap(_free_edges(shell), new) <= 2e-6, name
-        if name == "sphere_cap.brep":                        # a biharmonic dome, flatter than the ball's cap
-            assert volume * 0.9 < _volume(solids[0]) < volume
-        else:
-            assert _volume(solids[0]) == pytest.approx(volume, rel=VOLUME_RTOL), name
+        # the ball's cap too: its circle lies on a sphere, which the fill then is (core.reference;
+        # the paper's biharmonic dome alone is flatter than the cap)
+        assert _volume(solids[0]) == pytest.approx(volume, rel=VOLUME_RTOL), name
 
 
 def test_batch_report_json(batch_run, parts):

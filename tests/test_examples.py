@@ -101,5 +101,5 @@ def test_step_in_out(tmp_path):
 def test_curvature_g2(tmp_path):
     stdout = _run("curvature_g2.py", tmp_path, tmp_path / "out")
     assert "curv.jump" in stdout and "   0    0    0   G2" in stdout
-    # the fill meets the ball's curvature at the rim but is flatter inside: 1.4% of the ball
-    _check_solid(tmp_path / "out" / "cap_g2.step", BALL, rtol=0.02)
+    # the cap's circle lies on the ball: the fill is the ball's sphere (core.reference)
+    _check_solid(tmp_path / "out" / "cap_g2.step", BALL, rtol=0.002)

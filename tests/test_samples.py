@@ -15,13 +15,14 @@ cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery
 from cq_biharmonic import fill_holes  # noqa: E402
 from cq_biharmonic.app import samples
 
-#: Volume of the filled solid against the intact one.  The biharmonic patch is not
-#: the removed face: where a hole removes a large curved region the patch is
-#: flatter than what was there.  Measured on OCP 7.9 at the defaults:
-#: sphere_near_equator 9.0% (a 145-degree cap replaced by a fair patch tangent to
-#: the rim), box_many_faces 2.2% (a ball-shaped bite out of a box corner), the
-#: rest below 0.2%.  The bounds leave room above those figures.
-VOLUME_RTOL = {"sphere_near_equator": 0.12, "box_many_faces": 0.04}
+#: Volume of the filled solid against the intact one.  The patch is not the removed
+#: face unless that is a quadric (core.reference: the sphere's holes are refilled with
+#: the sphere, sphere_near_equator's 145-degree cap too, which the paper's patch alone
+#: made 9% flatter); where a hole removes a region of several faces it is flatter than
+#: what was there.  Measured on OCP 7.9 at the defaults: box_many_faces 2.2% (a
+#: ball-shaped bite out of a box corner), the rest below 0.2%.  The bounds leave room
+#: above those figures.
+VOLUME_RTOL = {"box_many_faces": 0.04}
 DEFAULT_VOLUME_RTOL = 0.01
 
 

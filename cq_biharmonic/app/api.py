@@ -180,7 +180,7 @@ MAX_RESOLUTION = 200_000
 
 
 def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False,
-             cross="auto") -> Options:
+             cross="auto", reference="quadric") -> Options:
     import numbers
 
     def number(name, v, lo, hi):
@@ -202,6 +202,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
         raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
     if not isinstance(cross, str) or cross not in ("auto", "perpendicular", "own"):
         raise FillError(f"option cross={cross!r} must be 'auto', 'perpendicular' or 'own'")
+    if not isinstance(reference, str) or reference not in ("quadric", "none"):
+        raise FillError(f"option reference={reference!r} must be 'quadric' or 'none'")
     per_edge: dict[int, str] = {}
     if isinstance(continuity, str):
         cont = continuity.upper()
@@ -215,7 +217,7 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
                    angle_tolerance=number("angle_tolerance", angle_tolerance, 0.0, 90.0),
                    resolution=int(number("resolution", resolution, 99.0, float(MAX_RESOLUTION))),
-                   domain=domain, cross=cross)
+                   domain=domain, cross=cross, reference=reference)
 
 
 def np_bool():
@@ -369,7 +371,7 @@ def find_holes(shape) -> list[list]:
 
 def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
-               domain: str = "auto", strict: bool = False, cross: str = "auto",
+               domain: str = "auto", strict: bool = False, cross: str = "auto", reference: str = "quadric",
                g0_edges=None, edge_continuity=None, through=None, progress=None) -> FillResult:
     """Fill holes of a shell or solid with ribbon-based biharmonic patches.
 
@@ -393,6 +395,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         cross: the ribbons' cross-boundary direction: "auto" (a B-spline face's own
             parameter direction where the edge is one of its parameter lines, the
             perpendicular tangent elsewhere), "perpendicular" or "own" (README, Options).
+        reference: "quadric" (default): the patch is measured against the quadric best
+            fitting the hole's boundary (positions and normals): its fairness energy is of
+            the difference, and a hole whose boundary lies on a quadric (a plane, sphere,
+            cylinder, cone, a box's vertex blend) is filled with that quadric; "none": against
+            the domain's plane, the paper's patch (:mod:`cq_biharmonic.core.reference`).
         g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0.
         edge_continuity: per edge its own continuity, mixed on one hole: a dict
             ``{edge or wire: "G0" | "G1" | "G2"}`` or a list of (edge or wire, level)
@@ -421,7 +428,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     Raises:
         FillError: bad input, a hole that cannot be filled, or (strict) a missed tolerance.
     """
-    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross)
+    opts = _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict, cross, reference)
     levels = _continuity_pairs(edge_continuity)
     if progress is not None and not callable(progress):
         raise FillError(f"option progress={progress!r:.60} must be None or a callable progress(done, total, info)")

@@ -335,7 +335,7 @@ def _fill_options(args) -> dict:
     """The keyword options of :func:`cq_biharmonic.fill_holes` given on the command line."""
     out = dict(continuity=args.continuity, tension=args.tension, tolerance=args.tolerance,
                angle_tolerance=args.angle_tolerance, resolution=args.resolution, domain=args.domain,
-               strict=args.strict, cross=args.cross)
+               strict=args.strict, cross=args.cross, reference=args.reference)
     if getattr(args, "edge_continuity", None):
         out["edge_continuity"] = list(args.edge_continuity)
     return out
@@ -697,6 +697,10 @@ def _add_fill_options(f: argparse.ArgumentParser) -> None:
                         "direction on edges that are its parameter lines and the perpendicular tangent "
                         "elsewhere, the perpendicular tangent everywhere, or the face's own direction on "
                         "every B-spline edge (default: %(default)s)")
+    f.add_argument("--reference", choices=["quadric", "none"], default="quadric",
+                   help="what the patch's fairness is measured against: the quadric best fitting the "
+                        "hole's boundary (a hole whose boundary lies on a plane, sphere, cylinder or cone is "
+                        "filled with it), or the domain's plane, the paper's patch (default: %(default)s)")
 
 
 def _add_demo_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:

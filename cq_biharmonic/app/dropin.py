@@ -60,7 +60,8 @@ def _patch(groups: list[list[tuple[Any, Any]]], wrap, constraints: Iterable[Any]
     strict = bool(options.get("strict", False))
     opts = _options(options.pop("continuity", "G1"), options.pop("tension", 1.0), options.pop("tolerance", 1e-6),
                     options.pop("angle_tolerance", 0.01), options.pop("resolution", 1500),
-                    options.pop("domain", "auto"), options.pop("strict", False), options.pop("cross", "auto"))
+                    options.pop("domain", "auto"), options.pop("strict", False), options.pop("cross", "auto"),
+                    options.pop("reference", "quadric"))
     if options:
         raise FillError(f"unknown option(s) {', '.join(sorted(options))}; see cq_biharmonic.fill_holes")
     through = through_items([_plain(c) for c in (constraints or ())])

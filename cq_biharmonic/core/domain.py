@@ -49,10 +49,14 @@ class Domain:
         loops: per loop, (#m,2) domain points of the loop's samples.
         method: "project" or "develop".
         mirrored: True when the plane was mirrored to make the outer loop CCW.
+        plane: (4,3) for a projected domain, the rows origin, e1, e2, n of its plane (a
+            domain point (u, v) lies over origin + u e1 + v e2, mirroring included); None
+            for a developed one.
     """
     loops: list[np.ndarray]
     method: str
     mirrored: bool
+    plane: np.ndarray | None = None
 
 
 def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool, block: int = 32) -> bool:
@@ -143,17 +147,14 @@ def _plane_normal(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> np.ndarra
     return vt[2]
 
 
-def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.ndarray], str | None, float]:
-    """Projection onto the mean tangent plane.
+def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]
+            ) -> tuple[list[np.ndarray], str | None, float, np.ndarray]:
+    """Projection onto the mean tangent plane (:func:`plane_of`).
 
     Returns (loops, the reason it fails or None, the steepest angle in degrees
-    between an adjacent tangent plane and the projection plane)."""
-    n = _plane_normal(X, N)
-    a = np.eye(3)[np.argmin(np.abs(n))]
-    e1 = np.cross(n, a)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(n, e1)
-    c = np.vstack(X).mean(axis=0)
+    between an adjacent tangent plane and the projection plane, the plane (4,3))."""
+    plane = plane_of(X, N)
+    c, e1, e2, n = plane
     loops = [np.column_stack(((Xk - c) @ e1, (Xk - c) @ e2)) for Xk in X]
     steep = 0.0
     for k, Nk in enumerate(N):
@@ -161,8 +162,19 @@ def project(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> tuple[list[np.n
         if good.any():
             steep = max(steep, float(np.degrees(np.arccos(np.clip((Nk[good] @ n).min(), -1, 1)))))
         if steep > 85.0:
-            return loops, f"the faces along loop {k} turn away from every projection plane", steep
-    return loops, None, steep
+            return loops, f"the faces along loop {k} turn away from every projection plane", steep, plane
+    return loops, None, steep, plane
+
+
+def plane_of(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> np.ndarray:
+    """(4,3) the projection plane of loops X with normals N: rows origin (the samples'
+    centroid), e1, e2, n (n the length-weighted mean normal, see :func:`project`)."""
+    n = _plane_normal(X, N)
+    a = np.eye(3)[np.argmin(np.abs(n))]
+    e1 = np.cross(n, a)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    return np.array([np.vstack(X).mean(axis=0), e1, e2, n])
 
 
 def _develop_loop(X: np.ndarray, N: np.ndarray, target: float) -> np.ndarray:
@@ -243,7 +255,7 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     reasons = []
     candidates = []
     if method in ("auto", "project"):
-        loops, why, steep = project(X, N)
+        loops, why, steep, plane = project(X, N)
         mirrored = False
         if why is None:
             if signed_area(loops[0]) < 0:
@@ -251,9 +263,11 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
                 mirrored = True
             why = check(loops)
         if why is None:
+            if mirrored:
+                plane[2] = -plane[2]
             if method == "project" or steep <= PROJECT_MAX_STEEP:
-                return Domain(loops, "project", mirrored)
-            candidates.append(Domain(loops, "project", mirrored))
+                return Domain(loops, "project", mirrored, plane)
+            candidates.append(Domain(loops, "project", mirrored, plane))
         else:
             reasons.append(f"projection: {why}")
     if method in ("auto", "develop"):

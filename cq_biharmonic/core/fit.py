@@ -89,6 +89,12 @@ MARGINS = ((0.3, 0.5), (0.1, 0.3))
 #: fit that misses by more (its data disagree: a fold, a corner that is not twist
 #: compatible), which would only pay for the whole refinement again.
 RETRY_BELOW = 20.0
+#: A pass whose last allowed refinement still helped and left it within NEAR_MISS times
+#: the tolerances refines up to EXTRA_ROUNDS more times before the next MARGINS pass is
+#: tried: one more halving lands such near misses (the bottle's neck fillet: 1.52 to
+#: 0.49) for one factorisation, where the next pass costs a whole refinement again.
+NEAR_MISS = 3.0
+EXTRA_ROUNDS = 1
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -506,6 +512,10 @@ class FitData:
             shared this is the neighbour's normal curvature across the edge (see
             the module docstring).  The right-hand side is taken at the
             previous iterate (G2_ROUNDS solves of one factorisation).
+        quad_ref: (3, #q, 3) a reference surface's second derivatives R_uu, R_uv, R_vv at
+            the quadrature points (:mod:`cq_biharmonic.core.reference`): the fairness
+            energy over the domain is then of S - R (its second derivatives less R's), so
+            the fit is not pulled flat where the hole is curved; None: of S itself.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -519,6 +529,7 @@ class FitData:
     quad_w: np.ndarray | None = None
     breaks_uv: np.ndarray | None = None
     bnd_W: np.ndarray | None = None
+    quad_ref: np.ndarray | None = None
 
 
 @dataclass
@@ -531,7 +542,8 @@ class FitOptions:
         cells: knot spans along the longer side of the domain's bounding box at the
             start (None: CELLS).
         max_refinements: rounds of local knot refinement (the spans around the points
-            that miss the tolerances are halved) the fit may take.
+            that miss the tolerances are halved) the fit may take (EXTRA_ROUNDS more for a
+            near miss, NEAR_MISS).
         int_sigma: how closely (length) the interior is held to the solution; None:
             1e-2 of the domain size.
         fairness: factor on the fairness energy over the domain (ENERGY; the one over
@@ -584,7 +596,8 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     """Centre the data, pad the parameter box, and place the starting knots."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
-                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W)
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
+                data.quad_ref)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -623,19 +636,25 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk)
 
 
-def _fairness_rows(S: Surface, st: _Setup, h: float) -> sp.csr_matrix:
-    """Rows R whose squares sum to the fairness energy over the domain (see
-    DOMAIN_ENERGY) at knot span h: R^T R is its quadratic form in the control points
-    (its weight: a curvature of 1/size over the domain costs like the interior's sigma)."""
+def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.ndarray | None]:
+    """Rows R and right-hand sides r (#rows, 3) whose squared residuals |R P - r|^2 sum to
+    the fairness energy over the domain (see DOMAIN_ENERGY) at knot span h (its weight:
+    a curvature of 1/size over the domain costs like the interior's sigma); r is None
+    without a reference surface (FitData.quad_ref), whose second derivatives it holds."""
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
-    W = sp.diags(np.sqrt(d.quad_w) * we)
+    w = np.sqrt(d.quad_w) * we
+    W = sp.diags(w)
+    ref = d.quad_ref
     if DOMAIN_ENERGY == "laplacian":
-        return (W @ (Suu + Svv)).tocsr()
+        return (W @ (Suu + Svv)).tocsr(), None if ref is None else w[:, None] * (ref[0] + ref[2])
     # thin plate: no harmonic wiggle goes free
-    return sp.vstack((W @ Suu, np.sqrt(2.0) * (W @ Suv), W @ Svv), format="csr")
+    R = sp.vstack((W @ Suu, np.sqrt(2.0) * (W @ Suv), W @ Svv), format="csr")
+    if ref is None:
+        return R, None
+    return R, np.vstack((w[:, None] * ref[0], np.sqrt(2.0) * w[:, None] * ref[1], w[:, None] * ref[2]))
 
 
 def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
@@ -704,16 +723,20 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     DtD = _thin_plate_gram(S)
     # fairness weight: a curvature of 1/size over the box costs like sigma_i
     ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
+    rhs_f = Bi.T @ (d.int_X * wi[:, None])
     if d.quad_uv is not None and ENERGY > 0:      # one product for the interior and the fairness
-        Ri = sp.vstack((Bi, _fairness_rows(S, st, h)), format="csr")
+        Rf, rf = _fairness_rows(S, st, h)
+        Ri = sp.vstack((Bi, Rf), format="csr")
         Gf = Ri.T @ Ri + (ws ** 2) * DtD
+        if rf is not None:
+            rhs_f = rhs_f + Rf.T @ rf
     else:
         Gf = Bi.T @ Bi + (ws ** 2) * DtD
     if len(st.brk) and CREASE > 0:
         Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
     T = _tangent_rows(Bu, Bv, d.bnd_N[st.g1])
-    out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=Bi.T @ (d.int_X * wi[:, None]),
+    out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=rhs_f,
                C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
                **dict(zip(("E0", "Eu", "Ev"), S.designs(st.pts, [(0, 0), (1, 0), (0, 1)]))))
     out["Eu"], out["Ev"] = out["Eu"][st.good], out["Ev"][st.good]
@@ -772,7 +795,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
     tu, tv = st.t_start
     prev = np.inf
     near: Surface | None = None
-    for r in range(opts.max_refinements + 1):
+    for r in range(opts.max_refinements + EXTRA_ROUNDS + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
         if key not in cache:
             cache[key] = _assemble(st, tu, tv, r)
@@ -800,6 +823,8 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         if best is None or score < best[0]:
             best = (score, S, rep)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
+            break
+        if r >= opts.max_refinements and score > NEAR_MISS:     # the extra rounds are for near misses
             break
         prev, near = score, S
         bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)

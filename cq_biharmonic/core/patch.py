@@ -35,6 +35,7 @@ from .fit import CURVATURE_TOL, FitData, FitOptions, FitReport, Surface, fit_sur
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import LocalParam, Side, harmonic, local_parameterizations, normal_derivative
+from .reference import Reference, reference
 
 
 @dataclass
@@ -151,10 +152,50 @@ class Patch:
             self.weights.append(SideWeights(gi, wi, a, b))
         return d0
 
-    def solve(self, u0: np.ndarray, d0: np.ndarray) -> np.ndarray:
+    def solve(self, u0: np.ndarray, d0: np.ndarray, ref: Reference | None = None) -> np.ndarray:
         """(#V,3) the biharmonic patch at the mesh vertices for boundary data u0, d0 (#B,3)
-        (and the interior's points held)."""
-        return self.solver.solve(u0, d0, self.uf)
+        (and the interior's points held).
+
+        ref: a reference surface (:meth:`reference`); when it is exact (a quadric hole)
+            the patch is R + D with D biharmonic, its data u0 - R and the graph's cross
+            derivatives (:meth:`~cq_biharmonic.core.reference.Reference.lift`) less R's,
+            so the quadric is reproduced (see :mod:`cq_biharmonic.core.reference`);
+            otherwise it is ignored here."""
+        if ref is None or not ref.exact:
+            return self.solver.solve(u0, d0, self.uf)
+        V, b = self.mesh.V, self.boundary
+        R, Ru, Rv = ref.at(V)
+        nin = self.inward_normals()
+        dR = nin[:, :1] * Ru[b] + nin[:, 1:2] * Rv[b]
+        Nb = np.vstack([lp.N[lp.vertices] for lp in self.loops])
+        d = ref.lift(nin, Nb)
+        uf = None if self.uf is None else self.uf - R[self.mesh.inner]
+        return R + self.solver.solve(u0 - R[b], d - dR, uf)
+
+    def inward_normals(self) -> np.ndarray:
+        """(#B,2) unit inward normals of the domain at the boundary vertices (solver order):
+        the loops' central-difference tangents turned to the left (the domain lies left of
+        every loop)."""
+        out = []
+        for lp in self.mesh.loops:
+            P = self.mesh.V[lp]
+            t = np.roll(P, -1, axis=0) - np.roll(P, 1, axis=0)
+            t /= np.linalg.norm(t, axis=1, keepdims=True)
+            out.append(np.column_stack((-t[:, 1], t[:, 0])))
+        return np.vstack(out)
+
+    def reference(self) -> Reference | None:
+        """The hole's reference surface over a projected domain (the quadric best fitting
+        the loops' samples and normals, :func:`cq_biharmonic.core.reference.reference`),
+        or None: a developed domain, or no quadric that is one smooth sheet over it."""
+        if not hasattr(self, "_reference"):
+            ref = None
+            if self.domain.plane is not None:
+                V, F = self.mesh.V, self.mesh.F
+                ref = reference(np.vstack([lp.X for lp in self.loops]), np.vstack([lp.N for lp in self.loops]),
+                                np.vstack(self.domain.loops), np.vstack((V, V[F].mean(axis=1))), self.domain.plane)
+            self._reference = ref
+        return self._reference
 
     # -- fit ---------------------------------------------------------------------------
     def fold(self, U: np.ndarray, surf: Surface) -> tuple[float, int]:
@@ -174,10 +215,13 @@ class Patch:
         return float(np.degrees(np.arccos(np.clip(c[i], -1.0, 1.0)))), int(E[i, 0])
 
     def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
-            rotate: bool = False) -> tuple[Surface, FitReport]:
+            rotate: bool = False, ref: Reference | None = None) -> tuple[Surface, FitReport]:
         """The bicubic B-spline fit of the patch points U (#V,3) over the domain, with
         the boundary ``rows`` imposed (:func:`cq_biharmonic.core.fit.fit_surface`), the
         mesh's interior vertices as data and its triangles as the fairness quadrature.
+
+        ref: a reference surface (:meth:`reference`): the fairness energy is then of the
+            second derivatives of S - R (``FitData.quad_ref``), not of S's own.
 
         rotate: fit in the coordinates (v, -u) when v is the domain's longer side, so the
             banded solve's bandwidth follows the shorter side (the same surface; the knot
@@ -190,10 +234,16 @@ class Patch:
         interior = np.setdiff1d(np.arange(len(V)), np.concatenate((self.boundary, self.mesh.inner)))
         rows = self._with_interior(rows)
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
+        quad = V[F].mean(axis=1)
+        qref = None
+        if ref is not None:
+            qref = ref.second(quad)
+            if rot:     # in (u', v') = (v, -u): S_u'u' = S_vv, S_u'v' = -S_uv, S_v'v' = S_uu
+                qref = np.stack((qref[2], -qref[1], qref[0]))
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
-                       quad_uv=to_fit(V[F].mean(axis=1)), quad_w=triangle_areas(V, F), breaks_uv=brk,
-                       bnd_W=rows.W)
+                       quad_uv=to_fit(quad), quad_w=triangle_areas(V, F), breaks_uv=brk,
+                       bnd_W=rows.W, quad_ref=qref)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -210,7 +260,8 @@ class Patch:
                             np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
-                 cells: Sequence[int], rotate: bool = False) -> tuple[Surface, FitReport, int]:
+                 cells: Sequence[int], rotate: bool = False,
+                 ref: Reference | None = None) -> tuple[Surface, FitReport, int]:
         """:meth:`fit` from each number of starting knot spans in ``cells`` in turn until a
         fit meets both tolerances; the best fit is kept (near corners whose ribbons are not
         twist compatible the outcome depends on where the knots fall).
@@ -219,7 +270,7 @@ class Patch:
         Returns (surface, report, the starting spans of the fit kept)."""
         best = None
         for c in cells:
-            surf, rep = self.fit(U, rows_for(c), replace(options, cells=c), rotate)
+            surf, rep = self.fit(U, rows_for(c), replace(options, cells=c), rotate, ref)
             score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg,
                         rep.curvature / CURVATURE_TOL)
             if best is None or score < best[0]:

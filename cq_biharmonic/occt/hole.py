@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -27,6 +27,7 @@ from ..core.fit import CURVATURE_TOL, Curve, FitOptions, FitReport, interpolate_
 from ..core.locate import closest_points, smooth_track
 from ..core.operators import triangle_areas
 from ..core.patch import BoundaryRows, Patch
+from ..core.reference import Reference
 from ..errors import FillError
 from .face import (
     EdgeFigures,
@@ -66,6 +67,9 @@ class Options:
         domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.core.domain`).
         cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.app.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
+        reference: "quadric": the patch and its fit work relative to the quadric best
+            fitting the boundary data (see :mod:`cq_biharmonic.core.reference`); "none":
+            relative to the domain's plane, as the paper's patch.
     """
     continuity: str = "G1"
     per_edge: dict = field(default_factory=dict)
@@ -77,6 +81,7 @@ class Options:
     cross: str = "auto"
     max_refinements: int = 2
     fit_density: int = 5
+    reference: str = "quadric"
 
 
 @dataclass
@@ -574,11 +579,24 @@ def _check_orientation(surf, rows: BoundaryRows) -> None:
                             "are the hole's faces consistently oriented?")
 
 
+def _reference(core: Patch, opts: Options) -> Reference | None:
+    """The hole's reference surface (:meth:`Patch.reference`) as the options allow: none
+    with ``reference="none"``; solved relative to (``exact``) only with the default
+    cross derivatives (tension 1, cross "auto"), which the graph's replace there."""
+    if opts.reference == "none":
+        return None
+    ref = core.reference()
+    if ref is not None and ref.exact and not (opts.tension == 1.0 and opts.cross == "auto"):
+        ref = replace(ref, exact=False)
+    return ref
+
+
 def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, opts: Options) -> np.ndarray:
-    """(#V,3) the biharmonic patch of ``core``'s mesh with the edges' boundary data."""
+    """(#V,3) the biharmonic patch of ``core``'s mesh with the edges' boundary data
+    (relative to the hole's reference surface where it is exact)."""
     u0 = core.u0()
     d0 = core.boundary_derivatives(_side_ribbons(core, loops, smp, curves, opts), u0)
-    return core.solve(u0, d0)
+    return core.solve(u0, d0, _reference(core, opts))
 
 
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
@@ -597,7 +615,11 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
         U = _solve(core, loops, smp, curves, opts)
         notes.append(f"passes through {len(interior.points_X)} point(s) and {len(interior.curves)} curve(s)")
     fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
-    surf, rep = core.fit(U, curves.rows, fopts)
+    ref = _reference(core, opts)
+    if ref is not None:
+        notes.append("filled as the quadric its boundary lies on (reference surface)" if ref.exact else
+                     "fairness measured against the quadric nearest its boundary (reference surface)")
+    surf, rep = core.fit(U, curves.rows, fopts, ref=ref)
     _check_orientation(surf, curves.rows)
     fold_deg, at = core.fold(U, surf)
     face = make_face(bspline_surface(surf), loops, curves.pcurves)
