@@ -841,6 +841,13 @@ def _curvature_tensor(surf, u, v):
     return Ji @ np.array([[L, M], [M, N]]) @ Ji.T, n
 
 
+def hole_size(holes) -> float:
+    """The diagonal of the bounding box of points along the holes' edges (model units)."""
+    import numpy as np
+    P = np.array([q for h in holes for w in h for q in _hole_points(w)])
+    return float(np.linalg.norm(P.max(0) - P.min(0))) or 1.0
+
+
 def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
     """How fair the fill is inside, from its surface alone (any filler's):
 
@@ -864,9 +871,8 @@ def fairness_figures(fill_faces, shell, holes, samples: int = 30) -> dict:
     from OCP.Geom import Geom_BSplineSurface
     from OCP.gp import gp_Pnt2d
     from OCP.TopAbs import TopAbs_IN
-    pts = [q for h in holes for w in h for q in _hole_points(w)]
-    P = np.array(pts)
-    size = float(np.linalg.norm(P.max(0) - P.min(0))) or 1.0
+    P = np.array([q for h in holes for w in h for q in _hole_points(w)])
+    size = hole_size(holes)
     hs, crease, wiggle = [], 0.0, []
     for f in fill_faces:
         face = topods(f)

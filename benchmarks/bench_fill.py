@@ -27,8 +27,11 @@ Every figure is measured here, from the shapes, never taken from the project's r
 * valid: BRepCheck_Analyzer on the result; closed: one solid, no free edges;
   vol err: |V - V_intact| / V_intact against the intact solid the hole was cut from;
 * size: degrees (u, v) and poles of the fill's Geom_BSplineSurface;
-* h std, crease: the spread of the fill's mean curvature and the largest curvature jump
-  across its C1 knot lines away from the hole's edges (``_measure.fairness_figures``);
+* h std, ripple, crease: the spread of the fill's mean curvature, its oscillation at
+  scales below an eighth of the fill, and the largest curvature jump across its C1 knot
+  lines away from the hole's edges (``_measure.fairness_figures``);
+* dev: the largest distance from the fill to the removed faces over the diagonal of the
+  hole edges' bounding box (``_measure.deviation``, ``_measure.hole_size``);
 * success: a fill was made and the result is one closed, valid solid;
   bars: also gap <= 1e-6 and angle <= 0.01 deg (the project's default tolerances).
 
@@ -124,6 +127,7 @@ def worker(case: str, method: str, repeat: int, timeout: float, points: int, ord
     row.update(ms.solid_figures(solid, sample.volume))
     row["sizes"] = ms.surface_sizes(faces)
     row.update(ms.fairness_figures(faces, sample.shell, sample.holes))
+    row["dev"] = ms.deviation(faces, sample.removed, grid=12) / ms.hole_size(sample.holes)
     if res is not None:  # the project's own figures, for the JSON dump only
         row.update(own_max_gap=res.report.max_gap, own_max_angle_deg=res.report.max_angle_deg,
                    own_curvature=max((e.curvature for e in res.report.edges if e.continuity == "G2"),
@@ -176,11 +180,12 @@ def table_row(r) -> list[str]:
     return [r["case"], r["method"], "yes" if ok else "NO", "yes" if bars else "no",
             f"{r['time_s']:.3g}", f"{r['max_gap']:.1e}", f"{r['max_angle_deg']:.2g}",
             "yes" if r["valid"] else "NO", "yes" if r["closed"] else "NO", f"{r['vol_err']:.1e}",
-            f"{r['h_std']:.2g}", f"{r['crease']:.2g}", deg, poles, "; ".join(note)]
+            f"{r['h_std']:.2g}", f"{r['ripple']:.2g}", f"{r['crease']:.2g}", f"{r['dev']:.1e}", deg, poles,
+            "; ".join(note)]
 
 
 HEADER = ["case", "method", "success", "bars", "time [s]", "max gap", "max angle [deg]", "valid",
-          "closed solid", "vol err", "h std", "crease", "degree (u,v)", "poles"]
+          "closed solid", "vol err", "h std", "ripple", "crease", "dev", "degree (u,v)", "poles"]
 
 
 def main(argv=None) -> int:

@@ -365,7 +365,7 @@ def test_batch_pictures(parts, tmp_path, capsys):
 def test_batch_missed_tolerance_and_strict(parts, tmp_path):
     """A missed tolerance is written and counted (exit 0, a warning); with --strict the file fails."""
     folder, _ = parts
-    args = ["fill", folder / "box_ppp.step", folder / "box_mmm.step", "--tolerance", "1e-7", "-q",   # gap ~2.4e-7
+    args = ["fill", folder / "box_ppp.step", folder / "box_mmm.step", "--tolerance", "1e-9", "-q",   # gap ~8e-8
             "--resolution", RESOLUTION]
     rc, out, err = _main([*args, "-o", tmp_path / "a"])
     assert rc == 0

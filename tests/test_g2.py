@@ -131,9 +131,12 @@ def pentagon_g2(pentagon):
     return cqb.fill_holes(pentagon.shell, pentagon.holes, continuity="G2")
 
 
-def test_g1_fill_has_a_curvature_jump_the_measure_sees(pentagon, pentagon_g1):
-    """The measure can fail: the biharmonic G1 fill's curvature jumps across its edges."""
-    assert max_jump(pentagon.shell, pentagon_g1) > 0.03
+def test_g1_fill_has_a_curvature_jump_the_measure_sees(pentagon):
+    """The measure can fail: the paper's biharmonic G1 fill's curvature jumps across its
+    edges (with the default reference the pentagon is filled as its sphere, G1 and G2
+    alike, whose curvature only the fit's error keeps from continuing)."""
+    res = cqb.fill_holes(pentagon.shell, pentagon.holes, reference="none")
+    assert max_jump(pentagon.shell, res) > 0.03
 
 
 @pytest.mark.parametrize("name", ["sphere_pentagon", "torus_hexagon", "bspline_patchwork", "sphere_annulus",

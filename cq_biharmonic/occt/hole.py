@@ -53,6 +53,17 @@ from .ribbons import (
     smooth_speed,
 )
 
+#: The fit of a hole filled as its quadric (an exact reference): quintic, EXACT_CELLS spans
+#: along the longer side.  Its data are the quadric's, smooth to every order, and a
+#: bicubic of 26 spans can meet a gap of 1e-6 along the edges of a radius-10 sphere only
+#: by bending at the knot spacing (the spread of its mean curvature 5e-4 on the
+#: referee's pentagon, 2.4e-2 on its box corner); the quintic's error falls as h^6:
+#: 4e-4 and 2.5e-3.  Holes whose data are the biharmonic solution keep the bicubic,
+#: which follows its discretisation less (a quintic raised the torus saddle's 4.5e-3
+#: to 5.9e-3 and folded the loft's curvature at the edges).
+EXACT_DEGREE = 5
+EXACT_CELLS = 12
+
 
 @dataclass
 class Options:
@@ -614,8 +625,10 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
         core = Patch(bloops, opts.resolution, interior=interior, domain=core.domain)
         U = _solve(core, loops, smp, curves, opts)
         notes.append(f"passes through {len(interior.points_X)} point(s) and {len(interior.curves)} curve(s)")
-    fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
     ref = _reference(core, opts)
+    fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
+    if ref is not None and ref.exact:
+        fopts = replace(fopts, degree=EXACT_DEGREE, cells=EXACT_CELLS)
     if ref is not None:
         notes.append("filled as the quadric its boundary lies on (reference surface)" if ref.exact else
                      "fairness measured against the quadric nearest its boundary (reference surface)")
