@@ -221,7 +221,8 @@ class Patch:
         mesh's interior vertices as data and its triangles as the fairness quadrature.
 
         ref: a reference surface (:meth:`reference`): the fairness energy is then of the
-            second derivatives of S - R (``FitData.quad_ref``), not of S's own.
+            second derivatives of S - R (``FitData.quad_ref``), not of S's own; an exact
+            one also drops the rows' breaks (no knot lines of lower continuity).
 
         rotate: fit in the coordinates (v, -u) when v is the domain's longer side, so the
             banded solve's bandwidth follows the shorter side (the same surface; the knot
@@ -234,6 +235,8 @@ class Patch:
         interior = np.setdiff1d(np.arange(len(V)), np.concatenate((self.boundary, self.mesh.inner)))
         rows = self._with_interior(rows)
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
+        if ref is not None and ref.exact:
+            brk = None      # the quadric's curvature does not change where the neighbours' does
         quad = V[F].mean(axis=1)
         qref = None
         if ref is not None:
