@@ -49,3 +49,14 @@ def test_smooth_holes_have_no_c1_knot_lines():
     s = samples.sphere_pentagon()
     res = cqb.fill_holes(s.shell, s.holes)
     assert ms.fairness_figures(res.faces, s.shell, s.holes)["crease"] == 0.0
+
+
+def test_the_ripple_of_a_vertex_blend_falls_with_the_reference():
+    """The ripple measure (the mean curvature's oscillation below an eighth of the fill,
+    OCCT's curvatures) on a case that rippled: the box's vertex blend, a sphere between
+    three fillets, filled as the paper's patch (reference="none", bumps at the knot
+    spacing along its edges: 0.031) and as its sphere (0.0017)."""
+    s = samples.box_corner()
+    rip = {ref: ms.fairness_figures(cqb.fill_holes(s.shell, s.holes, reference=ref).faces, s.shell, s.holes)["ripple"]
+           for ref in ("none", "quadric")}
+    assert rip["none"] > 0.02 and rip["quadric"] < 0.2 * rip["none"], rip
