@@ -90,11 +90,14 @@ MARGINS = ((0.3, 0.5), (0.1, 0.3))
 #: compatible), which would only pay for the whole refinement again.
 RETRY_BELOW = 20.0
 #: A pass whose last allowed refinement still helped and left it within NEAR_MISS times
-#: the tolerances refines up to EXTRA_ROUNDS more times before the next MARGINS pass is
-#: tried: one more halving lands such near misses (the bottle's neck fillet: 1.52 to
-#: 0.49) for one factorisation, where the next pass costs a whole refinement again.
+#: the tolerances refines up to EXTRA_ROUNDS more times while its grid has at most
+#: EXTRA_POLES poles: one more halving of a small grid lands such near misses (the
+#: bottle's neck fillet, 17 x 37 poles: 1.52 to 0.49 times the tolerance) for a cheap
+#: factorisation; on a large grid it cost as much as the next pass and was as often
+#: worse (a ring of the pump's nut, 70 x 69: 1.00 to 8.8).
 NEAR_MISS = 3.0
 EXTRA_ROUNDS = 1
+EXTRA_POLES = 2500
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -824,8 +827,8 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             best = (score, S, rep)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
-        if r >= opts.max_refinements and score > NEAR_MISS:     # the extra rounds are for near misses
-            break
+        if r >= opts.max_refinements and (score > NEAR_MISS or S.P.shape[0] * S.P.shape[1] > EXTRA_POLES):
+            break                       # the extra rounds are for near misses on small grids
         prev, near = score, S
         bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
         where = st.pts[bad]

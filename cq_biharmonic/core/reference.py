@@ -69,9 +69,12 @@ MAX_STEEP_DEG = 85.0
 #: hole's size is no reference (its fairness would pull the fill towards another shape).
 MAX_MISS = 0.05
 #: The quadric is the hole's own surface when it meets every boundary sample within these
-#: (fraction of the size; degrees between its normal and the face's).
-EXACT_GAP = 1e-4
-EXACT_ANGLE_DEG = 0.1
+#: (fraction of the size; degrees between its normal and the face's): twice the default
+#: angle tolerance (normals listed every 10 degrees round a circle and interpolated, which
+#: stray 0.09 degrees from their sphere's, are no sphere: its fill missed 0.01 degrees);
+#: fillets and vertex blends of STEP parts meet their quadrics within 6e-6 and 0.0044.
+EXACT_GAP = 1e-5
+EXACT_ANGLE_DEG = 0.02
 
 
 @dataclass
