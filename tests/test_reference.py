@@ -127,13 +127,18 @@ def test_data_off_every_quadric_give_an_inexact_reference_or_none():
 
 # -- fills: measured from the shapes -----------------------------------------------------------------
 
-cq = pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import cq_biharmonic as cqb  # noqa: E402
-from cq_biharmonic.app import samples  # noqa: E402
+try:
+    import cadquery as cq
+except ImportError:         # build123d 0.13's environment: the unit tests above still run
+    cq = None
+needs_cadquery = pytest.mark.skipif(cq is None, reason="the samples are built with CadQuery (not installed here)")
+if cq is not None:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import cq_biharmonic as cqb
+    from cq_biharmonic.app import samples
 
-import _measure as ms  # noqa: E402
-from test_fill import assert_g1, boundary_figures, check_closed_valid_solid  # noqa: E402
+    import _measure as ms
+    from test_fill import assert_g1, boundary_figures, check_closed_valid_solid
 
 
 def _fill(s, **kw):
@@ -149,6 +154,7 @@ def _rel_dev(s, res):
     return ms.deviation(res.faces, s.removed, grid=12) / float(np.linalg.norm(P.max(0) - P.min(0)))
 
 
+@needs_cadquery
 @pytest.mark.parametrize("name, bound", [("sphere_pentagon", 1e-4), ("sphere_circle", 2e-4),
                                          ("sphere_annulus", 2e-4), ("box_corner", 6e-4)])
 def test_a_hole_cut_from_a_sphere_is_filled_with_the_sphere(name, bound):
@@ -163,6 +169,7 @@ def test_a_hole_cut_from_a_sphere_is_filled_with_the_sphere(name, bound):
     assert any("filled as the quadric" in n for n in with_ref.report.notes), with_ref.report.notes
 
 
+@needs_cadquery
 def test_a_sphere_hole_has_the_sphere_s_curvature():
     """OCCT's mean curvature over the fill (benchmarks' fairness_figures): its spread is
     a quarter of the paper's patch's on the pentagon in a radius-10 sphere."""
@@ -180,6 +187,7 @@ def _cylinder_window():
     return samples.cut("cylinder_window", cyl, tool, "a square window in a cylinder's side")
 
 
+@needs_cadquery
 def test_a_hole_cut_from_a_cylinder_is_filled_with_the_cylinder():
     s = _cylinder_window()
     with_ref, without = _fill(s), _fill(s, reference="none")
@@ -190,6 +198,7 @@ def test_a_hole_cut_from_a_cylinder_is_filled_with_the_cylinder():
     assert f1 < 0.5 * f0, (f1, f0)
 
 
+@needs_cadquery
 def test_a_torus_hole_is_fairer_against_its_nearest_quadric():
     """A torus is no quadric: the reference is inexact, only the fairness is measured
     against it; the spread of mean curvature is lower than the paper's patch's and the
@@ -202,6 +211,7 @@ def test_a_torus_hole_is_fairer_against_its_nearest_quadric():
     assert any("quadric nearest its boundary" in n for n in with_ref.report.notes), with_ref.report.notes
 
 
+@needs_cadquery
 def test_the_reference_option_is_checked():
     s = samples.sphere_pentagon()
     with pytest.raises(FillError, match="reference"):
