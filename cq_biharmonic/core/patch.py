@@ -216,9 +216,10 @@ class Patch:
 
     def fit(self, U: np.ndarray, rows: BoundaryRows, options: FitOptions,
             rotate: bool = False, ref: Reference | None = None) -> tuple[Surface, FitReport]:
-        """The bicubic B-spline fit of the patch points U (#V,3) over the domain, with
-        the boundary ``rows`` imposed (:func:`cq_biharmonic.core.fit.fit_surface`), the
-        mesh's interior vertices as data and its triangles as the fairness quadrature.
+        """The B-spline fit (bicubic unless ``options`` say otherwise) of the patch points
+        U (#V,3) over the domain, with the boundary ``rows`` imposed
+        (:func:`cq_biharmonic.core.fit.fit_surface`), the mesh's interior vertices as data
+        and its triangles as the fairness quadrature.
 
         ref: a reference surface (:meth:`reference`): the fairness energy is then of the
             second derivatives of S - R (``FitData.quad_ref``), not of S's own; an exact
