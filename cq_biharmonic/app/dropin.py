@@ -100,7 +100,7 @@ def cap(s: Any, ctx: Any, constraints: Sequence[Any] = (), **options: Any) -> An
         constraints: points ((x, y, z), Vectors, vertices) and curves (edges, wires) the
             fill must pass through; ``(point, normal)`` pairs also fix the normal there.
         **options: options of :func:`cq_biharmonic.fill_holes` (continuity, tolerance,
-            angle_tolerance, resolution, tension, domain, cross, strict).
+            angle_tolerance, resolution, tension, domain, cross, reference, strict).
 
     Returns:
         The new face (``cq.Face`` for CadQuery input), bounded by the edges of ``s``.
