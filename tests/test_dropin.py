@@ -367,13 +367,9 @@ def test_the_drop_in_calls_refill_or_refuse_a_fit_folded_inside(monkeypatch):
     inside the hole (core.patch.Patch.fold, replaced here so each case is reached): filled
     again at another resolution when that one does not fold, refused when none does."""
     from cq_biharmonic.core.patch import Patch
-    real = Patch.fold
-    calls = []
 
-    def first_folds(self, U, surf):
-        calls.append(len(self.mesh.V))
-        return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
-    monkeypatch.setattr(Patch, "fold", first_folds)
+    from test_fill import fold_first_fit
+    calls = fold_first_fit(monkeypatch)
     wire, edges = saddle_wire()
     ours = cqb.fill(wire)
     assert len(calls) == 2 and calls[1] > 2 * calls[0]

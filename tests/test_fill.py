@@ -710,3 +710,19 @@ def test_g0_lid_on_a_box_is_the_plane(cq):
     check_closed_valid_solid(res, 1000.0, 1e-5)   # (GProp integrates the B-spline face approximately)
     P = fill_points(topods(res.faces[0]))
     assert np.abs(P[:, 2] - 10.0).max() <= 1e-9
+
+
+def fold_first_fit(monkeypatch) -> list:
+    """Make the first fit of the next fills report a fold inside the hole (170 degrees at
+    vertex 0, through ``core.patch.Patch.fold``) and every later one its real figure, so
+    the refill path is reached; returns the list the mesh size of every fit checked is
+    appended to."""
+    from cq_biharmonic.core.patch import Patch
+    real = Patch.fold
+    calls: list = []
+
+    def first_folds(self, U, surf):
+        calls.append(len(self.mesh.V))
+        return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
+    monkeypatch.setattr(Patch, "fold", first_folds)
+    return calls

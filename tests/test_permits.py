@@ -31,7 +31,7 @@ from test_errors import crease_shell  # noqa: E402
 
 import _measure as ms  # noqa: E402
 import real_corpus as rc  # noqa: E402
-from test_fill import boundary_figures  # noqa: E402
+from test_fill import boundary_figures, fold_first_fit  # noqa: E402
 
 
 def _measured(shell, wires):
@@ -231,13 +231,7 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(c.shell, c.holes)
     assert _face_pleat_deg(ms.topods(res.faces[0]), 120) < 90.0
-    real = Patch.fold
-    calls = []
-
-    def first_folds(self, U, surf):
-        calls.append(len(self.mesh.V))
-        return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
-    monkeypatch.setattr(Patch, "fold", first_folds)
+    calls = fold_first_fit(monkeypatch)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(crease_shell())

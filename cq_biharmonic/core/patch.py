@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -36,6 +37,17 @@ from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import LocalParam, Side, harmonic, local_parameterizations, normal_derivative
 from .reference import Reference, reference
+
+#: The fit of a hole filled as its quadric (an exact reference): quintic, EXACT_CELLS spans
+#: along the longer side, no breaks.  Its data are the quadric's, smooth to every order,
+#: and a bicubic of 26 spans can meet a gap of 1e-6 along the edges of a radius-10 sphere
+#: only by bending at the knot spacing (the spread of its mean curvature 5e-4 on the
+#: referee's pentagon, 2.4e-2 on its box corner); the quintic's error falls as h^6:
+#: 4e-4 and 2.5e-3.  Holes whose data are the biharmonic solution keep the bicubic,
+#: which follows its discretisation less (a quintic raised the torus saddle's 4.5e-3
+#: to 5.9e-3 and folded the loft's curvature at the edges).
+EXACT_DEGREE = 5
+EXACT_CELLS = 12
 
 
 @dataclass
@@ -156,7 +168,7 @@ class Patch:
         """(#V,3) the biharmonic patch at the mesh vertices for boundary data u0, d0 (#B,3)
         (and the interior's points held).
 
-        ref: a reference surface (:meth:`reference`); when it is exact (a quadric hole)
+        ref: a reference surface (:attr:`reference`); when it is exact (a quadric hole)
             the patch is R + D with D biharmonic, its data u0 - R and the graph's cross
             derivatives (:meth:`~cq_biharmonic.core.reference.Reference.lift`) less R's,
             so the quadric is reproduced (see :mod:`cq_biharmonic.core.reference`);
@@ -184,18 +196,16 @@ class Patch:
             out.append(np.column_stack((-t[:, 1], t[:, 0])))
         return np.vstack(out)
 
+    @cached_property
     def reference(self) -> Reference | None:
         """The hole's reference surface over a projected domain (the quadric best fitting
         the loops' samples and normals, :func:`cq_biharmonic.core.reference.reference`),
         or None: a developed domain, or no quadric that is one smooth sheet over it."""
-        if not hasattr(self, "_reference"):
-            ref = None
-            if self.domain.plane is not None:
-                V, F = self.mesh.V, self.mesh.F
-                ref = reference(np.vstack([lp.X for lp in self.loops]), np.vstack([lp.N for lp in self.loops]),
-                                np.vstack(self.domain.loops), np.vstack((V, V[F].mean(axis=1))), self.domain.plane)
-            self._reference = ref
-        return self._reference
+        if self.domain.plane is None:
+            return None
+        V, F = self.mesh.V, self.mesh.F
+        return reference(np.vstack([lp.X for lp in self.loops]), np.vstack([lp.N for lp in self.loops]),
+                         np.vstack(self.domain.loops), np.vstack((V, V[F].mean(axis=1))), self.domain.plane)
 
     # -- fit ---------------------------------------------------------------------------
     def fold(self, U: np.ndarray, surf: Surface) -> tuple[float, int]:
@@ -221,9 +231,10 @@ class Patch:
         (:func:`cq_biharmonic.core.fit.fit_surface`), the mesh's interior vertices as data
         and its triangles as the fairness quadrature.
 
-        ref: a reference surface (:meth:`reference`): the fairness energy is then of the
+        ref: a reference surface (:attr:`reference`): the fairness energy is then of the
             second derivatives of S - R (``FitData.quad_ref``), not of S's own; an exact
-            one also drops the rows' breaks (no knot lines of lower continuity).
+            one is fitted with EXACT_DEGREE on EXACT_CELLS spans and without the rows'
+            breaks (the quadric's curvature does not change where the neighbours' does).
 
         rotate: fit in the coordinates (v, -u) when v is the domain's longer side, so the
             banded solve's bandwidth follows the shorter side (the same surface; the knot
@@ -237,7 +248,8 @@ class Patch:
         rows = self._with_interior(rows)
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
         if ref is not None and ref.exact:
-            brk = None      # the quadric's curvature does not change where the neighbours' does
+            brk = None
+            options = replace(options, degree=EXACT_DEGREE, cells=EXACT_CELLS)
         quad = V[F].mean(axis=1)
         qref = None
         if ref is not None:

@@ -53,17 +53,6 @@ from .ribbons import (
     smooth_speed,
 )
 
-#: The fit of a hole filled as its quadric (an exact reference): quintic, EXACT_CELLS spans
-#: along the longer side.  Its data are the quadric's, smooth to every order, and a
-#: bicubic of 26 spans can meet a gap of 1e-6 along the edges of a radius-10 sphere only
-#: by bending at the knot spacing (the spread of its mean curvature 5e-4 on the
-#: referee's pentagon, 2.4e-2 on its box corner); the quintic's error falls as h^6:
-#: 4e-4 and 2.5e-3.  Holes whose data are the biharmonic solution keep the bicubic,
-#: which follows its discretisation less (a quintic raised the torus saddle's 4.5e-3
-#: to 5.9e-3 and folded the loft's curvature at the edges).
-EXACT_DEGREE = 5
-EXACT_CELLS = 12
-
 
 @dataclass
 class Options:
@@ -591,12 +580,12 @@ def _check_orientation(surf, rows: BoundaryRows) -> None:
 
 
 def _reference(core: Patch, opts: Options) -> Reference | None:
-    """The hole's reference surface (:meth:`Patch.reference`) as the options allow: none
+    """The hole's reference surface (:attr:`Patch.reference`) as the options allow: none
     with ``reference="none"``; solved relative to (``exact``) only with the default
     cross derivatives (tension 1, cross "auto"), which the graph's replace there."""
     if opts.reference == "none":
         return None
-    ref = core.reference()
+    ref = core.reference
     if ref is not None and ref.exact and not (opts.tension == 1.0 and opts.cross == "auto"):
         ref = replace(ref, exact=False)
     return ref
@@ -627,8 +616,6 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
         notes.append(f"passes through {len(interior.points_X)} point(s) and {len(interior.curves)} curve(s)")
     ref = _reference(core, opts)
     fopts = FitOptions(opts.tolerance, opts.angle_tolerance, max_refinements=opts.max_refinements)
-    if ref is not None and ref.exact:
-        fopts = replace(fopts, degree=EXACT_DEGREE, cells=EXACT_CELLS)
     if ref is not None:
         notes.append("filled as the quadric its boundary lies on (reference surface)" if ref.exact else
                      "fairness measured against the quadric nearest its boundary (reference surface)")
