@@ -198,8 +198,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
         raise FillError(f"option resolution={resolution!r} exceeds the cap of {MAX_RESOLUTION} mesh vertices "
                         "per hole (time and memory grow with it: about a minute and 2 GB at the cap); "
                         "use a smaller resolution")
-    if not isinstance(domain, str) or domain not in ("auto", "project", "develop"):
-        raise FillError(f"option domain={domain!r} must be 'auto', 'project' or 'develop'")
+    if not isinstance(domain, str) or domain not in ("auto", "project", "develop", "rectangle"):
+        raise FillError(f"option domain={domain!r} must be 'auto', 'project', 'develop' or 'rectangle'")
     if not isinstance(cross, str) or cross not in ("auto", "perpendicular", "own"):
         raise FillError(f"option cross={cross!r} must be 'auto', 'perpendicular' or 'own'")
     if not isinstance(reference, str) or reference not in ("quadric", "none"):
@@ -389,7 +389,9 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
         angle_tolerance: largest normal angle allowed along G1 edges (degrees).
         resolution: about how many vertices the domain mesh of each hole has
             (a whole number, 100 to :data:`MAX_RESOLUTION` = 200000).
-        domain: "auto", "project" or "develop" (how loops are mapped to the plane).
+        domain: "auto", "project", "develop" or "rectangle" (how loops are mapped to the
+            plane, :mod:`cq_biharmonic.core.domain`; "rectangle" for one loop of four
+            corners, which "auto" takes where the neighbours are steep).
         strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
             asked along a hole edge that borders no face (True or False).
         cross: the ribbons' cross-boundary direction: "auto" (a B-spline face's own
@@ -488,7 +490,7 @@ class HoleProgress:
         ok: every edge (and point or curve of ``through``) within the tolerances.
         seconds: time taken by this hole's fill.
         mesh_vertices: vertices of its domain mesh.
-        domain: how its loops were mapped to the plane ("project" or "develop").
+        domain: how its loops were mapped to the plane ("project", "develop" or "rectangle").
     """
     hole: int
     loops: int

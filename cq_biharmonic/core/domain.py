@@ -23,6 +23,19 @@ Two methods, chosen automatically (``method="auto"``):
     a margin.  This works for holes that no projection flattens: a cap
     wrapping past a sphere's equator, a band around a tube.
 
+``rectangle``
+    For a hole of one loop with four corners (a blend between two faces, a strip
+    of a fillet): the four sides laid on a rectangle whose side lengths are the
+    means of the opposite sides' lengths, every sample placed along its side in
+    proportion to its chord length from the side's start corner.  The map is
+    one to one by construction (the rectangle is convex and every side's samples
+    advance along it), whatever the hole does in 3D; its sides are parameter
+    lines of the fit's tensor grid, so a long thin strip (a fillet piece 50 times
+    longer than wide, which a projection or a development turns into a thin
+    curved band across a mostly empty grid) gets knot spans along and across it.
+    ``auto`` takes it for such loops where the projection is not accepted or
+    any adjacent tangent plane is steeper than RECTANGLE_STEEP to its plane.
+
 Loops come in fill-traversal order (the hole on the left seen from outside);
 the result has the outer loop counter-clockwise and inner loops clockwise,
 mirroring the plane when needed (reported as ``mirrored``).
@@ -41,13 +54,18 @@ from .mesh import signed_area
 #: its plane: on the test holes it stays closer to the removed faces than the development
 #: does, even where the development is also valid.
 PROJECT_MAX_STEEP = 85.0
+#: auto lays a loop of four corners on a rectangle instead where an adjacent tangent plane
+#: is steeper than this (degrees) to the projection plane: there the projected strip is
+#: foreshortened and bent (a fillet round a corner), and the fit folded on the corpus'
+#: fillets at 76 to 164 degrees.
+RECTANGLE_STEEP = 60.0
 
 
 @dataclass
 class Domain:
     """Attributes:
         loops: per loop, (#m,2) domain points of the loop's samples.
-        method: "project" or "develop".
+        method: "project", "develop" or "rectangle".
         mirrored: True when the plane was mirrored to make the outer loop CCW.
         plane: (4,3) for a projected domain, the rows origin, e1, e2, n of its plane (a
             domain point (u, v) lies over origin + u e1 + v e2, mirroring included); None
@@ -236,13 +254,47 @@ def develop(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> list[np.ndarray
     return loops
 
 
-def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "auto") -> Domain:
+def rectangle(X: np.ndarray, corners: Sequence[int]) -> np.ndarray:
+    """The rectangle domain of one loop (see the module docstring).
+
+    Args:
+        X: (#m,3) the loop's samples (closed, sample 0 not repeated).
+        corners: the four sample indices of its corners, increasing.
+
+    Returns:
+        (#m,2) the samples' domain points, counter-clockwise, the corner corners[0] at
+        the origin and the side from it along +u.
+    """
+    c = sorted({int(k) for k in corners})
+    if len(c) != 4:
+        raise FillError(f"a rectangle domain needs four corners, not {len(c)}")
+    m = len(X)
+    seg = np.linalg.norm(np.roll(X, -1, axis=0) - X, axis=1)
+    if (seg <= 0).any():
+        raise FillError("the hole's boundary has coincident consecutive samples (a zero-length edge?)")
+    cum = np.concatenate(([0.0], np.cumsum(seg)))
+    lengths = [(cum[c[(j + 1) % 4]] - cum[c[j]]) % cum[-1] for j in range(4)]
+    W, H = 0.5 * (lengths[0] + lengths[2]), 0.5 * (lengths[1] + lengths[3])
+    box = np.array([[0.0, 0.0], [W, 0.0], [W, H], [0.0, H]])
+    P = np.empty((m, 2))
+    for j in range(4):
+        a, b = c[j], c[(j + 1) % 4]
+        idx = (a + np.arange((b - a) % m or m)) % m
+        run = (cum[idx] - cum[a]) % cum[-1] / lengths[j]
+        P[idx] = box[j] + run[:, None] * (box[(j + 1) % 4] - box[j])
+    return P
+
+
+def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "auto",
+            corners: Sequence[Sequence[int]] | None = None) -> Domain:
     """Map the hole's loops to a planar domain.
 
     Args:
         X: per loop, (#m,3) boundary samples in fill-traversal order (outer loop first).
         N: per loop, (#m,3) unit normals of the adjacent faces (NaN rows where none).
-        method: "auto", "project" or "develop".
+        method: "auto", "project", "develop" or "rectangle".
+        corners: per loop, the sample indices of its corners (increasing), or None:
+            the rectangle needs one loop with four.
 
     Returns:
         A :class:`Domain` with loops (#m,2), outer CCW, inner CW.
@@ -250,8 +302,14 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     Raises:
         FillError: when no method gives a valid domain.
     """
-    if method not in ("auto", "project", "develop"):
-        raise FillError(f"domain method must be 'auto', 'project' or 'develop', not {method!r}")
+    if method not in ("auto", "project", "develop", "rectangle"):
+        raise FillError(f"domain method must be 'auto', 'project', 'develop' or 'rectangle', not {method!r}")
+    four = corners is not None and len(X) == 1 and len(corners[0]) == 4
+    if method == "rectangle":
+        if not four:
+            raise FillError("domain='rectangle' needs a hole of one loop with four corners; "
+                            "use domain='auto', 'project' or 'develop'")
+        return Domain([rectangle(X[0], corners[0])], "rectangle", False)
     reasons = []
     candidates = []
     if method in ("auto", "project"):
@@ -265,11 +323,14 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
         if why is None:
             if mirrored:
                 plane[2] = -plane[2]
-            if method == "project" or steep <= PROJECT_MAX_STEEP:
+            if method == "project" or steep <= (RECTANGLE_STEEP if four else PROJECT_MAX_STEEP):
                 return Domain(loops, "project", mirrored, plane)
             candidates.append(Domain(loops, "project", mirrored, plane))
         else:
             reasons.append(f"projection: {why}")
+    if method == "auto" and four:
+        assert corners is not None
+        return Domain([rectangle(X[0], corners[0])], "rectangle", False)
     if method in ("auto", "develop"):
         try:
             loops = develop(X, N)

@@ -76,6 +76,17 @@ CREASE_FREE = 2.0
 BREAK_MERGE = 0.05
 #: Knot spans along the longer side of the domain at the start.
 CELLS = 26
+#: ... and more along a side where the boundary's normals turn faster: at most
+#: TURN_PER_SPAN (radians) per starting span (a bicubic span that turns 30 degrees misses a
+#: circle by 6e-5 of its radius), as long as the starting grid has at most START_POLES
+#: poles.  It decides only on narrow, strongly curved domains: across a fillet strip laid
+#: on a rectangle (0.43 by 27.7, its normal turning 90 degrees across) 10 spans instead of
+#: 3, where refining from 3 took five rounds and then folded.
+TURN_PER_SPAN = np.radians(10.0)
+START_POLES = 3000
+#: Steps between boundary samples longer than this many times the median are not along
+#: one edge (a jump between loops or edges' ends) and are left out of the turning rate.
+CORNER_STEP = 3.0
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 3.0
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
@@ -620,6 +631,8 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     area = float(d.quad_w.sum()) if d.quad_w is not None else float(np.prod(ext))
     cells = CELLS if opts.cells is None else opts.cells
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
+    if opts.cells is None:
+        cells0 = _turning_cells(d, ext, cells0, opts.degree)
     brk = np.zeros((0, 2)) if d.breaks_uv is None else np.asarray(d.breaks_uv, float).reshape(-1, 2)
     # breaks closer than a fraction of a span share one knot line (two would make a span
     # too short to fit anything in, and a second derivative there that ruins the conditioning)
@@ -637,6 +650,44 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk)
+
+
+def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> np.ndarray:
+    """(2,) starting spans per axis: ``cells0`` or more where the boundary's normals turn
+    faster along that axis than TURN_PER_SPAN per span (see there).  The turning rate
+    along an axis is the normals' angle over each pair of consecutive G1 samples per unit
+    of their domain distance, over the steps that run mostly along the axis; steps
+    longer than CORNER_STEP times the median (the jumps between loops) are left out,
+    and the rate taken is the 90th percentile over the steps (a corner between faces
+    at an angle is one step)."""
+    uv, N = d.bnd_uv, d.bnd_N
+    if len(uv) < 8:
+        return cells0
+    duv = np.diff(uv, axis=0)
+    step = np.linalg.norm(duv, axis=1)
+    ok = np.isfinite(N[:-1]).all(1) & np.isfinite(N[1:]).all(1) & (step > 0)
+    if ok.sum() < 8:
+        return cells0
+    c = np.clip((N[:-1][ok] * N[1:][ok]).sum(1), -1.0, 1.0)
+    ang, st = np.arccos(c), step[ok]
+    med = np.median(st)
+    keep = st < CORNER_STEP * med
+    if keep.sum() < 8:
+        return cells0
+    rate = ang[keep] / st[keep]
+    share = np.abs(duv[ok][keep]) / st[keep, None]
+    out = cells0.copy()
+    for a in (0, 1):
+        along = share[:, a] > 0.5
+        if along.sum() < 4:
+            continue
+        need = int(np.ceil(ext[a] * np.percentile(rate[along], 90) / TURN_PER_SPAN))
+        out[a] = max(out[a], need)
+    budget = min(START_POLES, MAX_POLES)
+    if np.prod(out + k) > budget:                # scale the increase back to the budget
+        f = np.sqrt(budget / np.prod(out + k))
+        out = np.maximum(cells0, np.floor((out + k) * f).astype(int) - k)
+    return out
 
 
 def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.ndarray | None]:
@@ -717,7 +768,7 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     nu, nv = len(tu) - k - 1, len(tv) - k - 1
     # the weights' length scale: the starting span, halved with every refinement
     # (not the shortest span, which a break may make arbitrarily short)
-    h = min(st.ext[0] / st.cells0[0], st.ext[1] / st.cells0[1]) / 2 ** r
+    h = float(np.sqrt(st.ext[0] / st.cells0[0] * st.ext[1] / st.cells0[1])) / 2 ** r
     S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
     B, Bu, Bv = S.designs(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
     Bu, Bv = Bu[st.g1], Bv[st.g1]

@@ -15,7 +15,7 @@ direction, scaled so the patch is isometric to its domain at the boundary
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
@@ -47,6 +47,7 @@ from .ribbons import (
     arc_lengths,
     curvature_breaks,
     edge_parameters,
+    edge_points,
     is_ribbon_edge,
     sample_edge,
     shape_tensors,
@@ -64,7 +65,7 @@ class Options:
         tolerance: largest allowed gap between an edge and the fill (model units).
         angle_tolerance: largest allowed normal angle along G1 edges (degrees).
         resolution: about how many vertices the domain mesh has.
-        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.core.domain`).
+        domain: "auto", "project", "develop" or "rectangle" (see :mod:`cq_biharmonic.core.domain`).
         cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.app.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
         reference: "quadric": the patch and its fit work relative to the quadric best
@@ -118,25 +119,34 @@ def _tangent(le, opts: Options) -> bool:
 PCURVE_DENSITY = 4
 
 
-def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int]):
+def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
+                   uv_of: Callable[[np.ndarray], np.ndarray] | None = None):
     """The pcurve of one edge in its own parameter: a spline p(t) with p(t_j) = P_j
     (increasing t (#m,), domain points P (#m,2)).
 
     The domain map is smooth along the edge, but a cubic through the fit samples
     is not accurate enough for the gap tolerance on strongly curved edges (a
     circle at 60 samples misses by 3e-6 of its radius), so the samples are
-    interpolated by a quintic: in t itself for lines, circles and ellipses; in
-    arc length for other curves, whose parameter can run at very uneven speed
-    (intersection curves), and then re-interpolated PCURVE_DENSITY times more
-    densely in t by a cubic with C0 joins allowed at the curve's C1 knots
-    (``kinks``, sample indices)."""
+    interpolated by a quintic: in t itself for lines, circles and ellipses; for
+    other curves, whose parameter can run at very uneven speed (intersection
+    curves) and whose curvature may jump at their knots, a cubic in t with C0
+    joins allowed at the curve's C1 knots (``kinks``, sample indices) through
+    points PCURVE_DENSITY times denser: the domain map's own values there where
+    it has a closed form (``uv_of``: parameters (#d,) to domain points (#d,2), a
+    projection), else a quintic through P in arc length.  A quintic in arc length
+    misses where the curvature jumps at a knot (5.6e-4 of a span on a lofted
+    mouse's top edge), and the fit then cannot meet both the sample and its
+    domain point."""
     if len(t) < 6 or smooth_speed(le):
         return interpolate_curve(t, P, k=5, breaks=kinks)
     q = PCURVE_DENSITY
     frac = np.arange(q) / q
     td = np.concatenate(((t[:-1, None] + frac * np.diff(t)[:, None]).ravel(), t[-1:]))
-    sd = arc_lengths(le, td)
-    Pd = interpolate_curve(sd[::q], P, k=5)(sd)
+    if uv_of is not None:
+        Pd = uv_of(td)
+    else:
+        sd = arc_lengths(le, td)
+        Pd = interpolate_curve(sd[::q], P, k=5)(sd)
     Pd[::q] = P
     return interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
 
@@ -331,7 +341,14 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             tt = r.t[0::2]
             order = np.argsort(tt)
             kk = [m - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
-            spl = _pcurve_spline(le, tt[order], pts[order], kk)
+            uv_of = None
+            if dom.plane is not None:     # a projection: the domain map has a closed form
+                def uv_of(td: np.ndarray, le=le) -> np.ndarray:
+                    X = edge_points(le, td)
+                    if permits is not None:       # as the samples were mended
+                        X = permits.points(le.index, X)
+                    return (X - dom.plane[0]) @ dom.plane[1:3].T
+            spl = _pcurve_spline(le, tt[order], pts[order], kk, uv_of)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
             row.append(spl)
             g1 = _tangent(le, opts)
@@ -604,7 +621,7 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
-    core = Patch(bloops, opts.resolution, opts.domain)
+    core = Patch(bloops, opts.resolution, opts.domain, rectangle=True)
     notes = [f"domain by {core.domain.method}"] if core.domain.method != "project" else []
     curves = _edge_curves(loops, smp, core.domain, opts, permits)
     U = _solve(core, loops, smp, curves, opts)

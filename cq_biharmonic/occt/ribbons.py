@@ -103,6 +103,12 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
     return EdgeRibbon(t, X, D, N, T, _own_cross(T, own_dir))
 
 
+def edge_points(le: LoopEdge, t: np.ndarray) -> np.ndarray:
+    """The edge's 3D curve points C(t) (#t,3) at the parameters t (#t,), model units."""
+    crv = BRepAdaptor_Curve(le.edge)
+    return np.array([crv.Value(float(tk)).Coord() for tk in np.asarray(t, float)], float).reshape(-1, 3)
+
+
 def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(X, D): the edge's points C(t) and derivatives dC/dt (signed along the traversal),
     each (m, 3), at the (m,) parameters ``t``."""

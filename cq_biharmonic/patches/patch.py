@@ -103,7 +103,7 @@ class BiharmonicPatch:
         loops: per loop its ribbons (:class:`Ribbon`, or ``RibbonNet``), consecutive
             ribbons sharing their corners; at least 3 per loop.  Or a ribbon file path.
         resolution: about how many vertices the domain mesh has.
-        domain: "auto", "project" or "develop" (see :mod:`cq_biharmonic.core.domain`).
+        domain: "auto", "project", "develop" or "rectangle" (see :mod:`cq_biharmonic.core.domain`).
         orient: "auto" (inner loops whose ribbon normals oppose the outer loop's are
             traversed backwards) or a list of booleans, one per loop, True to traverse
             that loop backwards.  Either way the loops are then checked (see
