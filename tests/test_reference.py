@@ -179,6 +179,26 @@ def test_a_sphere_hole_has_the_sphere_s_curvature():
     assert h1 <= 0.3 * h0 and h1 < 5e-4, (h1, h0)
 
 
+@needs_cadquery
+def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
+    """The 150-degree piece of a rim fillet (samples.fillet_strip): auto lays it on a
+    rectangle and meets the bars, measured from the shapes; projected (what auto did
+    before) the fit misses them (gap 4e-6, angle 0.02 degrees) and ripples.  The
+    rectangle is also closer to the removed fillet and fairer than the development
+    (deviation 5.7e-3 against 7.5e-3 of the size, mean curvature spread 0.021
+    against 0.042)."""
+    s = samples.fillet_strip()
+    res = _fill(s)
+    assert any("domain by rectangle" in n for n in res.report.notes), res.report.notes
+    projected = cqb.fill_holes(s.shell, s.holes, domain="project")
+    fig = boundary_figures(s.shell, projected)
+    assert fig.gap > 1e-6 or fig.angle_deg > 0.01, fig
+    developed = _fill(s, domain="develop")
+    assert _rel_dev(s, res) < 0.9 * _rel_dev(s, developed)
+    h = [ms.fairness_figures(r.faces, s.shell, s.holes)["h_std"] for r in (res, developed)]
+    assert h[0] < 0.7 * h[1], h
+
+
 def _cylinder_window():
     """A square window in the side of a cylinder (radius 8): a hole whose boundary lies on
     a cylinder, with one neighbour."""

@@ -207,6 +207,71 @@ def test_domain_check_names_what_is_wrong():
         domain.flatten([np.zeros((3, 3))], [np.zeros((3, 3))], "nope")
 
 
+def _strip_loop(n_long=80, n_short=8, length=30.0, width=1.0, turn=np.pi / 2):
+    """A strip of a cylinder of radius width / turn (its normal turning ``turn`` across it)
+    along z, 0 <= z <= length, traversed with the strip on the left seen from outside:
+    (#m,3) samples, their normals and the four corner indices."""
+    r = width / turn
+    def at(phi, z):
+        return np.array([r * np.cos(phi), r * np.sin(phi), z]), np.array([np.cos(phi), np.sin(phi), 0.0])
+    pts = ([at(0.0, z) for z in np.linspace(0, length, n_long, endpoint=False)]
+           + [at(p, length) for p in np.linspace(0, turn, n_short, endpoint=False)]
+           + [at(turn, z) for z in np.linspace(length, 0, n_long, endpoint=False)]
+           + [at(p, 0.0) for p in np.linspace(turn, 0, n_short, endpoint=False)])
+    X, N = (np.array(v) for v in zip(*pts))
+    return X, N, [0, n_long, n_long + n_short, 2 * n_long + n_short]
+
+
+def test_a_four_cornered_loop_is_laid_on_a_rectangle():
+    """The rectangle domain: the corners on the corners of a box whose sides are the means
+    of the opposite sides' lengths, each side's samples along it in proportion to their
+    chord length, counter-clockwise and simple (the map is one to one)."""
+    X, N, corners = _strip_loop()
+    d = domain.flatten([X], [N], "rectangle", [corners])
+    P = d.loops[0]
+    seg = np.linalg.norm(np.roll(X, -1, axis=0) - X, axis=1)
+    sides = [seg[a:b].sum() for a, b in zip(corners, corners[1:] + [len(X)])]
+    W, H = 0.5 * (sides[0] + sides[2]), 0.5 * (sides[1] + sides[3])
+    np.testing.assert_allclose(P[corners], [[0, 0], [W, 0], [W, H], [0, H]], atol=1e-12)
+    run = np.cumsum(np.concatenate(([0.0], seg[:corners[1] - 1])))       # side 0 by chord length
+    np.testing.assert_allclose(P[:corners[1], 0], run / sides[0] * W, atol=1e-12)
+    assert d.method == "rectangle" and domain.check([P]) is None and domain.signed_area(P) > 0
+    assert d.plane is None
+
+
+def test_auto_lays_a_steep_four_cornered_loop_on_a_rectangle():
+    """auto: a strip whose normals turn 150 degrees across (no plane sees it at less than
+    75 degrees) goes on the rectangle when its corners are given; without them (ribbon
+    patches) it is projected as before; a loop of other than four corners cannot be a
+    rectangle."""
+    X, N, corners = _strip_loop(turn=np.radians(150))
+    assert domain.flatten([X], [N], "auto", [corners]).method == "rectangle"
+    assert domain.flatten([X], [N], "auto").method == "project"
+    flat = _strip_loop(turn=np.radians(20))                  # nearly flat: projected
+    assert domain.flatten([flat[0]], [flat[1]], "auto", [flat[2]]).method == "project"
+    with pytest.raises(FillError, match="four corners"):
+        domain.flatten([X], [N], "rectangle", [corners[:3]])
+
+
+def test_starting_spans_follow_how_fast_the_boundary_normals_turn():
+    """A strip 1 wide whose normal turns 90 degrees across gets at least one starting span
+    per TURN_PER_SPAN of that turn across it (3 without the rule); along its length, where
+    the normal does not turn, the usual CELLS; a flat disc keeps the usual grid."""
+    X, N, corners = _strip_loop()
+    P = domain.flatten([X], [N], "rectangle", [corners]).loops[0]
+    e = np.full((0, 2), 0.0)
+    data = FitData(P, X, N, e, np.zeros((0, 3)), e, np.zeros((0, 3)), np.zeros((0, 3)))
+    st = _fit._setup(data, FitOptions(1e-6, 0.01))
+    a = int(np.argmin(np.ptp(P, axis=0)))                 # the axis across the strip
+    span = st.ext[a] / st.cells0[a]
+    assert span * (np.pi / 2) / np.ptp(P[:, a]) <= _fit.TURN_PER_SPAN * 1.01 and st.cells0[1 - a] == _fit.CELLS
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    disc = np.column_stack((np.cos(t), np.sin(t)))
+    data = FitData(disc, np.column_stack((disc, 0 * t)), np.tile([0.0, 0, 1], (200, 1)), e, np.zeros((0, 3)),
+                   e, np.zeros((0, 3)), np.zeros((0, 3)))
+    assert list(_fit._setup(data, FitOptions(1e-6, 0.01)).cells0) == [_fit.CELLS, _fit.CELLS]
+
+
 # -- loops -----------------------------------------------------------------------------------------
 
 

@@ -190,6 +190,37 @@ def torus_hexagon() -> Sample:
                "saddle region")
 
 
+def fillet_strip(span: float = 150.0) -> Sample:
+    """A piece of a capped cylinder's rim fillet (radius 10, fillet 3): the torus split by
+    two half-planes through the axis ``span`` degrees apart, the piece between them
+    removed.  A strip 0.34 times as wide as long (across it the normal turns 90 degrees)
+    whose ends meet the fillet's other pieces tangentially; no plane sees its neighbours
+    at less than 60 degrees once the span passes about 120."""
+    import cadquery as cq
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
+    from OCP.TopTools import TopTools_ListOfShape
+    solid = cq.Workplane("XY").circle(10).extrude(20).faces(">Z").edges().fillet(3.0).val()
+    torus = [f for f in solid.Faces() if f.geomType() == "TORUS"][0]
+    split = BRepAlgoAPI_Splitter()
+    args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(torus.wrapped)
+    for a in (0.0, math.radians(span)):
+        tools.Append(cq.Face.makePlane(60, 60, (0, 0, 17), (math.sin(a), -math.cos(a), 0)).wrapped)
+    split.SetArguments(args)
+    split.SetTools(tools)
+    split.Build()
+    pieces = cq.Shape.cast(split.Shape()).Faces()
+
+    def inside(f) -> bool:
+        c = f.Center()
+        return 0.0 < math.degrees(math.atan2(c.y, c.x)) % 360.0 < span
+    hole = [f for f in pieces if inside(f)]
+    shell = cq.Shell.makeShell([f for f in solid.Faces() if not f.isSame(torus)] +
+                               [f for f in pieces if not inside(f)])
+    return Sample("fillet_strip", shell, [[w] for w in _free_wires(shell)], hole, solid.Volume(),
+                  f"a {span:g}-degree piece of a rim fillet: a steep, curved strip of four corners")
+
+
 def bspline_patchwork(skew: float = 0.5) -> Sample:
     """The middle piece taken out of a 3 x 3 patchwork of bicubic B-spline faces (the
     pieces of one surface whose parameter lines are sheared by ``skew``), on a box of
@@ -295,4 +326,4 @@ def _sewn(fs: list):
 #: The samples, in the order the benchmark prints them.
 SAMPLES = [sphere_pentagon, sphere_seam, sphere_star, sphere_circle, sphere_near_equator, sphere_slot,
            sphere_lens, sphere_two_holes, sphere_annulus, box_corner, box_many_faces, cylinder_band,
-           torus_hexagon, bspline_patchwork]
+           torus_hexagon, bspline_patchwork, fillet_strip]
