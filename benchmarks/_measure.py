@@ -431,8 +431,7 @@ class DataPermits:
     on, the fill may lie anywhere between the two faces, up to their angle from either.
 
     :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
-    the gap bar (plus the edge's offset where that exceeds it: the fill within the bar of
-    where the data put the edge) and the angle bar, raised within ``reach`` times the
+    max(gap bar, the edge's offset) and the angle bar, raised within ``reach`` times the
     shorter of a corner's two edges of it (a ball about the corner, on those two edges)
     to the corner's gap and to the bar plus the corner's angle on that edge's side."""
 
@@ -498,8 +497,7 @@ class DataPermits:
         best = min(dist)
         ga, aa = 0.0, 0.0
         for edge in (k for k, d in enumerate(dist) if d <= best * (1 + 1e-6) + 1e-12):
-            off = self.offsets[edge]
-            g0, a0 = (off + self.gap_bar if off > self.gap_bar else self.gap_bar), self.angle_bar
+            g0, a0 = max(self.gap_bar, self.offsets[edge]), self.angle_bar
             for c, g, _, r, pair, sides in self.corners:
                 if edge in pair and math.dist(p, c) <= r:
                     side = sides[0] if edge == pair[0] else sides[1]

@@ -39,9 +39,8 @@ package's report:
   them, and every edge's angle at most the intact model's own angle across that edge
   (between the removed face and the kept one, at the same points; at least 0.01 deg);
 * within what the data permit ("data"): ok, and at every point measured the gap at most
-  max(1e-6, 1e-6 plus the offset of the nearest hole edge from its own face where that
-  offset exceeds 1e-6, the gap between the two edges' ends at a corner within 0.2 times
-  the shorter of its edges) and the angle
+  max(1e-6, the offset of the nearest hole edge from its own face, the gap between the
+  two edges' ends at a corner within 0.2 times the shorter of its edges) and the angle
   at most 0.01 deg, plus, within such a corner's reach where its faces meet at an angle,
   the angle between that edge's face and the one normal a tangent-continuous fill can
   have at the corner (``_measure.DataPermits``, from the cut shell alone);
@@ -364,9 +363,9 @@ def readme_table(rows_by, holes) -> str:
 
 LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a valid shell with only "
           "the model's own free edges) with gap <= 1e-6 and angle <= 0.01 deg; **data** = closed and valid, "
-          "misses the bars only where the data permit no less: every point's gap within max(1e-6, 1e-6 plus the "
-          "nearest hole edge's offset from its face where it exceeds 1e-6, a corner's gap between its edges' "
-          "ends within 0.2 times its shorter edge) and angle within 0.01 deg plus, near a corner whose faces meet at an angle, the angle a "
+          "misses the bars only where the data permit no less: every point's gap within max(1e-6, the nearest "
+          "hole edge's offset from its face, a corner's gap between its edges' ends within 0.2 times its shorter "
+          "edge) and angle within 0.01 deg plus, near a corner whose faces meet at an angle, the angle a "
           "tangent-continuous fill must turn from that face there (`_measure.DataPermits`); "
           "**tol** = closed and valid, "
           "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "

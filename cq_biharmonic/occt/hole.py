@@ -328,10 +328,10 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     ends: list[_EdgeEnd] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
 
-    def mended(le, t: np.ndarray, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
             return X, N
-        return permits.points(le.index, permits.on_face(le.index, t, X)), permits.normals(le.index, X, N)
+        return permits.points(le.index, X), permits.normals(le.index, X, N)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         off, row = 0, []
@@ -346,7 +346,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
                 def uv_of(td: np.ndarray, le=le) -> np.ndarray:
                     X = edge_points(le, td)
                     if permits is not None:       # as the samples were mended
-                        X = permits.points(le.index, permits.on_face(le.index, td, X))
+                        X = permits.points(le.index, X)
                     return (X - dom.plane[0]) @ dom.plane[1:3].T
             spl = _pcurve_spline(le, tt[order], pts[order], kk, uv_of)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
@@ -367,7 +367,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             rm = sample_edge(le, tm)
             check.append((tm, rm.X, rm.N))
             rows["cuv"].append(spl(tm))
-            cX, cN = mended(le, tm, rm.X, rm.N)      # as the samples were (the face is measured on rm)
+            cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
             rows["cX"].append(cX)
             rows["cN"].append(cN if g1 else np.full_like(rm.N, np.nan))
             off += m
@@ -619,9 +619,6 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
     smp = _sample(loops, opts)
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
-    for lp, rl in zip(loops, smp.ribs):      # edges off their faces: the faces' own boundaries
-        for le, r in zip(lp.edges, rl):
-            r.X = permits.on_face(le.index, r.t, r.X)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
     core = Patch(bloops, opts.resolution, opts.domain, rectangle=True)

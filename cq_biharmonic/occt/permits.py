@@ -12,9 +12,7 @@ What is measured, from the edges' own samples (:class:`~cq_biharmonic.occt.ribbo
   its face's surface at the edge's pcurve, S(p(t)) (by projection where the edge has
   no pcurve on the face).  The fill interpolates C; the face's tangent planes belong
   to S, so where the two differ by d the data are only known to within d.  Along the
-  edge the gap allowance is d + tolerance where d exceeds the tolerance (the fill
-  within the tolerance of where the data put the edge), else the tolerance; without
-  a face, 0.
+  edge the gap allowance is max(tolerance, d); without a face, 0.
 * per **corner** (the junction of consecutive edges of a loop): the **gap** between the
   first edge's end and the next one's start (vertex tolerances cover up to 1e-2 in
   imported models; the fill's one corner point cannot lie on both ends), and, where
@@ -32,14 +30,9 @@ it.  The data the hole is filled to are mended there (:meth:`Permits.points`,
 :meth:`Permits.normals`): both ends moved to their middle, the faces' normals turned
 to the forced one, fully at the corner and not at all at the reach, so the solve and
 the fit see data a surface can meet.  Corners within the tolerances are left alone.
-Along an edge the fill is to be tangent to whose offset is beyond the tolerance, the
-fill follows its face's own boundary S(p(t)) instead of C(t) (:meth:`Permits.on_face`):
-that is within the offset of C, as the allowance permits, and the face's normals are
-the tangent planes of S there, so a fill through S(p(t)) can meet them.  Through C it
-could not where C leaves the surface at an angle: no surface through C has a normal
-that C's tangent is not perpendicular to (a STEP model's B-spline edge 2.2e-2 off its
-face turned the fill 0.86 degrees from it).  The report names what the data permit and
-why (the notes of :func:`cq_biharmonic.occt.hole.fill_hole_loops`).
+An edge's offset does not stop the fill from following the edge's curve (which it
+interpolates), so nothing is mended for it.  The report names what the data permit
+and why (the notes of :func:`cq_biharmonic.occt.hole.fill_hole_loops`).
 """
 from __future__ import annotations
 
@@ -50,8 +43,8 @@ import numpy as np
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.gp import gp_Pnt
 
-from .loops import Loop, LoopEdge
-from .ribbons import EdgeRibbon, _face_params, _pcurve, face_points
+from .loops import Loop
+from .ribbons import EdgeRibbon, _face_params, _pcurve
 
 #: The reach of a corner's allowance, as a fraction of the shorter of its two edges
 #: (the same share as the fill's G1-only zone about corners whose curvatures disagree).
@@ -112,24 +105,14 @@ class Permits:
     offsets: dict[int, float] = field(default_factory=dict)
     corners: list[Corner] = field(default_factory=list)
     tolerance: float = 0.0
-    follow_face: dict[int, LoopEdge] = field(default_factory=dict)
-
-    def on_face(self, index: int, t: np.ndarray, X: np.ndarray) -> np.ndarray:
-        """The points (m, 3) the fill follows at parameters t (m,) of edge ``index``,
-        whose 3D curve's points are X (m, 3): its face's S(p(t)) where the edge is one
-        the fill is tangent along and lies off its face by more than the tolerance
-        (see the module docstring), X elsewhere."""
-        le = self.follow_face.get(index)
-        return X if le is None else face_points(le, t, X)
 
     def allowance(self, index: int, X: np.ndarray, tolerance: float,
                   angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """The gap and angle allowed at points X (m, 3) of edge ``index``.
 
         Returns:
-            (gap (m,), angle in degrees (m,), why (m,)): the largest of the tolerance,
-            the edge's offset plus the tolerance where the offset exceeds it, and the gap
-            of a corner whose reach holds the point; the same for the
+            (gap (m,), angle in degrees (m,), why (m,)): max(tolerance, the edge's
+            offset, the gap of a corner whose reach holds the point), the same for the
             angle, and per point what set the gap or angle beyond the tolerances
             ("" where nothing did).
         """
@@ -139,8 +122,8 @@ class Permits:
         ang = np.full(m, float(angle_tolerance))
         why = [""] * m
         off = self.offsets.get(index, 0.0)
-        if off > tolerance:         # the data are known to within off, the fill to the tolerance of them
-            gap[:] = off + tolerance
+        if off > tolerance:
+            gap[:] = off
             why = [f"edge {index} lies {off:.2g} off its face"] * m
         for c in self.corners:
             if index not in c.edges:
@@ -258,8 +241,6 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
         for le, r in zip(lp.edges, rl):
             d = _offset(le, r)
             out.offsets[le.index] = d if d > GAP_FLOOR else 0.0
-            if d > max(tolerance, GAP_FLOOR) and tangent(le) and r.has_face:
-                out.follow_face[le.index] = le
         n = len(lp.edges)
         if n < 2:
             continue

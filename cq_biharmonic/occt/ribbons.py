@@ -109,21 +109,6 @@ def edge_points(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     return np.array([crv.Value(float(tk)).Coord() for tk in np.asarray(t, float)], float).reshape(-1, 3)
 
 
-def face_points(le: LoopEdge, t: np.ndarray, X: np.ndarray | None = None) -> np.ndarray:
-    """The adjacent face's surface points S(p(t)) (#t,3) at the edge parameters t (#t,):
-    through the edge's pcurve on the face, or by projecting the edge's points X (#t,3)
-    (its own when None) where it has none.  The edge needs a face."""
-    t = np.asarray(t, float)
-    UV, _ = _face_params(le, _pcurve(le), t, X)
-    surf = BRepAdaptor_Surface(le.face)
-    q = gp_Pnt()
-    out = np.empty((len(t), 3))
-    for k, (u, v) in enumerate(UV.tolist()):
-        surf.D0(u, v, q)
-        out[k] = q.Coord()
-    return out
-
-
 def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(X, D): the edge's points C(t) and derivatives dC/dt (signed along the traversal),
     each (m, 3), at the (m,) parameters ``t``."""
