@@ -258,6 +258,29 @@ def test_corners_whose_neighbours_disagree_are_reported_and_met_elsewhere():
     assert res.report.ok
 
 
+def test_auto_continuity_is_g2_where_the_neighbours_agree_and_g1_where_not(pentagon):
+    """continuity="auto": the sphere pentagon, whose neighbours are one sphere, is filled
+    G2 (the curvature jump measured here within 1e-2, the G1 bars); the box's vertex
+    blend, whose cylinders disagree at its corners by 0.63 (measured here), G1; the
+    report's note says which and why, naming that corner."""
+    import re
+    res = cqb.fill_holes(pentagon.shell, pentagon.holes, continuity="auto")
+    assert all(e.continuity == "G2" for e in res.report.edges)
+    assert any("continuity auto: G2" in n for n in res.report.notes), res.report.notes
+    assert max_jump(pentagon.shell, res) <= 1e-2
+    assert_g1(boundary_figures(pentagon.shell, res), "pentagon auto")
+    s = samples.box_corner()
+    res = cqb.fill_holes(s.shell, s.holes, continuity="Auto")
+    assert all(e.continuity == "G1" for e in res.report.edges)
+    note = [n for n in res.report.notes if "continuity auto: G1" in n]
+    m = re.search(r"at \(([-\d.e]+), ([-\d.e]+), ([-\d.e]+)\) the neighbours' curvatures differ by ([\d.e-]+)", note[0])
+    x, y, z, rel = map(float, m.groups())
+    assert rel == pytest.approx(neighbours_mismatch_at(s.shell, (x, y, z)), rel=0.05) and rel > 0.25
+    assert_g1(boundary_figures(s.shell, res), "box_corner auto")
+    with pytest.raises(cqb.FillError, match="'auto'"):
+        cqb.fill_holes(s.shell, s.holes, continuity="G3")
+
+
 def test_cli_g2_and_per_edge_levels(tmp_path, pentagon):
     from cq_biharmonic.app import cli, files
     src = tmp_path / "pentagon.brep"

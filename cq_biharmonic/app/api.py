@@ -208,10 +208,10 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
     if isinstance(continuity, str):
         cont = continuity.upper()
     else:
-        raise FillError(f"option continuity={continuity!r} must be 'G0', 'G1' or 'G2'")
-    if cont not in ("G0", "G1", "G2"):
-        raise FillError(f"option continuity={continuity!r} must be 'G0' (position), 'G1' (tangent plane) "
-                        "or 'G2' (curvature)")
+        raise FillError(f"option continuity={continuity!r} must be 'G0', 'G1', 'G2' or 'auto'")
+    if cont not in ("G0", "G1", "G2", "AUTO"):
+        raise FillError(f"option continuity={continuity!r} must be 'G0' (position), 'G1' (tangent plane), "
+                        "'G2' (curvature) or 'auto' (G2 where the neighbours' curvatures agree, else G1)")
     return Options(continuity=cont, per_edge=per_edge,
                    tension=number("tension", tension, 0.0, 100.0),
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
