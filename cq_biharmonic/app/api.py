@@ -382,7 +382,9 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             wire, or a list of wires (outer loop first) for a multiply connected hole.
         continuity: "G1" (tangent to the faces around the hole), "G2" (their curvature
             too: curvature continuity; at corners where the faces' own curvatures
-            disagree, as near as they permit, the report says how near) or "G0".
+            disagree, as near as they permit, the report says how near), "G0", or
+            "auto": per hole G2 where the faces' curvatures agree at every vertex of
+            its loops, else G1 (its note says which and why).
         tension: scale of the cross-boundary derivatives; 1 makes the patch
             isometric to its domain at the boundary, larger values make it bulge.
         tolerance: largest gap allowed between a hole edge and the fill (model units).
