@@ -469,18 +469,27 @@ def _curvature_junctions(ends: list[_EdgeEnd], X: np.ndarray) -> list[Junction]:
 #: whose sphere-like blend meets cylindrical fillets (mismatch ~1), G1 is (h_std 0.0025
 #: against 0.062).
 AUTO_G2_AGREE = 0.25
+#: ... and where the neighbours bend gently over the hole: their largest curvature at its
+#: vertices times its size at most this.  A flat ring between small fillets (116 on the
+#: corpus' valve seat) G2 would have to bend at the fillets' curvature within a narrow
+#: band at its edges: its fit missed the gap by 26 times and the curvature by 0.99.
+AUTO_G2_BEND = 20.0
 
 
-def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarray | None]:
-    """(the largest mismatch, where): at every vertex of the loops between two edges with
-    faces, the difference of the two faces' second fundamental forms there relative to
-    their largest curvature plus 1/size (as :func:`_curvature_junctions`); (0, None)
-    without such vertices."""
+def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarray | None, float]:
+    """(the largest mismatch, where, bend): at every vertex of the loops between two
+    edges with faces, the difference of the two faces' second fundamental forms there
+    relative to their largest curvature plus 1/size (as :func:`_curvature_junctions`);
+    (0, None) without such vertices; bend: the faces' largest curvature at the edges'
+    ends times the size (the diagonal of the samples' box)."""
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
     size = float(np.linalg.norm(np.ptp(X, axis=0))) or 1.0
-    worst, at = 0.0, None
+    worst, at, bend = 0.0, None, 0.0
     for lp, rl in zip(loops, smp.ribs):
         ends = [shape_tensors(le, np.array([r.t[0], r.t[-1]])) for le, r in zip(lp.edges, rl)]
+        W = [w for e in ends for w in e if np.isfinite(w).all()]
+        if W:
+            bend = max(bend, float(np.abs(np.linalg.eigvalsh(np.array(W))).max()) * size)
         for j in range(len(ends) if len(ends) > 1 else 0):
             w0, w1 = ends[j][0], ends[j - 1][1]
             if not (np.isfinite(w0).all() and np.isfinite(w1).all()):
@@ -489,23 +498,28 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
             rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
             if rel > worst:
                 worst, at = rel, rl[j].X[0]
-    return worst, at
+    return worst, at, bend
 
 
 def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
-    """The options for one hole with continuity="auto" decided (see AUTO_G2_AGREE), and
+    """The options for one hole with continuity="auto" decided (see AUTO_G2_AGREE and
+    AUTO_G2_BEND), and
     the report's note saying what and why; ``opts`` unchanged otherwise."""
     if opts.continuity != "AUTO" and "AUTO" not in opts.per_edge.values():
         return opts, []
-    rel, at = _vertex_mismatch(loops, smp)
+    rel, at, bend = _vertex_mismatch(loops, smp)
 
     def decided(level: str) -> Options:
         per_edge = {k: (level if v == "AUTO" else v) for k, v in opts.per_edge.items()}
         return replace(opts, continuity=level if opts.continuity == "AUTO" else opts.continuity, per_edge=per_edge)
-    if rel <= AUTO_G2_AGREE:
+    if rel <= AUTO_G2_AGREE and bend <= AUTO_G2_BEND:
         why = ("the neighbours' curvatures agree at its vertices" if rel <= CURVATURE_TOL else
                f"the neighbours' curvatures agree at its vertices within {rel:.2g}, relative")
         return decided("G2"), [f"continuity auto: G2 ({why})"]
+    if rel <= AUTO_G2_AGREE:
+        return decided("G1"), [f"continuity auto: G1 (the neighbours curve {bend:.3g} times as much as the "
+                               f"hole is wide (curvature times size): a G2 fill would have to bend as sharply "
+                               f"within a narrow band along its edges)"]
     assert at is not None
     return decided("G1"), [
         f"continuity auto: G1 (at ({at[0]:.6g}, {at[1]:.6g}, {at[2]:.6g}) the neighbours' curvatures differ by "
