@@ -281,6 +281,19 @@ def test_auto_continuity_is_g2_where_the_neighbours_agree_and_g1_where_not(penta
         cqb.fill_holes(s.shell, s.holes, continuity="G3")
 
 
+def test_auto_continuity_is_g1_where_the_neighbours_bend_sharply():
+    """A cylinder's top disc between its small rim fillet (radius 0.5; the hole a circle
+    of radius 9.5): the fillet's curvature times the hole's size (the diagonal of its
+    box) is 2 x 19 sqrt(2) = 53.7, beyond AUTO_G2_BEND, so auto fills G1 (meeting the
+    bars) and says why."""
+    solid = cq.Workplane("XY").circle(10).extrude(20).faces(">Z").edges().fillet(0.5).val()
+    s = samples.remove("disc", solid, lambda f: f.geomType() == "PLANE" and f.Center().z > 19)
+    res = cqb.fill_holes(s.shell, s.holes, continuity="auto")
+    assert all(e.continuity == "G1" for e in res.report.edges)
+    assert any("continuity auto: G1 (the neighbours curve 53.7 times" in n for n in res.report.notes), res.report.notes
+    assert_g1(boundary_figures(s.shell, res), "disc auto")
+
+
 def test_cli_g2_and_per_edge_levels(tmp_path, pentagon):
     from cq_biharmonic.app import cli, files
     src = tmp_path / "pentagon.brep"
