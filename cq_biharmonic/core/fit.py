@@ -84,6 +84,11 @@ CELLS = 26
 #: 3, where refining from 3 took five rounds and then folded.
 TURN_PER_SPAN = np.radians(10.0)
 START_POLES = 3000
+#: Only an axis with fewer starting spans than this fraction of CELLS (a narrow domain's
+#: short one) gets more: along a wide one the usual spans already follow the turning
+#: (a torus blend 0.8 times as wide as long kept the bars from 21 spans, and from 36 its
+#: fit took twice as long).
+NARROW = 0.5
 #: Steps between boundary samples longer than this many times the median are not along
 #: one edge (a jump between loops or edges' ends) and are left out of the turning rate.
 CORNER_STEP = 3.0
@@ -653,8 +658,9 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
 
 
 def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> np.ndarray:
-    """(2,) starting spans per axis: ``cells0`` or more where the boundary's normals turn
-    faster along that axis than TURN_PER_SPAN per span (see there).  The turning rate
+    """(2,) starting spans per axis: ``cells0`` or more along the short axis of a narrow
+    domain (one with fewer than NARROW times CELLS spans) where the boundary's normals
+    turn faster along it than TURN_PER_SPAN per span (see there).  The turning rate
     along an axis is the normals' angle over each pair of consecutive G1 samples per unit
     of their domain distance, over the steps that run mostly along the axis; steps
     longer than CORNER_STEP times the median (the jumps between loops) are left out,
@@ -679,7 +685,7 @@ def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> n
     out = cells0.copy()
     for a in (0, 1):
         along = share[:, a] > 0.5
-        if along.sum() < 4:
+        if along.sum() < 4 or cells0[a] >= NARROW * CELLS:
             continue
         need = int(np.ceil(ext[a] * np.percentile(rate[along], 90) / TURN_PER_SPAN))
         out[a] = max(out[a], need)
