@@ -364,3 +364,43 @@ def test_an_unmeasured_angle_or_curvature_is_not_a_success():
     assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=1e-3), opts)
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=float("nan")), opts)
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1", gap_over=1.5), opts)
+
+
+# -- pcurves ----------------------------------------------------------------------------------------
+
+def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch):
+    """The modelled mouse's top face (benchmarks/parts.py) is bounded by B-spline edges of
+    degree 12 to 14 whose curvature jumps at their knots (one of them turns 0.39 degrees
+    at a C0 knot).  With a projected domain the fit's rows and check points lie where
+    the projection puts their 3D points, to round-off (a quintic in arc length through
+    the fit samples missed by up to 5.6e-4 of a span there), and the fill comes within
+    1e-5 of the edges and its own edges' curves, measured from the shapes (it was 2e-4:
+    the fit could not meet a sample and its misplaced domain point both)."""
+    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import _measure as ms
+    import real_corpus as rc
+
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt import hole as _hole
+    seen = []
+    orig = _hole._edge_curves
+
+    def spy(loops, smp, dom, opts, permits=None):
+        out = orig(loops, smp, dom, opts, permits)
+        seen.append((dom, out.rows))
+        return out
+    monkeypatch.setattr(_hole, "_edge_curves", spy)
+    c = rc.cut(rc.by_name("mouse_top"))
+    res = cqb.fill_holes(c.shell, c.holes)
+    dom, rows = seen[-1]
+    assert dom.method == "project"
+    c0, e1, e2 = dom.plane[0], dom.plane[1], dom.plane[2]
+    for uv, X in ((rows.uv, rows.X), (rows.chk_uv, rows.chk_X)):
+        proj = np.column_stack(((X - c0) @ e1, (X - c0) @ e2))
+        assert np.abs(proj - uv).max() < 1e-9 * np.ptp(uv, axis=0).max()
+    faces = ms.faces_in(res.shape, res.faces)
+    assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1e-5
+    assert ms.own_edge_gap(faces) < 1e-5
