@@ -290,7 +290,8 @@ def test_auto_continuity_is_g1_where_the_neighbours_bend_sharply():
     s = samples.remove("disc", solid, lambda f: f.geomType() == "PLANE" and f.Center().z > 19)
     res = cqb.fill_holes(s.shell, s.holes, continuity="auto")
     assert all(e.continuity == "G1" for e in res.report.edges)
-    assert any("continuity auto: G1 (the neighbours curve 53.7 times" in n for n in res.report.notes), res.report.notes
+    said = "continuity auto: G1 (the neighbours' curvature times the hole's size is 53.7"
+    assert any(said in n for n in res.report.notes), res.report.notes
     assert_g1(boundary_figures(s.shell, res), "disc auto")
 
 

@@ -380,11 +380,11 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     import sys
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    import _measure as ms
-    import real_corpus as rc
-
     import cq_biharmonic as cqb
     from cq_biharmonic.occt import hole as _hole
+
+    import _measure as ms
+    import real_corpus as rc
     seen = []
     orig = _hole._edge_curves
 

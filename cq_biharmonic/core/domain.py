@@ -254,7 +254,7 @@ def develop(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> list[np.ndarray
     return loops
 
 
-def rectangle(X: np.ndarray, corners: Sequence[int]) -> np.ndarray:
+def rectangle(X: np.ndarray, corners: Sequence[int] | np.ndarray) -> np.ndarray:
     """The rectangle domain of one loop (see the module docstring).
 
     Args:
@@ -286,7 +286,7 @@ def rectangle(X: np.ndarray, corners: Sequence[int]) -> np.ndarray:
 
 
 def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "auto",
-            corners: Sequence[Sequence[int]] | None = None) -> Domain:
+            corners: Sequence[Sequence[int] | np.ndarray] | None = None) -> Domain:
     """Map the hole's loops to a planar domain.
 
     Args:
@@ -304,12 +304,13 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     """
     if method not in ("auto", "project", "develop", "rectangle"):
         raise FillError(f"domain method must be 'auto', 'project', 'develop' or 'rectangle', not {method!r}")
-    four = corners is not None and len(X) == 1 and len(corners[0]) == 4
+    quad = list(corners[0]) if corners is not None and len(X) == 1 and len(corners[0]) == 4 else None
+    four = quad is not None
     if method == "rectangle":
-        if not four:
+        if quad is None:
             raise FillError("domain='rectangle' needs a hole of one loop with four corners; "
                             "use domain='auto', 'project' or 'develop'")
-        return Domain([rectangle(X[0], corners[0])], "rectangle", False)
+        return Domain([rectangle(X[0], quad)], "rectangle", False)
     reasons = []
     candidates = []
     if method in ("auto", "project"):
@@ -328,9 +329,8 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
             candidates.append(Domain(loops, "project", mirrored, plane))
         else:
             reasons.append(f"projection: {why}")
-    if method == "auto" and four:
-        assert corners is not None
-        return Domain([rectangle(X[0], corners[0])], "rectangle", False)
+    if method == "auto" and quad is not None:
+        return Domain([rectangle(X[0], quad)], "rectangle", False)
     if method in ("auto", "develop"):
         try:
             loops = develop(X, N)

@@ -444,6 +444,14 @@ class _EdgeEnd(NamedTuple):
     corner: bool
 
 
+def _mismatch(w0: np.ndarray, w1: np.ndarray, size: float) -> float:
+    """The largest difference of normal curvature between two faces' second fundamental
+    forms w0, w1 (3,3) at one point, over tangent directions, relative to their largest
+    principal curvature plus 1/size."""
+    kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
+    return float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
+
+
 def _curvature_junctions(ends: list[_EdgeEnd], X: np.ndarray) -> list[Junction]:
     """The junctions of consecutive G2 edges (``ends``: the loops' edges in order) and the
     neighbours' curvature mismatch at each, relative to their largest curvature plus
@@ -456,8 +464,7 @@ def _curvature_junctions(ends: list[_EdgeEnd], X: np.ndarray) -> list[Junction]:
         w0, w1 = e.w_start, before.w_end
         if not (np.isfinite(w0).all() and np.isfinite(w1).all()):
             continue
-        kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
-        rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
+        rel = _mismatch(w0, w1, size)
         out.append(Junction(e.point, e.uv, rel, (before.index, e.index), min(e.length, before.length), e.corner))
     return out
 
@@ -494,8 +501,7 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
             w0, w1 = ends[j][0], ends[j - 1][1]
             if not (np.isfinite(w0).all() and np.isfinite(w1).all()):
                 continue
-            kappa = max(np.abs(np.linalg.eigvalsh(w0)).max(), np.abs(np.linalg.eigvalsh(w1)).max()) + 1.0 / size
-            rel = float(np.abs(np.linalg.eigvalsh(w0 - w1)).max() / kappa)
+            rel = _mismatch(w0, w1, size)
             if rel > worst:
                 worst, at = rel, rl[j].X[0]
     return worst, at, bend
@@ -503,8 +509,8 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
 
 def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
     """The options for one hole with continuity="auto" decided (see AUTO_G2_AGREE and
-    AUTO_G2_BEND), and
-    the report's note saying what and why; ``opts`` unchanged otherwise."""
+    AUTO_G2_BEND), and the report's note saying which and why; ``opts`` unchanged
+    where nothing is "auto"."""
     if opts.continuity != "AUTO" and "AUTO" not in opts.per_edge.values():
         return opts, []
     rel, at, bend = _vertex_mismatch(loops, smp)
@@ -517,9 +523,9 @@ def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[O
                f"the neighbours' curvatures agree at its vertices within {rel:.2g}, relative")
         return decided("G2"), [f"continuity auto: G2 ({why})"]
     if rel <= AUTO_G2_AGREE:
-        return decided("G1"), [f"continuity auto: G1 (the neighbours curve {bend:.3g} times as much as the "
-                               f"hole is wide (curvature times size): a G2 fill would have to bend as sharply "
-                               f"within a narrow band along its edges)"]
+        return decided("G1"), [f"continuity auto: G1 (the neighbours' curvature times the hole's size is "
+                               f"{bend:.3g}, above {AUTO_G2_BEND:g}: a G2 fill would have to bend as sharply "
+                               "within a narrow band along its edges)"]
     assert at is not None
     return decided("G1"), [
         f"continuity auto: G1 (at ({at[0]:.6g}, {at[1]:.6g}, {at[2]:.6g}) the neighbours' curvatures differ by "
