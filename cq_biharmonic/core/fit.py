@@ -80,8 +80,9 @@ CELLS = 26
 #: TURN_PER_SPAN (radians) per starting span (a bicubic span that turns 30 degrees misses a
 #: circle by 6e-5 of its radius), as long as the starting grid has at most START_POLES
 #: poles.  It decides only on narrow, strongly curved domains: across a fillet strip laid
-#: on a rectangle (0.43 by 27.7, its normal turning 90 degrees across) 10 spans instead of
-#: 3, where refining from 3 took five rounds and then folded.
+#: on a rectangle (0.43 by 27.7, its normal turning 90 degrees across) 45 spans over the
+#: padded box (12 across the strip itself) instead of 3, where refining from 3 took five
+#: rounds and then folded.
 TURN_PER_SPAN = np.radians(10.0)
 START_POLES = 3000
 #: Only an axis with fewer starting spans than this fraction of CELLS (a narrow domain's
@@ -772,8 +773,9 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     the fit is judged at."""
     d, k = st.data, st.opts.degree
     nu, nv = len(tu) - k - 1, len(tv) - k - 1
-    # the weights' length scale: the starting span, halved with every refinement
-    # (not the shortest span, which a break may make arbitrarily short)
+    # the weights' length scale: the starting spans' geometric mean (a narrow domain's
+    # short ones alone would starve the fairness), halved with every refinement (not the
+    # shortest span, which a break may make arbitrarily short)
     h = float(np.sqrt(st.ext[0] / st.cells0[0] * st.ext[1] / st.cells0[1])) / 2 ** r
     S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
     B, Bu, Bv = S.designs(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
