@@ -193,9 +193,10 @@ def torus_hexagon() -> Sample:
 def fillet_strip(span: float = 150.0) -> Sample:
     """A piece of a capped cylinder's rim fillet (radius 10, fillet 3): the torus split by
     two half-planes through the axis ``span`` degrees apart, the piece between them
-    removed.  A strip 0.34 times as wide as long (across it the normal turns 90 degrees)
-    whose ends meet the fillet's other pieces tangentially; no plane sees its neighbours
-    at less than 60 degrees once the span passes about 120."""
+    removed.  A strip 4.7 wide (across it the normal turns 90 degrees) and, at 150
+    degrees, 22 long, whose ends meet the fillet's other pieces tangentially; beyond a
+    span of about 95 degrees no plane sees its neighbours at less than 60 degrees (80 at
+    150)."""
     import cadquery as cq
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
     from OCP.TopTools import TopTools_ListOfShape
