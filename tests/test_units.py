@@ -164,6 +164,26 @@ def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypa
     assert passes == [_fit.MARGINS[0]]
 
 
+def test_between_fits_tied_in_their_worst_figure_the_better_other_one_is_kept(monkeypatch):
+    """Where one figure cannot improve (a corner's angle the data force), the refinements
+    tie on it; the fit kept is the one with the smaller gap, not the first: here the
+    measured figures are scripted per round (angle 2.6 times its tolerance in every
+    round, gap 1.2, 0.2 and 0.9 times), and the report is the second round's."""
+    f = lambda u, v: 0.1 * u * v          # noqa: E731
+    data, _ = _disc_data(f, lambda u, v: (0.1 * v, 0.1 * u))
+    rounds = iter([(1.2, 2.6), (0.2, 2.6), (0.9, 2.61)] + [(0.9, 2.61)] * 20)
+    real = _fit._measure
+
+    def scripted(st, A, S):
+        gaps, angs = real(st, A, S)
+        g, a = next(rounds)
+        return np.full_like(gaps, g * st.opts.gap_tol), np.full_like(angs, a * st.opts.angle_tol_deg)
+    monkeypatch.setattr(_fit, "_measure", scripted)
+    monkeypatch.setattr(_fit, "MARGINS", _fit.MARGINS[:1])
+    _, rep = fit_surface(data, FitOptions(1e-6, 0.01, max_refinements=2))
+    assert rep.gap == pytest.approx(0.2e-6) and rep.refinements == 1
+
+
 # -- domain --------------------------------------------------------------------------------------
 
 

@@ -130,6 +130,11 @@ WEIGHT_FLOOR_ANGLE_DEG = 5e-3
 GOOD_ENOUGH = 0.8
 #: The knot spans holding points beyond this fraction of a tolerance are halved.
 REFINE_AT = 0.8
+#: Two fits whose scores (the larger of gap and angle over their tolerances) are within
+#: this fraction are a tie, and the one better in the other figure is kept (the valve
+#: bar's vertex blend: its angle 2.6 times the tolerance at a corner in every round, its
+#: gap 1.2e-6 in the round kept and 2.2e-7 in the next).
+TIE = 0.01
 #: No refinement beyond this many control points: every inserted knot adds a whole row
 #: of them, the banded factorisation grows with their number times the square of the
 #: shorter side, and on the real-parts corpus no fit that needed more met the
@@ -851,7 +856,8 @@ def _curvature_errors(st: _Setup, A: dict, x: np.ndarray) -> np.ndarray:
 
 def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple | None) -> tuple:
     """Fit with one pair of margins, refining the knots locally until the fit is good
-    enough or refining stops helping; returns the best (score, surface, report) so far."""
+    enough or refining stops helping; returns the best (score, surface, report, the other
+    figure) so far (see TIE)."""
     k, opts = st.opts.degree, st.opts
     pos_margin, ang_margin = margins
     tu, tv = st.t_start
@@ -882,8 +888,11 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r,
                         float(curv.max()) if len(curv) else 0.0)
         score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)
-        if best is None or score < best[0]:
-            best = (score, S, rep)
+        # the other figure decides between fits whose worst one ties (within TIE): a
+        # corner's angle that no fit can lower must not keep a fit with the larger gap
+        other = min(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg)
+        if best is None or score < best[0] * (1.0 - TIE) or (score <= best[0] * (1.0 + TIE) and other < best[3]):
+            best = (score, S, rep, other)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
         if r >= opts.max_refinements and (score > NEAR_MISS or S.P.shape[0] * S.P.shape[1] > EXTRA_POLES):
