@@ -305,7 +305,6 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     if method not in ("auto", "project", "develop", "rectangle"):
         raise FillError(f"domain method must be 'auto', 'project', 'develop' or 'rectangle', not {method!r}")
     quad = list(corners[0]) if corners is not None and len(X) == 1 and len(corners[0]) == 4 else None
-    four = quad is not None
     if method == "rectangle":
         if quad is None:
             raise FillError("domain='rectangle' needs a hole of one loop with four corners; "
@@ -324,7 +323,7 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
         if why is None:
             if mirrored:
                 plane[2] = -plane[2]
-            if method == "project" or steep <= (RECTANGLE_STEEP if four else PROJECT_MAX_STEEP):
+            if method == "project" or steep <= (PROJECT_MAX_STEEP if quad is None else RECTANGLE_STEEP):
                 return Domain(loops, "project", mirrored, plane)
             candidates.append(Domain(loops, "project", mirrored, plane))
         else:

@@ -105,8 +105,7 @@ def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
 
 def edge_points(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     """The edge's 3D curve points C(t) (#t,3) at the parameters t (#t,), model units."""
-    crv = BRepAdaptor_Curve(le.edge)
-    return np.array([crv.Value(float(tk)).Coord() for tk in np.asarray(t, float)], float).reshape(-1, 3)
+    return _curve_samples(le, np.asarray(t, float))[0]
 
 
 def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
