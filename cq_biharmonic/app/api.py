@@ -538,6 +538,7 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
         raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
                         f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
     _refuse_folds(hi, loops, h)
+    _refuse_misses(hi, loops, h, opts)
     return h
 
 
@@ -609,6 +610,46 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
         raise FillError(f"hole {hi}: the fill folds over against the face across edge {le.index} "
                         f"({where(le.edge)}): its normal turns {f.angle_deg:.0f} degrees from the face's there "
                         f"({len(folded)} edge(s) so); no fill is returned.{hint}")
+
+
+#: A fill that misses what the data permit (EdgeFigures.gap_allowed, angle_allowed) by more
+#: than these many times the tolerances (gap, angle) somewhere along an edge is a wrong
+#: result, refused whatever ``strict`` says (at the default tolerances: 1e-4 beyond the
+#: gap the data permit, 0.5 degrees beyond the angle); a smaller miss is a FillWarning.
+WRONG_GAP_FACTOR = 100.0
+WRONG_ANGLE_FACTOR = 50.0
+
+
+def _refuse_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options) -> None:
+    """Raise FillError when the fill of hole ``hi`` lies off an edge, or turns from the face
+    across a G1 or G2 edge, by far more than the data permit (WRONG_GAP_FACTOR,
+    WRONG_ANGLE_FACTOR times the tolerances beyond it): the largest such miss is named,
+    with the figures and what to try."""
+    def angle_excess(f) -> float:       # degrees beyond the angle permitted
+        if f.continuity == "G0" or math.isnan(f.angle_deg):
+            return 0.0
+        return f.angle_beyond - opts.angle_tolerance
+    gaps = [f for f in h.figures if f.gap_beyond > WRONG_GAP_FACTOR * opts.tolerance]
+    angles = [f for f in h.figures if angle_excess(f) > WRONG_ANGLE_FACTOR * opts.angle_tolerance]
+    if not gaps and not angles:
+        return
+    if gaps:
+        f = max(gaps, key=lambda f: f.gap_beyond)
+        what = (f"lies up to {f.gap:.2e} off it, {f.gap_beyond:.2e} beyond the {f.gap_allowed:.2e} the data "
+                f"permit there{f' ({f.limit})' if f.limit else ''}")
+        accept = f"tolerance={float(f'{f.gap:.1e}'):g}"
+    else:
+        f = max(angles, key=angle_excess)
+        what = (f"turns up to {f.angle_deg:.3g} degrees from the face's normal there, "
+                f"{angle_excess(f):.3g} beyond the {f.angle_allowed:.3g} the data permit"
+                f"{f' ({f.limit})' if f.limit else ''}")
+        accept = f"angle_tolerance={float(f'{f.angle_deg:.1e}'):g}"
+    le = loops[f.loop].edges[f.edge]
+    n = len(gaps) + len([a for a in angles if a not in gaps])
+    raise FillError(f"hole {hi}: the fill misses edge {le.index} ({where(le.edge)}): it {what}"
+                    f"{f' ({n} edges miss so)' if n > 1 else ''}; no fill is returned.  Try another domain "
+                    f"(domain='project', 'develop' or 'rectangle'), a higher resolution, or filling it in smaller "
+                    f"holes; {accept} accepts a fill this far off")
 
 
 def _refuse_invalid(ts, fills: list[HoleFill]) -> str:

@@ -96,7 +96,10 @@ class EdgeFigures:
             and G2 edges only, 0 along G0 edges).
         limit: what set the allowance beyond the tolerances there ("" for nothing).
         angle_beyond: the largest excess (degrees) of the angle over what it may be, point
-            by point (a fold: the normal turned over beyond what the data force).
+            by point, plus the angle tolerance (a fold: the normal turned over beyond what
+            the data force).
+        gap_beyond: the largest excess (model units) of the gap over what it may be, point
+            by point (0 where it is within everywhere).
     """
     loop: int
     edge: int
@@ -111,6 +114,7 @@ class EdgeFigures:
     angle_over: float = 0.0
     limit: str = ""
     angle_beyond: float = 0.0
+    gap_beyond: float = 0.0
 
     @property
     def within_gap(self) -> bool:
@@ -269,12 +273,12 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
 
 
 def _judge(index: int, GX: np.ndarray, gaps: np.ndarray, AX: np.ndarray, angs: np.ndarray, cont: str,
-           permits, tolerances: tuple[float, float] | None) -> tuple[float, float, float, float, str, float]:
-    """(gap_allowed, angle_allowed, gap_over, angle_over, limit, angle_beyond) of one edge (see
+           permits, tolerances: tuple[float, float] | None) -> tuple[float, float, float, float, str, float, float]:
+    """(gap_allowed, angle_allowed, gap_over, angle_over, limit, angle_beyond, gap_beyond) of one edge (see
     EdgeFigures): the gaps (m,) at points GX (m, 3) and the angles (k,) at points AX
     (k, 3) against their allowances."""
     if tolerances is None:
-        return float("nan"), float("nan"), 0.0, 0.0, "", float(angs.max()) if len(angs) else 0.0
+        return float("nan"), float("nan"), 0.0, 0.0, "", float(angs.max()) if len(angs) else 0.0, 0.0
     tol, atol = tolerances
     if permits is None:
         ga, aa = np.full(len(gaps), tol), np.full(len(angs), atol)
@@ -290,7 +294,7 @@ def _judge(index: int, GX: np.ndarray, gaps: np.ndarray, AX: np.ndarray, angs: n
         angle_allowed, angle_over = float(aa[j]), float((angs / aa).max())
         beyond = float((angs - aa).max()) + atol
         why = why or aw[j]
-    return gap_allowed, angle_allowed, gap_over, angle_over, why, beyond
+    return gap_allowed, angle_allowed, gap_over, angle_over, why, beyond, max(0.0, float((gaps - ga).max()))
 
 
 def _loops_size(loops: list[Loop]) -> float:
