@@ -538,8 +538,7 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
         raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
                         f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
     _refuse_folds(hi, loops, h)
-    _refuse_misses(hi, loops, h, opts)
-    return h
+    return _mend_far_misses(hi, loops, h, opts, through)
 
 
 #: Resolutions (factors on the caller's) a hole whose fit folded inside is filled at again.
@@ -588,6 +587,21 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
 FOLD_DEG = 90.0
 
 
+def _crease_hint(loops: list[Loop], h: HoleFill, missed: list) -> str:
+    """What to try when edges ``missed`` (EdgeFigures) meet at a corner where their faces
+    meet at an angle (no surface is tangent to both there); "" when none does."""
+    creases = [c for c in (h.permits.corners if h.permits is not None else [])
+               if c.angle_deg > 1.0 and any(g.continuity != "G0" and loops[g.loop].edges[g.edge].index in c.edges
+                                            for g in missed)]
+    if not creases:
+        return ""
+    c = max(creases, key=lambda c: c.angle_deg)
+    x = c.point
+    return (f"  The faces meet at {c.angle_deg:.3g} degrees at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}), where "
+            f"edges {c.edges[0]} and {c.edges[1]} meet: no surface is tangent to both there.  Fill those "
+            "edges G0 (edge_continuity={edge: 'G0'}), or split the hole at that corner.")
+
+
 def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
     """Raise FillError when the fill folds over against a face along a G1 edge of hole ``hi``
     (a G0 edge asks nothing of the normal)."""
@@ -596,17 +610,8 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
     if folded:
         f = folded[0]
         le = loops[f.loop].edges[f.edge]
-        creases = [c for c in (h.permits.corners if h.permits is not None else [])
-                   if c.angle_deg > 1.0 and any(g.continuity != "G0" and loops[g.loop].edges[g.edge].index in c.edges
-                                                for g in folded)]
-        if creases:
-            c = max(creases, key=lambda c: c.angle_deg)
-            x = c.point
-            hint = (f"  The faces meet at {c.angle_deg:.3g} degrees at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}), where "
-                    f"edges {c.edges[0]} and {c.edges[1]} meet: no surface is tangent to both there.  Fill those "
-                    "edges G0 (edge_continuity={edge: 'G0'}), or split the hole at that corner")
-        else:
-            hint = "  Try domain='develop', a higher resolution, or fill the hole in smaller pieces"
+        hint = _crease_hint(loops, h, folded) or (
+            "  Try domain='develop', a higher resolution, or fill the hole in smaller pieces")
         raise FillError(f"hole {hi}: the fill folds over against the face across edge {le.index} "
                         f"({where(le.edge)}): its normal turns {f.angle_deg:.0f} degrees from the face's there "
                         f"({len(folded)} edge(s) so); no fill is returned.{hint}")
@@ -620,36 +625,81 @@ WRONG_GAP_FACTOR = 100.0
 WRONG_ANGLE_FACTOR = 50.0
 
 
-def _refuse_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options) -> None:
-    """Raise FillError when the fill of hole ``hi`` lies off an edge, or turns from the face
-    across a G1 or G2 edge, by far more than the data permit (WRONG_GAP_FACTOR,
-    WRONG_ANGLE_FACTOR times the tolerances beyond it): the largest such miss is named,
-    with the figures and what to try."""
-    def angle_excess(f) -> float:       # degrees beyond the angle permitted
-        if f.continuity == "G0" or math.isnan(f.angle_deg):
-            return 0.0
-        return f.angle_beyond - opts.angle_tolerance
-    gaps = [f for f in h.figures if f.gap_beyond > WRONG_GAP_FACTOR * opts.tolerance]
-    angles = [f for f in h.figures if angle_excess(f) > WRONG_ANGLE_FACTOR * opts.angle_tolerance]
-    if not gaps and not angles:
-        return
-    if gaps:
-        f = max(gaps, key=lambda f: f.gap_beyond)
+def _far_misses(h: HoleFill, opts: Options) -> list:
+    """The edges (EdgeFigures) along which the fill of ``h`` misses what the data permit by
+    more than WRONG_GAP_FACTOR, WRONG_ANGLE_FACTOR times the tolerances; the worst first
+    (by how many times that it misses)."""
+    def excess(f) -> float:
+        a = 0.0 if f.continuity == "G0" or math.isnan(f.angle_deg) else f.angle_beyond - opts.angle_tolerance
+        return max(f.gap_beyond / (WRONG_GAP_FACTOR * opts.tolerance), a / (WRONG_ANGLE_FACTOR * opts.angle_tolerance))
+    return sorted((f for f in h.figures if excess(f) > 1.0), key=excess, reverse=True)
+
+
+def _far_miss_message(hi: int, loops: list[Loop], h: HoleFill, missed: list, opts: Options,
+                      tried: list[str]) -> str:
+    """The FillError message for hole ``hi`` whose fill misses edges ``missed`` (worst
+    first) by far: where, the figures, what the data permit, what was tried (``tried``:
+    the other fills that missed as well) and what to try."""
+    f = missed[0]
+    if f.gap_beyond > WRONG_GAP_FACTOR * opts.tolerance:
         what = (f"lies up to {f.gap:.2e} off it, {f.gap_beyond:.2e} beyond the {f.gap_allowed:.2e} the data "
                 f"permit there{f' ({f.limit})' if f.limit else ''}")
         accept = f"tolerance={float(f'{f.gap:.1e}'):g}"
     else:
-        f = max(angles, key=angle_excess)
         what = (f"turns up to {f.angle_deg:.3g} degrees from the face's normal there, "
-                f"{angle_excess(f):.3g} beyond the {f.angle_allowed:.3g} the data permit"
+                f"{f.angle_beyond - opts.angle_tolerance:.3g} beyond the {f.angle_allowed:.3g} the data permit"
                 f"{f' ({f.limit})' if f.limit else ''}")
         accept = f"angle_tolerance={float(f'{f.angle_deg:.1e}'):g}"
     le = loops[f.loop].edges[f.edge]
-    n = len(gaps) + len([a for a in angles if a not in gaps])
-    raise FillError(f"hole {hi}: the fill misses edge {le.index} ({where(le.edge)}): it {what}"
-                    f"{f' ({n} edges miss so)' if n > 1 else ''}; no fill is returned.  Try another domain "
-                    f"(domain='project', 'develop' or 'rectangle'), a higher resolution, or filling it in smaller "
-                    f"holes; {accept} accepts a fill this far off")
+    hint = _crease_hint(loops, h, missed)
+    return (f"hole {hi}: the fill misses edge {le.index} ({where(le.edge)}): it {what}"
+            f"{f' ({len(missed)} edges miss so)' if len(missed) > 1 else ''}; no fill is returned"
+            + (f" ({', '.join(tried)} miss{'es' if len(tried) == 1 else ''} as well)." if tried else ".")
+            + f"{hint}  {'Or try' if hint else 'Try'} "
+            + ("" if tried else "another domain (domain='project', 'develop' or 'rectangle'), a higher resolution, or ")
+            + f"filling it in smaller holes; {accept} accepts a fill this far off")
+
+
+#: The resolution (a factor on the caller's) a hole whose fill misses by far is filled at
+#: again, after the other domains.
+REMISS_FACTOR = 2.5
+
+
+def _mend_far_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options, through: list) -> HoleFill:
+    """Fill hole ``hi`` again where its fill ``h`` misses what the data permit by far
+    (:func:`_far_misses`): with each other planar domain when the caller left the choice
+    to auto, then at REMISS_FACTOR times the resolution; keep the first fill that neither
+    folds nor misses by far, saying so in its notes.
+
+    Raises:
+        FillError: every fill tried misses by far (the first one's figures, and what was
+            tried): a wrong result, refused whatever ``strict`` says."""
+    import dataclasses
+    missed = _far_misses(h, opts)
+    if not missed:
+        return h
+    tries = [dataclasses.replace(opts, domain=m) for m in ("project", "develop", "rectangle")
+             if opts.domain == "auto" and m != h.domain_method]
+    res = int(min(MAX_RESOLUTION, round(opts.resolution * REMISS_FACTOR)))
+    if res > opts.resolution:
+        tries.append(dataclasses.replace(opts, resolution=res))
+    tried = []
+    for o in tries:
+        tried.append(f"domain={o.domain!r}" if o.domain != opts.domain else f"resolution={o.resolution}")
+        try:
+            h2 = fill_hole_loops(loops, o, through)
+        except FillError:
+            continue
+        if h2.inner_fold[0] > INNER_FOLD_DEG or any(f.continuity != "G0" and f.angle_beyond > FOLD_DEG
+                                                    for f in h2.figures):
+            continue
+        if not _far_misses(h2, opts):
+            f = missed[0]
+            h2.notes.append(f"with domain {h.domain_method!r} at resolution {opts.resolution} the fill missed edge "
+                            f"{loops[f.loop].edges[f.edge].index} by far (gap {f.gap:.2e}, angle "
+                            f"{f.angle_deg:.3g} deg); filled with {tried[-1]} instead")
+            return h2
+    raise FillError(_far_miss_message(hi, loops, h, missed, opts, tried))
 
 
 def _refuse_invalid(ts, fills: list[HoleFill]) -> str:

@@ -803,7 +803,7 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
         Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
     T = _tangent_rows(Bu, Bv, d.bnd_N[st.g1])
-    out = dict(S=S, h=h, spans=st.ext / st.cells0 / 2 ** r, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=rhs_f,
+    out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=rhs_f,
                C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
                **dict(zip(("E0", "Eu", "Ev"), S.designs(st.pts, [(0, 0), (1, 0), (0, 1)]))))
     out["Eu"], out["Ev"] = out["Eu"][st.good], out["Ev"][st.good]
@@ -903,10 +903,8 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         if len(curv):
             where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))
         # local refinement: halve the knot spans that hold bad points
-        # each axis's spans are halved down to half its own starting span after r rounds
-        # (a narrow domain's short axis starts finer than the weights' length scale h)
-        tu_next = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["spans"][0])
-        tv_next = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["spans"][1])
+        tu_next = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
+        tv_next = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
         if (len(tu_next) - k - 1) * (len(tv_next) - k - 1) > MAX_POLES:
             break
         tu, tv = tu_next, tv_next
