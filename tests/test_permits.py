@@ -13,6 +13,7 @@ independent measurement of the result on the same terms confirms.
 from __future__ import annotations
 
 import math
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -31,7 +32,7 @@ from test_errors import crease_shell  # noqa: E402
 
 import _measure as ms  # noqa: E402
 import real_corpus as rc  # noqa: E402
-from test_fill import boundary_figures, fold_first_fit  # noqa: E402
+from test_fill import boundary_figures, fingerprint, fold_first_fit  # noqa: E402
 
 
 def _measured(shell, wires):
@@ -225,8 +226,13 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     resolution folded there: 173 degrees, returned without an error before).  A fit that
     folds inside is filled again at another resolution (the notes say so), and refused
     when every one folds."""
+    from cq_biharmonic.app import api
     from cq_biharmonic.core.patch import Patch
     c = _bottle("mouse_back_group")
+    # its fill lies 6e-4 off two edges, which is refused (the test below); that guard is
+    # set aside here, where the pleat inside is what is looked at
+    monkeypatch.setattr(api, "WRONG_GAP_FACTOR", math.inf)
+    monkeypatch.setattr(api, "WRONG_ANGLE_FACTOR", math.inf)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(c.shell, c.holes)
@@ -242,3 +248,68 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
                                             r"at 3750, 750; no fill is returned"):
         cqb.fill_holes(crease_shell())
+
+
+def _independent_beyond(res, c) -> tuple[float, float]:
+    """(gap, angle in degrees) by which the fill of ``res`` goes beyond what the data permit
+    at worst, measured by the benchmark's code from the shapes alone."""
+    data = ms.DataPermits(c.shell, c.holes, res.report.tolerance, res.report.angle_tolerance)
+    rows = ms.edge_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=50, permits=data)
+    return max(r["beyond_gap"] for r in rows), max(r["beyond_deg"] for r in rows)
+
+
+def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
+    """The bottle's shoulder group (a loft and its fillets; benchmarks/parts.py): every fill
+    tried (the auto domain, the other domains, 2.5 times the resolution) lies about 1.2e-4
+    off two of its edges where the data permit the tolerance: more than WRONG_GAP_FACTOR
+    (100) times the tolerance beyond what the data permit, a wrong result.  It is refused
+    whatever ``strict`` says, naming the hole, the edge (a point on it), the figures, what
+    was tried and what to do; the input is not modified.  The refused fill really is that
+    far off: let through, the benchmark's own measure (50 points per edge) finds it more
+    than 50 times the tolerance beyond what the data permit, within a factor 2 of the
+    package's figure; and the tolerance the message names accepts it (with a warning)."""
+    from cq_biharmonic.app import api
+    c = _bottle("bottle_shoulder_group")
+    before = fingerprint(c.shell)
+    for strict in (False, True):
+        with pytest.raises(cqb.FillError, match=r"hole 0: the fill misses edge \d+ \(through \(.*\)\): it lies up "
+                                                r"to 1\.\d+e-04 off it, .* beyond the 1\.00e-06 the data permit there "
+                                                r".*no fill is returned \(domain='develop', domain='rectangle', "
+                                                r"resolution=3750 miss as well\)\.  Try filling it in smaller holes; "
+                                                r"tolerance=0\.0001\d accepts") as err:
+            cqb.fill_holes(c.shell, c.holes, strict=strict)
+    assert fingerprint(c.shell) == before
+    monkeypatch.setattr(api, "WRONG_GAP_FACTOR", math.inf)
+    with pytest.warns(cqb.FillWarning):
+        res = cqb.fill_holes(c.shell, c.holes)
+    gap_beyond, _ = _independent_beyond(res, c)
+    # 50 points per edge: it finds a little less than the package's denser measure does
+    assert gap_beyond > 50 * res.report.tolerance, (gap_beyond, str(res.report))
+    said = float(re.search(r"off it, ([0-9.e+-]+) beyond the", str(err.value)).group(1))
+    assert said == pytest.approx(gap_beyond, rel=0.5), (said, gap_beyond)
+    monkeypatch.undo()
+    accept = float(re.search(r"tolerance=([0-9.e-]+) accepts", str(err.value)).group(1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes, tolerance=accept)
+    assert res.report.closed and res.report.valid
+    assert _independent_beyond(res, c)[0] < 2 * accept
+
+
+def test_a_fill_far_off_is_filled_again_and_kept_when_the_next_one_is_not(monkeypatch):
+    """The bracket's corner group (four faces round a corner; benchmarks/parts.py): at the
+    default resolution the fill lies 1.0e-4 off one edge, just beyond the far-miss limit
+    (100 times the 1e-6 the data permit there); filled again (the other domain, then 2.5
+    times the resolution) it lies within 8e-5 (a miss, returned with a warning, not a far
+    one), and that fill is returned with a note saying so.  The independent measure agrees that it is not far off."""
+    c = _bottle("bracket_corner_group")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    notes = [n for n in res.report.notes if "by far" in n]
+    assert len(notes) == 1 and re.search(r"with domain '\w+' at resolution 1500 the fill missed edge \d+ by far "
+                                         r"\(gap 1\.\d+e-04, .*filled with (domain='\w+'|resolution=3750) instead",
+                                         notes[0]), res.report.notes
+    assert res.report.closed and res.report.valid and res.report.max_gap < 1e-4, str(res.report)
+    gap_beyond, deg_beyond = _independent_beyond(res, c)
+    assert gap_beyond < 1e-4 and deg_beyond < 0.5

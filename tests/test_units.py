@@ -386,6 +386,28 @@ def test_an_unmeasured_angle_or_curvature_is_not_a_success():
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1", gap_over=1.5), opts)
 
 
+def test_far_misses_are_counted_beyond_what_the_data_permit_in_tolerances():
+    """A fill is far off (refused, or filled again) where it goes beyond what the data
+    permit by more than WRONG_GAP_FACTOR times the tolerance (position) or
+    WRONG_ANGLE_FACTOR times the angle tolerance (the normal, along G1 and G2 edges only;
+    ``angle_beyond`` carries the angle tolerance on top of the excess); worst first, by how
+    many times the limit they go; a looser tolerance moves the limit with it."""
+    from types import SimpleNamespace
+
+    from cq_biharmonic.app.api import WRONG_ANGLE_FACTOR, WRONG_GAP_FACTOR, _far_misses, _options
+    from cq_biharmonic.occt.face import EdgeFigures
+    assert (WRONG_GAP_FACTOR, WRONG_ANGLE_FACTOR) == (100.0, 50.0)
+    opts = _options("G1", 1.0, 1e-6, 0.01, 1500, "auto")
+    near_gap = EdgeFigures(0, 0, 1e-3, 0.0, "G1", gap_beyond=0.9e-4)
+    far_gap = EdgeFigures(0, 1, 1e-3, 0.0, "G1", gap_beyond=1.5e-4)
+    near_angle = EdgeFigures(0, 2, 0.0, 0.49, "G1", angle_beyond=0.01 + 0.49)
+    far_angle = EdgeFigures(0, 3, 0.0, 1.5, "G1", angle_beyond=0.01 + 1.5)        # 3 times the limit
+    g0 = EdgeFigures(0, 4, 0.0, 170.0, "G0", angle_beyond=170.0)                    # G0 asks no angle
+    h = SimpleNamespace(figures=[near_gap, far_gap, near_angle, far_angle, g0])
+    assert _far_misses(h, opts) == [far_angle, far_gap]
+    assert _far_misses(h, _options("G1", 1.0, 1e-5, 0.1, 1500, "auto")) == []
+
+
 # -- pcurves ----------------------------------------------------------------------------------------
 
 def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch):
