@@ -391,7 +391,8 @@ def test_far_misses_are_counted_beyond_what_the_data_permit_in_tolerances():
     permit by more than WRONG_GAP_FACTOR times the tolerance (position) or
     WRONG_ANGLE_FACTOR times the angle tolerance (the normal, along G1 and G2 edges only;
     ``angle_beyond`` carries the angle tolerance on top of the excess); worst first, by how
-    many times the limit they go; a looser tolerance moves the limit with it."""
+    many times the limit they go; a looser tolerance moves the limit with it, a tighter
+    one than the defaults does not (a fill asked for 1e-9 degrees is not wrong at 1e-5)."""
     from types import SimpleNamespace
 
     from cq_biharmonic.app.api import WRONG_ANGLE_FACTOR, WRONG_GAP_FACTOR, _far_misses, _options
@@ -406,6 +407,8 @@ def test_far_misses_are_counted_beyond_what_the_data_permit_in_tolerances():
     h = SimpleNamespace(figures=[near_gap, far_gap, near_angle, far_angle, g0])
     assert _far_misses(h, opts) == [far_angle, far_gap]
     assert _far_misses(h, _options("G1", 1.0, 1e-5, 0.1, 1500, "auto")) == []
+    # tolerances tighter than the defaults do not tighten the limits below the defaults'
+    assert _far_misses(h, _options("G1", 1.0, 1e-10, 1e-9, 1500, "auto")) == [far_angle, far_gap]
 
 
 # -- pcurves ----------------------------------------------------------------------------------------

@@ -423,8 +423,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
     permit less than the tolerances (edges off their faces, corners whose edges' ends
     are apart or whose faces meet at an angle), the edges are held to what they permit
     there (:mod:`cq_biharmonic.occt.permits`; the report's notes say where).  A fill that
-    folds over against a face, or a filled shape BRepCheck finds invalid (the input
-    being valid), is a FillError whatever ``strict`` says.
+    folds over against a face, a filled shape BRepCheck finds invalid (the input being
+    valid), and a fill far beyond what the data permit (WRONG_GAP_FACTOR times
+    ``tolerance``, WRONG_ANGLE_FACTOR times ``angle_tolerance``: 1e-4, 0.5 degrees at the
+    defaults; filled again first with the other domains and a finer mesh) are a
+    FillError whatever ``strict`` says.
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
@@ -618,20 +621,29 @@ def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
 
 
 #: A fill that misses what the data permit (EdgeFigures.gap_allowed, angle_allowed) by more
-#: than these many times the tolerances (gap, angle) somewhere along an edge is a wrong
-#: result, refused whatever ``strict`` says (at the default tolerances: 1e-4 beyond the
-#: gap the data permit, 0.5 degrees beyond the angle); a smaller miss is a FillWarning.
+#: than these many times the tolerances (gap, angle; but never less than at the default
+#: tolerances, FAR_FLOORS) somewhere along an edge is a wrong result, refused whatever
+#: ``strict`` says (at the default tolerances: 1e-4 beyond the gap the data permit, 0.5
+#: degrees beyond the angle); a smaller miss is a FillWarning.
 WRONG_GAP_FACTOR = 100.0
 WRONG_ANGLE_FACTOR = 50.0
+FAR_FLOORS = (1e-6, 0.01)
+
+
+def _far_limits(opts: Options) -> tuple[float, float]:
+    """(gap, angle in degrees) beyond what the data permit that make a fill far off."""
+    return (WRONG_GAP_FACTOR * max(opts.tolerance, FAR_FLOORS[0]),
+            WRONG_ANGLE_FACTOR * max(opts.angle_tolerance, FAR_FLOORS[1]))
 
 
 def _far_misses(h: HoleFill, opts: Options) -> list:
     """The edges (EdgeFigures) along which the fill of ``h`` misses what the data permit by
-    more than WRONG_GAP_FACTOR, WRONG_ANGLE_FACTOR times the tolerances; the worst first
+    more than :func:`_far_limits`; the worst first
     (by how many times that it misses)."""
     def excess(f) -> float:
         a = 0.0 if f.continuity == "G0" or math.isnan(f.angle_deg) else f.angle_beyond - opts.angle_tolerance
-        return max(f.gap_beyond / (WRONG_GAP_FACTOR * opts.tolerance), a / (WRONG_ANGLE_FACTOR * opts.angle_tolerance))
+        return max(f.gap_beyond / lim_gap, a / lim_angle)
+    lim_gap, lim_angle = _far_limits(opts)
     return sorted((f for f in h.figures if excess(f) > 1.0), key=excess, reverse=True)
 
 
@@ -641,7 +653,7 @@ def _far_miss_message(hi: int, loops: list[Loop], h: HoleFill, missed: list, opt
     first) by far: where, the figures, what the data permit, what was tried (``tried``:
     the other fills that missed as well) and what to try."""
     f = missed[0]
-    if f.gap_beyond > WRONG_GAP_FACTOR * opts.tolerance:
+    if f.gap_beyond > _far_limits(opts)[0]:
         what = (f"lies up to {f.gap:.2e} off it, {f.gap_beyond:.2e} beyond the {f.gap_allowed:.2e} the data "
                 f"permit there{f' ({f.limit})' if f.limit else ''}")
         accept = f"tolerance={float(f'{f.gap:.1e}'):g}"
