@@ -430,21 +430,29 @@ class DataPermits:
     must turn from that edge's face by the angle between the two; where the loop runs
     on, the fill may lie anywhere between the two faces, up to their angle from either.
 
+    Per sample of each edge also its tilt: the angle between the edge curve's tangent and
+    the face's tangent plane at the pcurve's point.  A fill containing the curve has that
+    tangent in its tangent plane, so where the curve leaves the face's tangent plane a
+    tangent-continuous fill turns from the face by at least the tilt.
+
     :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
-    max(gap bar, the edge's offset) and the angle bar, raised within ``reach`` times the
-    shorter of a corner's two edges of it (a ball about the corner, on those two edges)
-    to the corner's gap and to the bar plus the corner's angle on that edge's side."""
+    max(gap bar, the edge's offset) and the angle bar plus the nearest sample's tilt,
+    raised within ``reach`` times the shorter of a corner's two edges of it (a ball about
+    the corner, on those two edges) to the corner's gap and to the bar plus the corner's
+    angle on that edge's side."""
 
     def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50):
         from OCP.BRep import BRep_Tool
         from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
         from OCP.GCPnts import GCPnts_AbscissaPoint
+        from OCP.gp import gp_Vec
         from OCP.TopAbs import TopAbs_VERTEX
         from OCP.TopoDS import TopoDS
         self.gap_bar, self.angle_bar = gap_bar, angle_bar
         amap = edge_faces(shell)
         self.samples: list = []
         self.offsets: list = []
+        self.tilts: list = []
         self.corners: list = []
         for hole in holes:
             for wire in hole:
@@ -454,14 +462,17 @@ class DataPermits:
                     fa = adjacent_face(amap, e)
                     c3, c2, sf = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, fa), BRepAdaptor_Surface(fa)
                     t0, t1 = c3.FirstParameter(), c3.LastParameter()
-                    pts, off = [], 0.0
+                    pts, off, tilts = [], 0.0, []
                     for k in range(n + 1):
                         t = t0 + (t1 - t0) * k / n
                         p, uv = c3.Value(t), c2.Value(t)
                         off = max(off, p.Distance(sf.Value(uv.X(), uv.Y())))
                         pts.append(p.Coord())
+                        nf = _normal(fa, uv.X(), uv.Y())
+                        tilts.append(0.0 if nf is None else abs(90.0 - math.degrees(_tangent(e, t).Angle(gp_Vec(nf.XYZ())))))
                     self.samples.append(pts)
                     self.offsets.append(off)
+                    self.tilts.append(tilts)
                     lengths.append(static(GCPnts_AbscissaPoint, "Length")(c3))
                 for ia in range(len(edges)):
                     ib = (ia + 1) % len(edges)
@@ -493,11 +504,12 @@ class DataPermits:
         """(gap, angle in degrees) a fill may have at point p (3,) of a hole edge, the edge
         the one whose samples come nearest (at a vertex, where two do, the larger
         allowance; see the class)."""
-        dist = [min(math.dist(p, q) for q in pts) for pts in self.samples]
+        near = [min(range(len(pts)), key=lambda k: math.dist(p, pts[k])) for pts in self.samples]
+        dist = [math.dist(p, pts[k]) for pts, k in zip(self.samples, near)]
         best = min(dist)
         ga, aa = 0.0, 0.0
         for edge in (k for k, d in enumerate(dist) if d <= best * (1 + 1e-6) + 1e-12):
-            g0, a0 = max(self.gap_bar, self.offsets[edge]), self.angle_bar
+            g0, a0 = max(self.gap_bar, self.offsets[edge]), self.angle_bar + self.tilts[edge][near[edge]]
             for c, g, _, r, pair, sides in self.corners:
                 if edge in pair and math.dist(p, c) <= r:
                     side = sides[0] if edge == pair[0] else sides[1]

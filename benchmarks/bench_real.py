@@ -41,9 +41,11 @@ package's report:
 * within what the data permit ("data"): ok, and at every point measured the gap at most
   max(1e-6, the offset of the nearest hole edge from its own face, the gap between the
   two edges' ends at a corner within 0.2 times the shorter of its edges) and the angle
-  at most 0.01 deg, plus, within such a corner's reach where its faces meet at an angle,
-  the angle between that edge's face and the one normal a tangent-continuous fill can
-  have at the corner (``_measure.DataPermits``, from the cut shell alone);
+  at most 0.01 deg plus the nearest edge's tilt there (the angle between its curve's
+  tangent and its face's tangent plane: a fill containing the curve turns from the face
+  by at least that), plus, within such a corner's reach where its faces meet at an
+  angle, the angle between that edge's face and the one normal a tangent-continuous
+  fill can have at the corner (``_measure.DataPermits``, from the cut shell alone);
 * wrong: ok (a valid-looking closed result) but beyond what the data permit by more
   than 0.5 deg or 1e-4: folded or off;
 * corner: the largest angle between the two faces around a hole corner (where it is not
@@ -365,7 +367,8 @@ LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a va
           "the model's own free edges) with gap <= 1e-6 and angle <= 0.01 deg; **data** = closed and valid, "
           "misses the bars only where the data permit no less: every point's gap within max(1e-6, the nearest "
           "hole edge's offset from its face, a corner's gap between its edges' ends within 0.2 times its shorter "
-          "edge) and angle within 0.01 deg plus, near a corner whose faces meet at an angle, the angle a "
+          "edge) and angle within 0.01 deg plus the nearest edge's tilt off its face's tangent plane there "
+          "and, near a corner whose faces meet at an angle, the angle a "
           "tangent-continuous fill must turn from that face there (`_measure.DataPermits`); "
           "**tol** = closed and valid, "
           "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "

@@ -34,6 +34,10 @@ import _measure as ms  # noqa: E402
 import real_corpus as rc  # noqa: E402
 from test_fill import boundary_figures, fingerprint, fold_first_fit  # noqa: E402
 
+needs_models = pytest.mark.skipif(not rc.models_present(),
+                                  reason=f"the real models' folder {rc.DEFAULT_FOLDER} is absent (it is not "
+                                         "part of the repository)")
+
 
 def _measured(shell, wires):
     """The package's Permits of the hole bounded by ``wires`` of ``shell`` (G1 everywhere)."""
@@ -313,3 +317,54 @@ def test_a_fill_far_off_is_filled_again_and_kept_when_the_next_one_is_not(monkey
     assert res.report.closed and res.report.valid and res.report.max_gap < 1e-4, str(res.report)
     gap_beyond, deg_beyond = _independent_beyond(res, c)
     assert gap_beyond < 1e-4 and deg_beyond < 0.5
+
+
+def test_an_edge_tilted_off_its_face_permits_its_tilt():
+    """An edge whose tangent leaves its face's tangent plane by an angle b (here the
+    samples climb at b = 2 degrees over a face of normal z) cannot lie in the tangent
+    plane of a fill that has the face's normal: the tilt is b (to 1e-9), and the angle
+    allowed along the edge is b plus the angle tolerance at the nearest sample; an edge
+    on its face (tilt 0) adds nothing, nor does a G0 edge (the normal is not asked)."""
+    from cq_biharmonic.occt.ribbons import EdgeRibbon
+    b = math.radians(2.0)
+    s = np.linspace(0.0, 1.0, 11)
+    up = np.minimum(s, 0.5)                                  # climbs on the first half, then runs flat
+    X = np.column_stack((s, 0 * s, up * math.tan(b)))
+    D = np.column_stack((np.ones_like(s), 0 * s, np.where(s < 0.5, math.tan(b), 0.0)))
+    N = np.tile([0.0, 0.0, 1.0], (len(s), 1))
+    r = EdgeRibbon(s, X, D, N, np.tile([0.0, 1.0, 0.0], (len(s), 1)))
+    tilt = permits._tilt_deg(r)
+    np.testing.assert_allclose(tilt, np.where(s < 0.5, 2.0, 0.0), atol=1e-9)
+    p = permits.Permits(tilts={7: (X, tilt)})
+    gap, ang, why = p.allowance(7, X[[1, 8]] + 1e-4, 1e-6, 0.01)
+    np.testing.assert_allclose(ang, [2.01, 0.01], atol=1e-9)
+    assert why[0] == "edge 7 leaves its face's tangent plane by 2 deg" and why[1] == ""
+    np.testing.assert_allclose(gap, 1e-6)
+    assert p.limited(1e-6, 0.01) and not p.limited(1e-6, 5.0)
+    assert p.allowance(8, X[[1]], 1e-6, 0.01)[1] == pytest.approx([0.01])   # another edge: nothing
+
+
+@needs_models
+def test_the_tilt_agrees_with_an_independent_measure_and_holds_the_fill():
+    """The B-spline face of trj6 (an EUCLID part): one of its short edges lies up to
+    0.022 off the neighbouring face and climbs off its tangent plane by 0.86 degrees
+    (the intact model turns 0.86 degrees across it).  The package's tilt agrees with the
+    benchmark's (read from the edge's curve and the face's normal at its pcurve, to 0.01
+    degrees); the fill turns from that face by what the tilt forces (its largest angle
+    along that edge within the tilt there; the notes say why), so it is no longer
+    refused as 0.85 degrees beyond what the data permit.  Along the rest of that edge it
+    turns more than the local tilt (a miss, warned), but the independent measure, tilt
+    included, finds it nowhere 0.5 degrees beyond what the data permit."""
+    c = rc.cut(rc.by_name("trj6_bspline"))
+    ours = _measured(c.shell, [w for h in c.holes for w in h])
+    theirs = ms.DataPermits(c.shell, c.holes, 0.0, 0.0)
+    tilted = [i for i in ours.tilts if ours.tilt(i) > 0.5]
+    assert len(tilted) == 1
+    assert ours.tilt(tilted[0]) == pytest.approx(max(max(t) for t in theirs.tilts), abs=0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    e = [e for e in res.report.edges if e.angle_deg > 0.5]
+    assert len(e) == 1 and e[0].angle_deg <= e[0].angle_allowed, str(res.report)
+    assert any("leaves its face's tangent plane by up to 0.86 deg" in n for n in res.report.notes)
+    assert _independent_beyond(res, c)[1] < 0.5

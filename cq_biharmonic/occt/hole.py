@@ -582,6 +582,11 @@ def _permit_notes(permits: Permits, figs: list[EdgeFigures], opts: Options) -> l
     for index, off in permits.offsets.items():
         if off > opts.tolerance:
             out.append(f"edge {index} lies up to {off:.2g} off its face: the gap along it is held to that")
+    for index in permits.tilts:
+        if permits.tilt(index) > opts.angle_tolerance:
+            out.append(f"edge {index} leaves its face's tangent plane by up to {permits.tilt(index):.2g} deg: a "
+                       "tangent-continuous fill through it turns from the face by as much, and the angle along it "
+                       "is held to that")
     for c in permits.corners:
         what, does = [], []
         if c.gap > opts.tolerance:

@@ -13,6 +13,13 @@ What is measured, from the edges' own samples (:class:`~cq_biharmonic.occt.ribbo
   no pcurve on the face).  The fill interpolates C; the face's tangent planes belong
   to S, so where the two differ by d the data are only known to within d.  Along the
   edge the gap allowance is max(tolerance, d); without a face, 0.
+* per edge its **tilt**, point by point: the angle between the edge's tangent and its
+  face's tangent plane (asin |C'(t)/|C'(t)| . n|).  An edge that leaves its face's
+  tangent plane (it lies off the face by an offset that changes along it) cannot lie in
+  the tangent plane of a fill that contains it and has the face's normal: a
+  tangent-continuous fill through the edge turns from the face by at least the tilt.
+  The angle allowance along the edge is max(angle_tolerance, tilt + angle_tolerance) at
+  the nearest sample; below the angle tolerance it adds nothing.
 * per **corner** (the junction of consecutive edges of a loop): the **gap** between the
   first edge's end and the next one's start (vertex tolerances cover up to 1e-2 in
   imported models; the fill's one corner point cannot lie on both ends), and, where
@@ -98,6 +105,9 @@ class Permits:
 
     Attributes:
         offsets: per edge shape index its offset from its face (model units).
+        tilts: per edge shape index whose tangent leaves its face's tangent plane by
+            more than ANGLE_FLOOR_DEG somewhere, its samples (m, 3) and the tilt there
+            (m,) in degrees.
         corners: every corner of every loop.
         tolerance: corner gaps up to this are left to the fit (it meets both ends
             within it); beyond, the ends are mended (:meth:`points`).
@@ -105,6 +115,12 @@ class Permits:
     offsets: dict[int, float] = field(default_factory=dict)
     corners: list[Corner] = field(default_factory=list)
     tolerance: float = 0.0
+    tilts: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def tilt(self, index: int) -> float:
+        """The largest tilt (degrees) of edge ``index`` off its face's tangent plane."""
+        t = self.tilts.get(index)
+        return 0.0 if t is None else float(t[1].max())
 
     def allowance(self, index: int, X: np.ndarray, tolerance: float,
                   angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -125,6 +141,14 @@ class Permits:
         if off > tolerance:
             gap[:] = off
             why = [f"edge {index} lies {off:.2g} off its face"] * m
+        if index in self.tilts:
+            S, tilt = self.tilts[index]
+            near = np.argmin(((X[:, None, :] - S[None, :, :]) ** 2).sum(-1), axis=1) if m else np.zeros(0, int)
+            t = tilt[near] + angle_tolerance
+            up = t > ang
+            ang[up] = t[up]
+            for i in np.flatnonzero(up):
+                why[i] = why[i] or f"edge {index} leaves its face's tangent plane by {tilt.max():.2g} deg"
         for c in self.corners:
             if index not in c.edges:
                 continue
@@ -193,6 +217,7 @@ class Permits:
     def limited(self, tolerance: float, angle_tolerance: float) -> bool:
         """Whether the data permit less than the tolerances anywhere."""
         return (any(o > tolerance for o in self.offsets.values())
+                or any(self.tilt(i) > angle_tolerance for i in self.tilts)
                 or any(c.gap > tolerance or c.angle_deg > angle_tolerance for c in self.corners))
 
 
@@ -210,6 +235,19 @@ def _offset(le, r: EdgeRibbon) -> float:
         x = r.X[k]
         worst = max(worst, math.dist(q.Coord(), (float(x[0]), float(x[1]), float(x[2]))))
     return worst
+
+
+def _tilt_deg(r: EdgeRibbon) -> np.ndarray:
+    """(m,) the angle (degrees) between the edge's tangent r.D and its face's tangent
+    plane (normal r.N) at each sample; 0 where the face has no normal there."""
+    D = np.asarray(r.D, float)
+    N = np.asarray(r.N, float)
+    ok = np.isfinite(N).all(1) & (np.linalg.norm(D, axis=1) > 0)
+    out = np.zeros(len(D))
+    if ok.any():
+        c = np.abs((D[ok] * N[ok]).sum(1)) / (np.linalg.norm(D[ok], axis=1) * np.linalg.norm(N[ok], axis=1))
+        out[ok] = np.degrees(np.arcsin(np.clip(c, 0.0, 1.0)))
+    return out
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -241,6 +279,10 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
         for le, r in zip(lp.edges, rl):
             d = _offset(le, r)
             out.offsets[le.index] = d if d > GAP_FLOOR else 0.0
+            if tangent(le):
+                tilt = _tilt_deg(r)
+                if tilt.max() > ANGLE_FLOOR_DEG:
+                    out.tilts[le.index] = (np.asarray(r.X, float).copy(), tilt)
         n = len(lp.edges)
         if n < 2:
             continue
