@@ -469,7 +469,8 @@ class DataPermits:
                         off = max(off, p.Distance(sf.Value(uv.X(), uv.Y())))
                         pts.append(p.Coord())
                         nf = _normal(fa, uv.X(), uv.Y())
-                        tilts.append(0.0 if nf is None else abs(90.0 - math.degrees(_tangent(e, t).Angle(gp_Vec(nf.XYZ())))))
+                        tilts.append(0.0 if nf is None
+                                     else abs(90.0 - math.degrees(_tangent(e, t).Angle(gp_Vec(nf.XYZ())))))
                     self.samples.append(pts)
                     self.offsets.append(off)
                     self.tilts.append(tilts)

@@ -449,3 +449,13 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     faces = ms.faces_in(res.shape, res.faces)
     assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1e-5
     assert ms.own_edge_gap(faces) < 1e-5
+
+
+def test_designs_at_no_points_are_empty():
+    """A hole whose mesh has no interior vertex gives the fit no interior points: the
+    designs there are (0, #poles), not an error."""
+    from cq_biharmonic.core.fit import Surface, knot_vector
+    t = knot_vector(np.linspace(0.0, 1.0, 5), 3)
+    S = Surface(t, t, 3, np.zeros((7, 7, 3)))
+    for D in S.designs(np.zeros((0, 2)), [(0, 0), (1, 0), (2, 0)]):
+        assert D.shape == (0, 49) and D.nnz == 0

@@ -577,10 +577,11 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
                             f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {deg:.0f} degrees "
                             f"between neighbouring points); filled at resolution {res} instead")
             return h2
+    hint = _crease_hint(loops, h, h.figures)
     raise FillError(f"the fill folds over inside the hole near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): its normal "
                     f"turns {deg:.0f} degrees between neighbouring points there, at resolution {opts.resolution} "
-                    f"and at {', '.join(tried)}; no fill is returned.  Try domain='develop', or fill the hole in "
-                    "smaller pieces")
+                    f"and at {', '.join(tried)}; no fill is returned.{hint}  {'Or try' if hint else 'Try'} "
+                    "domain='develop', or fill the hole in smaller pieces")
 
 
 #: A fill whose normal turns more than this (degrees) from the neighbour's along an edge

@@ -297,11 +297,12 @@ class Surface:
         fv, Dv = ders(uv[:, 1], self.tv, k, nd)
         m = len(uv)
         r = np.arange(k + 1)
-        cols = ((fu[:, None] + r)[:, :, None] * nv + (fv[:, None] + r)[:, None, :]).reshape(m, -1)
+        q = (k + 1) ** 2       # (not -1: there may be no points)
+        cols = ((fu[:, None] + r)[:, :, None] * nv + (fv[:, None] + r)[:, None, :]).reshape(m, q)
         indptr = np.arange(0, m * (k + 1) ** 2 + 1, (k + 1) ** 2)
         out = []
         for a, b in orders:
-            val = (Du[a][:, :, None] * Dv[b][:, None, :]).reshape(m, -1)
+            val = (Du[a][:, :, None] * Dv[b][:, None, :]).reshape(m, q)
             out.append(sp.csr_matrix((val.ravel(), cols.ravel(), indptr), shape=(m, nu * nv)))
         return out
 
