@@ -228,8 +228,8 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     checks cannot see it (measured on the final face: neighbouring normals over a 120 x 120
     grid of its trimmed parameter box stay within 90 degrees; the fill at the default
     resolution folded there: 173 degrees, returned without an error before).  A fit that
-    folds inside is filled again at another resolution (the notes say so), and refused
-    when every one folds."""
+    folds inside is filled again at another resolution (the notes say so), then with the
+    other planar domains, and refused when every one folds."""
     from cq_biharmonic.app import api
     from cq_biharmonic.core.patch import Patch
     c = _bottle("mouse_back_group")
@@ -250,7 +250,8 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
                for n in res.report.notes), res.report.notes
     monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (170.0, 0))
     with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
-                                            r"at 3750, 750; no fill is returned"):
+                                            r"at 3750, 750, and with domain='project', domain='rectangle' as well; "
+                                            r"no fill is returned"):
         cqb.fill_holes(crease_shell())
 
 
@@ -368,3 +369,22 @@ def test_the_tilt_agrees_with_an_independent_measure_and_holds_the_fill():
     assert len(e) == 1 and e[0].angle_deg <= e[0].angle_allowed, str(res.report)
     assert any("leaves its face's tangent plane by up to 0.86 deg" in n for n in res.report.notes)
     assert _independent_beyond(res, c)[1] < 0.5
+
+
+@needs_models
+def test_a_fill_folded_inside_at_every_resolution_is_filled_with_another_domain():
+    """The valve body's group of B-spline faces (bug33398.step): a strip 18 long that
+    wraps half round a 1.6-wide tube.  Projected, its fill folds over inside the hole at
+    every resolution tried; developed it does not, so that fill is returned, with a note
+    saying so.  Its edges lie up to 2.7e-3 off their faces and climb off their tangent
+    planes by up to 0.76 degrees; the independent measure finds the fill nowhere 1e-4 or
+    0.5 degrees beyond what the data permit (it was refused before)."""
+    c = rc.cut(rc.by_name("valve_body_bsplines"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    assert any("the fill folded over inside the hole" in n and "filled with domain='develop' instead" in n
+               for n in res.report.notes), res.report.notes
+    assert res.report.closed and res.report.valid
+    gap_beyond, deg_beyond = _independent_beyond(res, c)
+    assert gap_beyond < 1e-4 and deg_beyond < 0.5, (gap_beyond, deg_beyond)

@@ -555,33 +555,43 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     """Fill hole ``hi``; where the fit folds over inside the hole (its normals at
     neighbouring mesh vertices more than INNER_FOLD_DEG apart,
     :meth:`~cq_biharmonic.core.patch.Patch.fold`: a pleat the edges' checks cannot see),
-    fill it again at other resolutions (REFOLD_FACTORS) and keep the first that does not
-    fold, saying so in its notes.
+    fill it again at other resolutions (REFOLD_FACTORS), then (with ``domain="auto"``)
+    with the other planar domains, and keep the first that does not fold, saying so in
+    its notes.
 
     Raises:
-        FillError: every resolution tried folds."""
+        FillError: every fill tried folds."""
     import dataclasses
     h = fill_hole_loops(loops, opts, through)
     if h.inner_fold[0] <= INNER_FOLD_DEG:
         return h
     (deg, x), tried = h.inner_fold, []
-    for f in REFOLD_FACTORS:
-        res = int(min(MAX_RESOLUTION, max(300, round(opts.resolution * f))))
-        tried.append(str(res))
+    tries = [(str(res), dataclasses.replace(opts, resolution=res)) for res in
+             (int(min(MAX_RESOLUTION, max(300, round(opts.resolution * f)))) for f in REFOLD_FACTORS)]
+    tries += [(f"domain={m!r}", dataclasses.replace(opts, domain=m)) for m in ("project", "develop", "rectangle")
+              if opts.domain == "auto" and m != h.domain_method]
+    for label, o in tries:
         try:
-            h2 = fill_hole_loops(loops, dataclasses.replace(opts, resolution=res), through)
+            h2 = fill_hole_loops(loops, o, through)
         except FillError:
+            tried.append(label)
             continue
+        tried.append(label)
         if h2.inner_fold[0] <= INNER_FOLD_DEG:
+            how = f"at resolution {label}" if o.domain == opts.domain else f"with {label}"
             h2.notes.append(f"at resolution {opts.resolution} the fill folded over inside the hole near "
                             f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {deg:.0f} degrees "
-                            f"between neighbouring points); filled at resolution {res} instead")
+                            f"between neighbouring points); filled {how} instead")
             return h2
+    resolutions = [t for t in tried if not t.startswith("domain=")]
+    domains = [t for t in tried if t.startswith("domain=")]
     hint = _crease_hint(loops, h, h.figures)
     raise FillError(f"the fill folds over inside the hole near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): its normal "
                     f"turns {deg:.0f} degrees between neighbouring points there, at resolution {opts.resolution} "
-                    f"and at {', '.join(tried)}; no fill is returned.{hint}  {'Or try' if hint else 'Try'} "
-                    "domain='develop', or fill the hole in smaller pieces")
+                    f"and at {', '.join(resolutions)}"
+                    + (f", and with {', '.join(domains)} as well" if domains else "")
+                    + f"; no fill is returned.{hint}  {'Or try' if hint else 'Try'} "
+                    + ("" if domains else "domain='develop', or ") + "filling the hole in smaller pieces")
 
 
 #: A fill whose normal turns more than this (degrees) from the neighbour's along an edge
