@@ -567,6 +567,9 @@ class FitOptions:
         degree: degree in u and v.
         cells: knot spans along the longer side of the domain's bounding box at the
             start (None: CELLS).
+        turning: whether a narrow domain's short axis starts with more spans where the
+            boundary's normals turn fast (:func:`_turning_cells`); None: only when
+            ``cells`` is None (a caller's own spans are taken as given).
         max_refinements: rounds of local knot refinement (the spans around the points
             that miss the tolerances are halved) the fit may take (EXTRA_ROUNDS more for a
             near miss, NEAR_MISS).
@@ -585,6 +588,7 @@ class FitOptions:
     max_refinements: int = 4
     int_sigma: float | None = None
     fairness: float = 1.0
+    turning: bool | None = None
 
 
 @dataclass
@@ -643,7 +647,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     area = float(d.quad_w.sum()) if d.quad_w is not None else float(np.prod(ext))
     cells = CELLS if opts.cells is None else opts.cells
     cells0 = np.maximum(3, np.ceil(cells * ext / ext.max()).astype(int))
-    if opts.cells is None:
+    if opts.turning or (opts.turning is None and opts.cells is None):
         cells0 = _turning_cells(d, ext, cells0, opts.degree)
     brk = np.zeros((0, 2)) if d.breaks_uv is None else np.asarray(d.breaks_uv, float).reshape(-1, 2)
     # breaks closer than a fraction of a span share one knot line (two would make a span
