@@ -199,6 +199,26 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     assert h[0] < 0.7 * h[1], h
 
 
+@needs_cadquery
+def test_a_long_fillet_filled_as_its_cylinder_meets_the_bars():
+    """A box 120 by 20 by 20 with every edge filleted (radius 6), one long fillet removed:
+    the hole lies on a cylinder (its ends meet the corner blends tangentially), so it is
+    filled as that quadric (quintic), on a domain 8.5 by 108 whose short axis the normals
+    turn 90 degrees across.  The fit starts with the spans that turning needs there (as
+    every narrow fit does): within the bars, measured from the shapes (starting on three
+    spans across, it was 4.6e-6 off)."""
+    from types import SimpleNamespace
+    solid = cq.Workplane().box(120, 20, 20).edges().fillet(6).val()
+    faces = solid.Faces()
+    along = [f for f in faces if f.geomType() == "CYLINDER" and abs(f.normalAt().x) < 1e-9
+             and f.BoundingBox().xlen > 100]
+    assert len(along) == 4
+    shell = cq.Shell.makeShell([f for f in faces if not f.isSame(along[0])])
+    s = SimpleNamespace(name="box_fillet", shell=shell, holes=cqb.find_holes(shell), volume=solid.Volume())
+    res = _fill(s)
+    assert any("filled as the quadric" in n for n in res.report.notes), res.report.notes
+
+
 def _cylinder_window():
     """A square window in the side of a cylinder (radius 8): a hole whose boundary lies on
     a cylinder, with one neighbour."""
