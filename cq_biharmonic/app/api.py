@@ -589,7 +589,7 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     raise FillError(f"the fill folds over inside the hole near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): its normal "
                     f"turns {deg:.0f} degrees between neighbouring points there, at resolution {opts.resolution} "
                     f"and at {', '.join(resolutions)}"
-                    + (f", and with {', '.join(domains)} as well" if domains else "")
+                    + (f"; with {', '.join(domains)} it folds or cannot be filled as well" if domains else "")
                     + f"; no fill is returned.{hint}  {'Or try' if hint else 'Try'} "
                     + ("" if domains else "domain='develop', or ") + "filling the hole in smaller pieces")
 
@@ -662,7 +662,7 @@ def _far_miss_message(hi: int, loops: list[Loop], h: HoleFill, missed: list, opt
                       tried: list[str]) -> str:
     """The FillError message for hole ``hi`` whose fill misses edges ``missed`` (worst
     first) by far: where, the figures, what the data permit, what was tried (``tried``:
-    the other fills that missed as well) and what to try."""
+    the other fills and how each came out) and what to try."""
     f = missed[0]
     if f.gap_beyond > _far_limits(opts)[0]:
         what = (f"lies up to {f.gap:.2e} off it, {f.gap_beyond:.2e} beyond the {f.gap_allowed:.2e} the data "
@@ -677,7 +677,7 @@ def _far_miss_message(hi: int, loops: list[Loop], h: HoleFill, missed: list, opt
     hint = _crease_hint(loops, h, missed)
     return (f"hole {hi}: the fill misses edge {le.index} ({where(le.edge)}): it {what}"
             f"{f' ({len(missed)} edges miss so)' if len(missed) > 1 else ''}; no fill is returned"
-            + (f" ({', '.join(tried)} miss{'es' if len(tried) == 1 else ''} as well)." if tried else ".")
+            + (f" (also tried {'; '.join(tried)})." if tried else ".")
             + f"{hint}  {'Or try' if hint else 'Try'} "
             + ("" if tried else "another domain (domain='project', 'develop' or 'rectangle'), a higher resolution, or ")
             + f"filling it in smaller holes; {accept} accepts a fill this far off")
@@ -708,20 +708,23 @@ def _mend_far_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options, thr
         tries.append(dataclasses.replace(opts, resolution=res))
     tried = []
     for o in tries:
-        tried.append(f"domain={o.domain!r}" if o.domain != opts.domain else f"resolution={o.resolution}")
+        label = f"domain={o.domain!r}" if o.domain != opts.domain else f"resolution={o.resolution}"
         try:
             h2 = fill_hole_loops(loops, o, through)
         except FillError:
+            tried.append(f"{label}: no fill")
             continue
         if h2.inner_fold[0] > INNER_FOLD_DEG or any(f.continuity != "G0" and f.angle_beyond > FOLD_DEG
                                                     for f in h2.figures):
+            tried.append(f"{label}: folds")
             continue
         if not _far_misses(h2, opts):
             f = missed[0]
             h2.notes.append(f"with domain {h.domain_method!r} at resolution {opts.resolution} the fill missed edge "
                             f"{loops[f.loop].edges[f.edge].index} by far (gap {f.gap:.2e}, angle "
-                            f"{f.angle_deg:.3g} deg); filled with {tried[-1]} instead")
+                            f"{f.angle_deg:.3g} deg); filled with {label} instead")
             return h2
+        tried.append(f"{label}: misses too")
     raise FillError(_far_miss_message(hi, loops, h, missed, opts, tried))
 
 
