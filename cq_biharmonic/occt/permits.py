@@ -18,8 +18,8 @@ What is measured, from the edges' own samples (:class:`~cq_biharmonic.occt.ribbo
   tangent plane (it lies off the face by an offset that changes along it) cannot lie in
   the tangent plane of a fill that contains it and has the face's normal: a
   tangent-continuous fill through the edge turns from the face by at least the tilt.
-  The angle allowance along the edge is max(angle_tolerance, tilt + angle_tolerance) at
-  the nearest sample; below the angle tolerance it adds nothing.
+  The angle allowance along the edge is the tilt at the nearest sample plus the angle
+  tolerance (noted where the tilt exceeds the angle tolerance).
 * per **corner** (the junction of consecutive edges of a loop): the **gap** between the
   first edge's end and the next one's start (vertex tolerances cover up to 1e-2 in
   imported models; the fill's one corner point cannot lie on both ends), and, where
