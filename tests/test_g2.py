@@ -196,6 +196,33 @@ def test_edge_continuity_refuses_a_bad_level_and_a_foreign_edge(pentagon):
         cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={other: "G2"})
 
 
+def test_edge_continuity_takes_the_edge_numbers_the_messages_give(pentagon):
+    """The package's messages name an edge by its number among the shape's edges
+    (TopExp.MapShapes order, from 1: "edge 14 (through (...))"); ``edge_continuity`` and
+    ``g0_edges`` take those numbers as well as the edges: numbered independently here, the
+    same edges get the same levels, the same fill.  A number outside the shape's, or True,
+    is a FillError."""
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+    emap = TopTools_IndexedMapOfShape()
+    getattr(TopExp, "MapShapes_s", getattr(TopExp, "MapShapes", None))(pentagon.shell.wrapped, TopAbs_EDGE, emap)
+    edges = pentagon.holes[0].Edges() if hasattr(pentagon.holes[0], "Edges") else pentagon.holes[0][0].Edges()
+    num = [emap.FindIndex(e.wrapped) for e in edges]
+    assert all(n >= 1 for n in num)
+    by_edge = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G0"}, g0_edges=[edges[3]])
+    by_number = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={num[1]: "G0"},
+                               g0_edges=[np.int64(num[3])])
+    assert [e.continuity for e in by_number.report.edges] == [e.continuity for e in by_edge.report.edges]
+    assert sorted(e.continuity for e in by_number.report.edges) == ["G0", "G0", "G1", "G1", "G1"]
+    assert by_number.report.max_gap == pytest.approx(by_edge.report.max_gap, rel=1e-6)
+    for bad in (0, emap.Extent() + 1):
+        with pytest.raises(cqb.FillError, match=rf"edge_continuity: edge {bad}: the shape's edges are numbered 1 to "):
+            cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={bad: "G0"})
+    with pytest.raises(cqb.FillError, match="hole loop"):
+        cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={True: "G0"})
+
+
 def free_edges_cq(shell):
     return [cq.Edge(e) for e in free_edges(shell.wrapped)]
 

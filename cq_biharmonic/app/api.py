@@ -303,11 +303,26 @@ def _hole_loops(topo: Topology, original: Topology, holes, copier,
 
 def _edge_levels(pairs, topo: Topology, original: Topology, copier, groups, name: str) -> dict:
     """{edge index in the copy: level} for the caller's (edges, level) pairs (``g0_edges``,
-    ``edge_continuity``): each edges item an edge or a wire (all its edges) or a list."""
+    ``edge_continuity``): each edges item an edge or a wire (all its edges) or a list, or
+    an edge's number as the package's messages give it (its index among the shape's
+    edges, TopExp.MapShapes order, from 1)."""
     on_holes = {le.index for g in groups for lp in g for le in lp.edges}
+    n_edges = original.emap.Extent()
+
+    import numbers
+
+    def edges_of(items) -> list:
+        if isinstance(items, numbers.Integral) and not isinstance(items, (bool, np_bool())):
+            if not 1 <= int(items) <= n_edges:
+                raise FillError(f"{name}: edge {int(items)}: the shape's edges are numbered 1 to {n_edges}")
+            from ..occt.compat import downcast
+            return [downcast(original.emap.FindKey(int(items)))]
+        if isinstance(items, (list, tuple)) and any(isinstance(x, numbers.Integral) for x in items):
+            return [e for x in items for e in edges_of(x)]
+        return _loop_edges(items)
     out = {}
     for items, level in pairs:
-        for e in _loop_edges(items):
+        for e in edges_of(items):
             if original.index(e) == 0:
                 raise FillError(f"{name}: the edge through {where(e)} is not an edge of the shape")
             i = topo.index(copier.ModifiedShape(e))
@@ -613,7 +628,9 @@ def _crease_hint(loops: list[Loop], h: HoleFill, missed: list) -> str:
     x = c.point
     return (f"  The faces meet at {c.angle_deg:.3g} degrees at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}), where "
             f"edges {c.edges[0]} and {c.edges[1]} meet: no surface is tangent to both there.  Fill those "
-            "edges G0 (edge_continuity={edge: 'G0'}), or split the hole at that corner.")
+            f"edges G0 (edge_continuity={{{c.edges[0]}: 'G0', {c.edges[1]}: 'G0'}}, or their edges), or the "
+            "whole hole (continuity='G0') where its faces met the removed ones at sharp edges, or split the "
+            "hole at that corner.")
 
 
 def _refuse_folds(hi: int, loops: list[Loop], h: HoleFill) -> None:
