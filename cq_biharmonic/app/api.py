@@ -419,7 +419,10 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             the difference, and a hole whose boundary lies on a quadric (a plane, sphere,
             cylinder, cone, a box's vertex blend) is filled with that quadric; "none": against
             the domain's plane, the paper's patch (:mod:`cq_biharmonic.core.reference`).
-        g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0.
+        g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0;
+            an edge may be given by the number the package's messages name it by (its
+            index among the shape's edges, TopExp.MapShapes order, from 1), here and in
+            ``edge_continuity``.
         edge_continuity: per edge its own continuity, mixed on one hole: a dict
             ``{edge or wire: "G0" | "G1" | "G2"}`` or a list of (edge or wire, level)
             pairs; edges not named get ``continuity`` (``g0_edges`` still applies).
