@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -569,6 +570,36 @@ REFOLD_FACTORS = (2.5, 0.5)
 INNER_FOLD_DEG = 120.0
 
 
+def _other_domains(opts: Options, h: HoleFill) -> list[tuple[str, Options]]:
+    """(label, options) with each planar domain other than the one ``h`` was filled on;
+    none where the caller chose the domain."""
+    import dataclasses
+    return [(f"domain={m!r}", dataclasses.replace(opts, domain=m)) for m in ("project", "develop", "rectangle")
+            if opts.domain == "auto" and m != h.domain_method]
+
+
+def _first_fill(loops: list[Loop], through: list, tries: list[tuple[str, Options]],
+                fault: Callable[[HoleFill], str]) -> tuple[HoleFill | None, list[tuple[str, str]]]:
+    """Fill the hole with each (label, options) of ``tries`` in turn until one has no
+    fault (``fault(h)``: "" for none, else what is wrong with it).
+
+    Returns:
+        (that fill or None, per try before it its label and what came out: "no fill"
+        for a FillError, else its fault)."""
+    out = []
+    for label, o in tries:
+        try:
+            h = fill_hole_loops(loops, o, through)
+        except FillError:
+            out.append((label, "no fill"))
+            continue
+        why = fault(h)
+        if not why:
+            return h, out
+        out.append((label, why))
+    return None, out
+
+
 def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
     """Fill hole ``hi``; where the fit folds over inside the hole (its normals at
     neighbouring mesh vertices more than INNER_FOLD_DEG apart,
@@ -583,26 +614,20 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
     h = fill_hole_loops(loops, opts, through)
     if h.inner_fold[0] <= INNER_FOLD_DEG:
         return h
-    (deg, x), tried = h.inner_fold, []
+    deg, x = h.inner_fold
     tries = [(str(res), dataclasses.replace(opts, resolution=res)) for res in
              (int(min(MAX_RESOLUTION, max(300, round(opts.resolution * f)))) for f in REFOLD_FACTORS)]
-    tries += [(f"domain={m!r}", dataclasses.replace(opts, domain=m)) for m in ("project", "develop", "rectangle")
-              if opts.domain == "auto" and m != h.domain_method]
-    for label, o in tries:
-        try:
-            h2 = fill_hole_loops(loops, o, through)
-        except FillError:
-            tried.append(label)
-            continue
-        tried.append(label)
-        if h2.inner_fold[0] <= INNER_FOLD_DEG:
-            how = f"at resolution {label}" if o.domain == opts.domain else f"with {label}"
-            h2.notes.append(f"at resolution {opts.resolution} the fill folded over inside the hole near "
-                            f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {deg:.0f} degrees "
-                            f"between neighbouring points); filled {how} instead")
-            return h2
-    resolutions = [t for t in tried if not t.startswith("domain=")]
-    domains = [t for t in tried if t.startswith("domain=")]
+    tries += _other_domains(opts, h)
+    h2, tried = _first_fill(loops, through, tries, lambda g: "folds" if g.inner_fold[0] > INNER_FOLD_DEG else "")
+    if h2 is not None:
+        label = tries[len(tried)][0]
+        how = f"with {label}" if label.startswith("domain=") else f"at resolution {label}"
+        h2.notes.append(f"at resolution {opts.resolution} the fill folded over inside the hole near "
+                        f"({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}) (its normal turned {deg:.0f} degrees "
+                        f"between neighbouring points); filled {how} instead")
+        return h2
+    resolutions = [t for t, _ in tried if not t.startswith("domain=")]
+    domains = [t for t, _ in tried if t.startswith("domain=")]
     hint = _crease_hint(loops, h, h.figures)
     raise FillError(f"the fill folds over inside the hole near ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): its normal "
                     f"turns {deg:.0f} degrees between neighbouring points there, at resolution {opts.resolution} "
@@ -721,31 +746,24 @@ def _mend_far_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options, thr
     missed = _far_misses(h, opts)
     if not missed:
         return h
-    tries = [dataclasses.replace(opts, domain=m) for m in ("project", "develop", "rectangle")
-             if opts.domain == "auto" and m != h.domain_method]
+    tries = _other_domains(opts, h)
     res = int(min(MAX_RESOLUTION, round(opts.resolution * REMISS_FACTOR)))
     if res > opts.resolution:
-        tries.append(dataclasses.replace(opts, resolution=res))
-    tried = []
-    for o in tries:
-        label = f"domain={o.domain!r}" if o.domain != opts.domain else f"resolution={o.resolution}"
-        try:
-            h2 = fill_hole_loops(loops, o, through)
-        except FillError:
-            tried.append(f"{label}: no fill")
-            continue
-        if h2.inner_fold[0] > INNER_FOLD_DEG or any(f.continuity != "G0" and f.angle_beyond > FOLD_DEG
-                                                    for f in h2.figures):
-            tried.append(f"{label}: folds")
-            continue
-        if not _far_misses(h2, opts):
-            f = missed[0]
-            h2.notes.append(f"with domain {h.domain_method!r} at resolution {opts.resolution} the fill missed edge "
-                            f"{loops[f.loop].edges[f.edge].index} by far (gap {f.gap:.2e}, angle "
-                            f"{f.angle_deg:.3g} deg); filled with {label} instead")
-            return h2
-        tried.append(f"{label}: misses too")
-    raise FillError(_far_miss_message(hi, loops, h, missed, opts, tried))
+        tries.append((f"resolution={res}", dataclasses.replace(opts, resolution=res)))
+
+    def fault(g: HoleFill) -> str:
+        if g.inner_fold[0] > INNER_FOLD_DEG or any(f.continuity != "G0" and f.angle_beyond > FOLD_DEG
+                                                   for f in g.figures):
+            return "folds"
+        return "misses too" if _far_misses(g, opts) else ""
+    h2, tried = _first_fill(loops, through, tries, fault)
+    if h2 is not None:
+        f = missed[0]
+        h2.notes.append(f"with domain {h.domain_method!r} at resolution {opts.resolution} the fill missed edge "
+                        f"{loops[f.loop].edges[f.edge].index} by far (gap {f.gap:.2e}, angle "
+                        f"{f.angle_deg:.3g} deg); filled with {tries[len(tried)][0]} instead")
+        return h2
+    raise FillError(_far_miss_message(hi, loops, h, missed, opts, [f"{label}: {why}" for label, why in tried]))
 
 
 def _refuse_invalid(ts, fills: list[HoleFill]) -> str:

@@ -142,8 +142,9 @@ class Permits:
             gap[:] = off
             why = [f"edge {index} lies {off:.2g} off its face"] * m
         if index in self.tilts:
+            from scipy.spatial import cKDTree
             S, tilt = self.tilts[index]
-            near = np.argmin(((X[:, None, :] - S[None, :, :]) ** 2).sum(-1), axis=1) if m else np.zeros(0, int)
+            near = cKDTree(S).query(X)[1] if m else np.zeros(0, int)
             t = tilt[near] + angle_tolerance
             up = t > ang
             ang[up] = t[up]
