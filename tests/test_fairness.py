@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from test_g2 import max_jump
 
 from test_fill import assert_g1, boundary_figures
 
@@ -60,3 +61,32 @@ def test_the_ripple_of_a_vertex_blend_falls_with_the_reference():
     rip = {ref: ms.fairness_figures(cqb.fill_holes(s.shell, s.holes, reference=ref).faces, s.shell, s.holes)["ripple"]
            for ref in ("none", "quadric")}
     assert rip["none"] > 0.02 and rip["quadric"] < 0.2 * rip["none"], rip
+
+
+def _diagonal(faces) -> float:
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    box = Bnd_Box()
+    for f in faces:
+        getattr(BRepBndLib, "Add_s", getattr(BRepBndLib, "Add", None))(ms.topods(f), box)
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    return ((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2) ** 0.5
+
+
+@pytest.mark.parametrize("name, bar, before", [("torus_hexagon", 1e-4, 3e-4), ("bspline_patchwork", 3e-4, 4e-4)])
+def test_a_g2_fill_is_triharmonic_and_lies_on_the_removed_face(name, bar, before, monkeypatch):
+    """With the neighbours' curvature along every edge the fit is faired by the
+    triharmonic energy (``core.fit.TRI_SHARE``), whose minimiser reproduces what the
+    biharmonic interior cannot: the torus saddle's G2 fill lies 1.7e-5 of the removed
+    face's size off the removed torus (OCCT's distances, BRepExtrema), where the
+    thin-plate fit of the biharmonic solution lay 6.5e-4 off (the B-spline patchwork:
+    1.1e-4 against 5.8e-4), with the same bars."""
+    s = getattr(samples, name)()
+    res = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    dev = ms.deviation(res.faces, s.removed) / _diagonal(s.removed)
+    assert dev <= bar, (name, dev)
+    assert max_jump(s.shell, res) <= 1e-2, name
+    assert_g1(boundary_figures(s.shell, res), name)
+    monkeypatch.setattr(fit, "TRI_SHARE", 2.0)        # never: the thin-plate fit as before
+    old = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    assert ms.deviation(old.faces, s.removed) / _diagonal(s.removed) > before, name

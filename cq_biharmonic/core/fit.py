@@ -95,6 +95,23 @@ NARROW = 0.5
 CORNER_STEP = 3.0
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 3.0
+#: A hole whose boundary rows carry the neighbours' curvature (G2) at TRI_SHARE of its
+#: tangent-plane samples or more is faired by the triharmonic energy instead (see
+#: ``FitOptions.triharmonic``): over the domain the integral of |S_uuu|^2 + 3|S_uuv|^2 +
+#: 3|S_uvv|^2 + |S_vvv|^2 with weight TRI_ENERGY (on ENERGY's scale, a third derivative of
+#: 1/size^2 costing like a second of 1/size), and the interior's points (the biharmonic
+#: solution, which only steers the parameterisation then) held TRI_DATA times as loosely.
+#: With position, tangent plane and curvature given along the boundary, its minimiser is
+#: the triharmonic surface (Euler-Lagrange: the sixth-order Delta^3 S = 0 for the energy of
+#: all third derivatives), which reproduces quintic polynomials where the biharmonic
+#: reproduces cubics: on the referee's torus saddle its fill lies 1.7e-5 of the hole's
+#: size off the removed torus, where the biharmonic interior gave 6.5e-4.  The biharmonic
+#: solution cannot be replaced by a P1 mixed triharmonic solve on the mesh: that does not
+#: converge (see the module docstring); the B-spline space is smooth enough for the
+#: third derivatives themselves (a Ritz method).
+TRI_SHARE = 0.8
+TRI_ENERGY = 9.0
+TRI_DATA = 0.01
 #: The boundary rows are weighted as if the tolerances were this much tighter (positions,
 #: tangent planes), so the fit meets the real ones at the points between its samples.
 #: The first pair suits most holes; when its fit misses a tolerance, the next is tried
@@ -580,6 +597,10 @@ class FitOptions:
             domain tame, is kept).  1 for solutions of the FEM, whose vertex values
             carry the discretisation's noise; less for points that are exact
             evaluations of a smooth patch (a GBS patch), which it would only flatten.
+        triharmonic: fair with the triharmonic energy (TRI_ENERGY, TRI_DATA) instead of
+            the thin-plate one; None: when the curvature is imposed at TRI_SHARE of the
+            tangent-plane samples or more.  The reference's second derivatives
+            (``FitData.quad_ref``) are then not used (the energy is of S itself).
     """
     gap_tol: float
     angle_tol_deg: float
@@ -589,6 +610,7 @@ class FitOptions:
     int_sigma: float | None = None
     fairness: float = 1.0
     turning: bool | None = None
+    triharmonic: bool | None = None
 
 
 @dataclass
@@ -620,6 +642,7 @@ class _Setup:
     kappa: float
     W2: np.ndarray
     brk: np.ndarray
+    tri: bool = False
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -663,9 +686,11 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     # the curvature scale the G2 rows are weighed by: the data's largest curvature plus 1/size
     W2 = np.zeros((0, 3, 3)) if d.bnd_W is None else np.asarray(d.bnd_W, float)[g2]
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
+    tri = (bool(g2.sum() >= TRI_SHARE * max(int(g1.sum()), 1) and g2.any())
+           if opts.triharmonic is None else bool(opts.triharmonic))
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk)
+                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri)
 
 
 def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> np.ndarray:
@@ -719,6 +744,11 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.
     w = np.sqrt(d.quad_w) * we
     W = sp.diags(w)
     ref = d.quad_ref
+    if st.tri:      # the triharmonic energy: the third derivatives, one span longer
+        D3 = S.designs(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
+        W3 = sp.diags(w * (TRI_ENERGY / ENERGY) * 2 * h)
+        c3 = np.sqrt(3.0)
+        return sp.vstack((W3 @ D3[0], c3 * (W3 @ D3[1]), c3 * (W3 @ D3[2]), W3 @ D3[3]), format="csr"), None
     if DOMAIN_ENERGY == "laplacian":
         return (W @ (Suu + Svv)).tocsr(), None if ref is None else w[:, None] * (ref[0] + ref[2])
     # thin plate: no harmonic wiggle goes free
@@ -791,6 +821,8 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     B, Bu, Bv = S.designs(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
     Bu, Bv = Bu[st.g1], Bv[st.g1]
     wi = np.minimum(1.0, st.dist / (TAPER * h * 2 ** r)) ** 2 / st.sigma_i     # h * 2**r = h0
+    if st.tri:
+        wi = TRI_DATA * wi
     Bi = sp.diags(wi) @ S.design(d.int_uv)
     DtD = _thin_plate_gram(S)
     # fairness weight: a curvature of 1/size over the box costs like sigma_i

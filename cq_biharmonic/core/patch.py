@@ -255,7 +255,7 @@ class Patch:
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
         if ref is not None and ref.exact:
             brk = None
-            options = replace(options, degree=EXACT_DEGREE, cells=EXACT_CELLS, turning=True)
+            options = replace(options, degree=EXACT_DEGREE, cells=EXACT_CELLS, turning=True, triharmonic=False)
         quad = V[F].mean(axis=1)
         qref = None
         if ref is not None:
