@@ -4,7 +4,8 @@
 
 For every hole of the corpus:
 
-* ``project_g2``: the same with ``continuity="G2"`` (only with ``--methods``);
+* ``project_g2``, ``project_auto``: the same with ``continuity="G2"`` or ``"auto"`` (only
+  with ``--methods``);
 * ``project``: ``cq_biharmonic.fill_holes(shell, holes)`` at its default options (fill
   and assembly into the solid); a ``FillError`` is reported with its message;
 * ``occt``: ``BRepOffsetAPI_MakeFilling(3, 30, 6, False, 1e-5, 1e-5, 1e-3, 0.1, 10, 30)``
@@ -76,7 +77,7 @@ import real_corpus as rc  # noqa: E402
 TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 WRONG_ANGLE, WRONG_GAP = 0.5, 1e-4
-METHODS = ("project", "occt", "project_g2")
+METHODS = ("project", "occt", "project_g2", "project_auto")
 MARK = "@@bench_real "
 RESULTS = Path(__file__).with_name("RESULTS_real.md")
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -127,7 +128,14 @@ def fill_occt(c):
     return shape, fills
 
 
-FILLERS = {"project": fill_project, "project_g2": fill_project_g2, "occt": fill_occt}
+def fill_project_auto(c):
+    import cq_biharmonic as cqb
+    res = cqb.fill_holes(c.shell, c.holes, continuity="auto")
+    return res.shape, list(res.faces)
+
+
+FILLERS = {"project": fill_project, "project_g2": fill_project_g2, "project_auto": fill_project_auto,
+           "occt": fill_occt}
 
 
 def input_figures(c) -> dict:
@@ -290,7 +298,7 @@ def summary(rows_by, holes, method) -> tuple[str, dict]:
              timeout=sum(r.get("status") == "timeout" for r in rs),
              na=sum(r.get("status") == "n/a" for r in rs),
              other=sum(r.get("status") in ("error", "crash") for r in rs))
-    who = {"project": "project", "project_g2": "project G2"}.get(method, "OCCT tuned")
+    who = {"project": "project", "project_g2": "project G2", "project_auto": "project auto"}.get(method, "OCCT tuned")
     line = (f"**{who}**: {n['total']} holes: **{n['bars']} meet the bars** (valid closed, gap <= 1e-6, angle <= "
             f"0.01 deg); **{n['in_data']} more within what the data permit**; "
             f"{n['in_tol']} within the input's own tolerance (the bars' included); "

@@ -268,7 +268,7 @@ def test_batch_report_json(batch_run, parts):
     assert doc["inputs"] == [str(folder / n) for n in sorted([*made, "broken.step", "closed.step"])]
     opts = doc["options"]
     assert opts["resolution"] == int(RESOLUTION) and opts["jobs"] == 2 and opts["format"] is None
-    assert opts["continuity"] == "G1" and opts["tolerance"] == 1e-6 and opts["strict"] is False
+    assert opts["continuity"] == "AUTO" and opts["tolerance"] == 1e-6 and opts["strict"] is False
     s = doc["summary"]
     assert (s["files"], s["ok"], s["missed_tolerance"], s["failed"]) == (len(made) + 2, len(made), 0, 2)
     assert s["holes_filled"] == sum(h for _, _, h in made.values()) and s["workers"] == 2

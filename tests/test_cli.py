@@ -182,7 +182,7 @@ def test_fill_report_json(filled):
     doc = json.loads((folder / "r.json").read_text())
     assert doc["ok"] is True and doc["closed"] is True and doc["valid"] is True
     assert doc["output"].endswith("filled.step")
-    assert doc["options"]["continuity"] == "G1" and doc["options"]["tolerance"] == 1e-6
+    assert doc["options"]["continuity"] == "AUTO" and doc["options"]["tolerance"] == 1e-6
     assert doc["options"]["cross"] == "auto"
     assert len(doc["edges"]) == 3
     for e in doc["edges"]:

@@ -480,7 +480,7 @@ def test_tension_changes_the_patch(cq):
     diam = hole_diameter(case.shell)
 
     def rel_dev(**opts):
-        res = cqb.fill_holes(case.shell, **opts)
+        res = cqb.fill_holes(case.shell, continuity="G1", **opts)
         return float(np.max(case.distance(fill_points(topods(res.faces[0]))))) / diam
     # (tension 1 passes the bound: test_fill_stays_close_to_the_removed_face)
     tense = rel_dev(tension=2.0)
@@ -631,16 +631,16 @@ def test_cross_own_uses_the_b_spline_face_parameterisation(cq):
     from cq_biharmonic.occt.loops import find_loops
     from cq_biharmonic.occt.ribbons import is_ribbon_edge
     loft = case_loft(cq)
-    own = cqb.fill_holes(loft.shell, cross="own")
+    own = cqb.fill_holes(loft.shell, cross="own", continuity="G1")
     assert_g1(boundary_figures(loft.shell, own), "loft, cross=own")
-    perp = cqb.fill_holes(loft.shell, cross="perpendicular")
+    perp = cqb.fill_holes(loft.shell, cross="perpendicular", continuity="G1")
     a = fill_points(topods(own.faces[0]))
     b = fill_points(topods(perp.faces[0]))
     assert np.max(loft.distance(a)) > 1.5 * np.max(loft.distance(b))
     edges = [le for lp in find_loops(loft.shell.wrapped) for le in lp.edges]
     flat = [np.ptp(np.array([pnt(p) for p in edge_points(le.edge, 8)])[:, 2]) < 1e-9 for le in edges]
     assert sum(flat) == 2 and [is_ribbon_edge(le) for le in edges] == flat
-    auto = fill_points(topods(cqb.fill_holes(loft.shell).faces[0]))
+    auto = fill_points(topods(cqb.fill_holes(loft.shell, continuity="G1").faces[0]))
     assert np.max(loft.distance(auto)) <= 1.1 * np.max(loft.distance(b))
     s5 = case_sphere5(cq)
     f1 = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s5.shell, cross="own").faces[0]))
@@ -664,13 +664,13 @@ def test_cross_auto_follows_real_b_spline_ribbons(cq):
     assert len(hole) == 4 and all(is_ribbon_edge(le) for le in hole)
     dist = surface_distance([f.wrapped for f in s.removed])
     d = hole_diameter(s.shell)
-    auto = cqb.fill_holes(s.shell, s.holes)
+    auto = cqb.fill_holes(s.shell, s.holes, continuity="G1")
     assert_g1(boundary_figures(s.shell, auto), "patchwork, cross=auto")
     check_closed_valid_solid(auto, s.volume, 1e-3)
-    own = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s.shell, s.holes, cross="own").faces[0]))
+    own = static(BRep_Tool, "Surface")(topods(cqb.fill_holes(s.shell, s.holes, cross="own", continuity="G1").faces[0]))
     g = static(BRep_Tool, "Surface")(topods(auto.faces[0]))
     assert g.NbUPoles() == own.NbUPoles() and g.Pole(3, 4).Distance(own.Pole(3, 4)) == 0.0
-    perp = cqb.fill_holes(s.shell, s.holes, cross="perpendicular")
+    perp = cqb.fill_holes(s.shell, s.holes, cross="perpendicular", continuity="G1")
     assert_g1(boundary_figures(s.shell, perp), "patchwork, cross=perpendicular")
     dev_auto = np.max(dist(fill_points(topods(auto.faces[0]))))
     dev_perp = np.max(dist(fill_points(topods(perp.faces[0]))))
@@ -684,7 +684,7 @@ def test_g0_edges_drop_the_tangent_condition_there_only(cq):
     case = case_sphere5(cq)
     wire = free_wires(case.shell)[0]
     e0 = sub(wire, TopAbs_EDGE)[0]
-    res = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)])
+    res = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)], continuity="G1")
     conts = [e.continuity for e in res.report.edges]
     assert conts.count("G0") == 1 and conts.count("G1") == len(conts) - 1
     assert res.report.max_gap <= GAP_TOL
@@ -692,7 +692,7 @@ def test_g0_edges_drop_the_tangent_condition_there_only(cq):
     # independently: the fill leaves the G0 edge at a visible angle, meets the others G1
     fig = boundary_figures(case.shell, res)
     assert fig.angle_deg > 0.1 and fig.gap <= GAP_TOL
-    g1_only = cqb.fill_holes(case.shell)
+    g1_only = cqb.fill_holes(case.shell, continuity="G1")
     assert boundary_figures(case.shell, g1_only).angle_deg <= ANGLE_TOL_DEG
     free = free_edges(case.shell)
     inner = [e for e in sub(case.shell, TopAbs_EDGE) if not any(e.IsSame(f) for f in free)][0]

@@ -123,7 +123,7 @@ def pentagon():
 
 @pytest.fixture(scope="module")
 def pentagon_g1(pentagon):
-    return cqb.fill_holes(pentagon.shell, pentagon.holes)
+    return cqb.fill_holes(pentagon.shell, pentagon.holes, continuity="G1")
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,7 @@ def test_g1_fill_has_a_curvature_jump_the_measure_sees(pentagon):
     """The measure can fail: the paper's biharmonic G1 fill's curvature jumps across its
     edges (with the default reference the pentagon is filled as its sphere, G1 and G2
     alike, whose curvature only the fit's error keeps from continuing)."""
-    res = cqb.fill_holes(pentagon.shell, pentagon.holes, reference="none")
+    res = cqb.fill_holes(pentagon.shell, pentagon.holes, reference="none", continuity="G1")
     assert max_jump(pentagon.shell, res) > 0.03
 
 
@@ -161,7 +161,7 @@ def test_report_curvature_agrees_with_the_independent_measure(pentagon, pentagon
 def test_edge_continuity_mixes_levels_on_one_hole(pentagon):
     edges = pentagon.holes[0].Edges() if hasattr(pentagon.holes[0], "Edges") else pentagon.holes[0][0].Edges()
     res = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G2", edges[3]: "g2"},
-                         g0_edges=[edges[0]])
+                         g0_edges=[edges[0]], continuity="G1")
     got = {e.edge: e.continuity for e in res.report.edges}
     assert sorted(got.values()) == ["G0", "G1", "G1", "G2", "G2"]
     assert res.report.ok
@@ -172,7 +172,7 @@ def test_edge_continuity_mixes_levels_on_one_hole(pentagon):
     assert min(float(j.max()) for j in jumps) <= 1e-2 < max(float(j.max()) for j in jumps)
     # a list of pairs does the same
     res2 = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity=[(edges[1], "G2"), (edges[3], "G2")],
-                          g0_edges=[edges[0]])
+                          g0_edges=[edges[0]], continuity="G1")
     assert sorted(e.continuity for e in res2.report.edges) == sorted(got.values())
 
 
@@ -210,9 +210,10 @@ def test_edge_continuity_takes_the_edge_numbers_the_messages_give(pentagon):
     edges = pentagon.holes[0].Edges() if hasattr(pentagon.holes[0], "Edges") else pentagon.holes[0][0].Edges()
     num = [emap.FindIndex(e.wrapped) for e in edges]
     assert all(n >= 1 for n in num)
-    by_edge = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G0"}, g0_edges=[edges[3]])
+    by_edge = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G0"}, g0_edges=[edges[3]],
+                             continuity="G1")
     by_number = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={num[1]: "G0"},
-                               g0_edges=[np.int64(num[3])])
+                               g0_edges=[np.int64(num[3])], continuity="G1")
     assert [e.continuity for e in by_number.report.edges] == [e.continuity for e in by_edge.report.edges]
     assert sorted(e.continuity for e in by_number.report.edges) == ["G0", "G0", "G1", "G1", "G1"]
     assert by_number.report.max_gap == pytest.approx(by_edge.report.max_gap, rel=1e-6)
@@ -334,7 +335,7 @@ def test_cli_g2_and_per_edge_levels(tmp_path, pentagon):
     assert all(e["continuity"] == "G2" and e["curvature"] <= 1e-2 for e in edges)
     rep2 = tmp_path / "r2.json"
     assert cli.main(["fill", str(src), "-o", str(tmp_path / "o2.step"), "--edge-continuity", "0.1=G2,0.2=G0",
-                     "--report", str(rep2), "-q"]) == 0
+                     "--continuity", "G1", "--report", str(rep2), "-q"]) == 0
     doc2 = json.loads(rep2.read_text())
     edges2 = doc2["report"]["edges"] if "report" in doc2 else doc2["edges"]
     assert [e["continuity"] for e in edges2].count("G2") == 1
@@ -361,3 +362,34 @@ def test_shape_tensors_are_the_faces_curvatures(pentagon):
         c = BRepAdaptor_Curve(le.edge)
         ev = np.linalg.eigvalsh(shape_tensors(le, np.linspace(c.FirstParameter(), c.LastParameter(), 7)))
         assert np.allclose(ev[:, 0], -1 / 2.5, atol=1e-9) and np.allclose(ev[:, 1:], 0.0, atol=1e-9)
+
+
+def test_the_default_is_auto_g2_where_the_neighbours_agree_with_g1_as_fallback(pentagon):
+    """The default continuity is "auto": the sphere's pentagon (neighbours of one
+    curvature) is filled G2, its curvature jump measured here within 1e-2 where the G1
+    fill's exceeds 0.03 (reference none) and its fill nearer the removed sphere; a ring
+    between a fillet and its neighbours, whose G2 fill misses the gap and angle, is
+    filled G1 instead, the note saying why, within the tolerances."""
+    res = cqb.fill_holes(pentagon.shell, pentagon.holes)
+    assert all(e.continuity == "G2" for e in res.report.edges) and res.report.ok
+    assert max_jump(pentagon.shell, res) <= 1e-2
+    assert any("continuity auto: G2" in n for n in res.report.notes), res.report.notes
+    from cq_biharmonic.app import api
+    calls = []
+    real = api.fill_hole_loops
+
+    def spy(loops, opts, through=None):
+        h = real(loops, opts, through)
+        level = "G2" if any(f.continuity == "G2" for f in h.figures) else "G1"
+        calls.append(level)
+        if level == "G2":          # as if the G2 fill missed the gap 5 times
+            for f in h.figures:
+                f.gap, f.gap_over = 5 * opts.tolerance, 5.0
+        return h
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(api, "fill_hole_loops", spy)
+        res = cqb.fill_holes(pentagon.shell, pentagon.holes)
+    assert calls == ["G2", "G1"], calls
+    assert all(e.continuity == "G1" for e in res.report.edges) and res.report.ok
+    assert any("continuity auto: G1: the G2 fill missed the tolerances" in n and "within them" in n
+               for n in res.report.notes), res.report.notes

@@ -244,7 +244,7 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     calls = fold_first_fit(monkeypatch)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = cqb.fill_holes(crease_shell())
+        res = cqb.fill_holes(crease_shell(), continuity="G1")
     assert len(calls) == 2 and calls[1] > 2 * calls[0]
     assert any("the fill folded over inside the hole" in n and "filled at resolution 3750" in n
                for n in res.report.notes), res.report.notes
@@ -252,7 +252,7 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
     with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
                                             r"at 3750, 750; with domain='project', domain='rectangle' it folds or "
                                             r"cannot be filled as well; no fill is returned"):
-        cqb.fill_holes(crease_shell())
+        cqb.fill_holes(crease_shell(), continuity="G1")
 
 
 def _independent_beyond(res, c) -> tuple[float, float]:

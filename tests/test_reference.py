@@ -142,6 +142,9 @@ if cq is not None:
 
 
 def _fill(s, **kw):
+    # the reference's effect is looked at on G1 fills: where the default (auto) gives a
+    # hole G2, the fit is faired by the triharmonic energy with or without a reference
+    kw.setdefault("continuity", "G1")
     res = cqb.fill_holes(s.shell, s.holes, **kw)
     check_closed_valid_solid(res, s.volume, rtol=0.02)
     assert_g1(boundary_figures(s.shell, res), s.name)     # the bars, measured independently

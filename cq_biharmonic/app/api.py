@@ -385,7 +385,7 @@ def find_holes(shape) -> list[list]:
     return [[wrap(loop_wire(lp)) for lp in g] for g in groups]
 
 
-def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.0,
+def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 1.0,
                tolerance: float = 1e-6, angle_tolerance: float = 0.01, resolution: int = 1500,
                domain: str = "auto", strict: bool = False, cross: str = "auto", reference: str = "quadric",
                g0_edges=None, edge_continuity=None, through=None, progress=None) -> FillResult:
@@ -396,11 +396,13 @@ def fill_holes(shape, holes=None, *, continuity: str = "G1", tension: float = 1.
             whose faces leave one or more holes.
         holes: None (the holes of :func:`find_holes`), or one item per hole: a
             wire, or a list of wires (outer loop first) for a multiply connected hole.
-        continuity: "G1" (tangent to the faces around the hole), "G2" (their curvature
-            too: curvature continuity; at corners where the faces' own curvatures
-            disagree, as near as they permit, the report says how near), "G0", or
-            "auto": per hole G2 where the faces' curvatures agree at every vertex of
-            its loops, else G1 (its note says which and why).
+        continuity: "auto" (the default: per hole G2 where the faces' curvatures agree at
+            every vertex of its loops and bend gently over it, else G1, and G1 where the
+            G2 fill misses a tolerance that the G1 fill meets; the report's note says
+            which and why), "G1" (tangent to the faces around the hole), "G2" (their
+            curvature too: curvature continuity; at corners where the faces' own
+            curvatures disagree, as near as they permit, the report says how near), or
+            "G0".
         tension: scale of the cross-boundary derivatives; 1 makes the patch
             isometric to its domain at the boundary, larger values make it bulge.
         tolerance: largest gap allowed between a hole edge and the fill (model units).
@@ -560,7 +562,43 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
         raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
                         f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
     _refuse_folds(hi, loops, h)
-    return _mend_far_misses(hi, loops, h, opts, through)
+    return _auto_fallback(hi, loops, _mend_far_misses(hi, loops, h, opts, through), opts, through)
+
+
+def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, through: list) -> HoleFill:
+    """Where ``continuity="auto"`` gave a hole G2 and its fill misses a tolerance (gap,
+    angle or curvature), the hole is filled again with those edges G1, and the G1 fill is
+    kept, with a note saying so, when its gaps and angles are within the tolerances or
+    nearer them than the G2 fill's (position and tangency come first; G2 is what auto
+    adds where it can be met).  The rings between a fillet and its neighbours: their G2
+    fills came within 2e-6 and 0.015 degrees, their curvature jumps up to 0.09; G1 fills
+    within 1e-6 and 0.01.  Otherwise ``h`` is returned as it is."""
+    import dataclasses
+    auto = opts.continuity == "AUTO" or "AUTO" in opts.per_edge.values()
+    if not auto or not any(f.continuity == "G2" for f in h.figures) or all(_edge_ok(f, opts) for f in h.figures):
+        return h
+    g1 = dataclasses.replace(opts, continuity="G1" if opts.continuity == "AUTO" else opts.continuity,
+                             per_edge={k: ("G1" if v == "AUTO" else v) for k, v in opts.per_edge.items()})
+    try:
+        h1 = _mend_far_misses(hi, loops, _unfolded(hi, loops, g1, through), g1, through)
+        _refuse_folds(hi, loops, h1)
+    except FillError:
+        return h
+
+    def score(g: HoleFill) -> float:
+        """The largest gap or angle over its tolerance."""
+        return max((max(f.gap / opts.tolerance, 0.0 if f.continuity == "G0" or math.isnan(f.angle_deg)
+                        else f.angle_deg / opts.angle_tolerance) for f in g.figures), default=0.0)
+    if score(h1) > max(1.0, score(h)):
+        return h
+    missed = [f for f in h.figures if not _edge_ok(f, opts)]
+    w = max(missed, key=lambda f: max(f.gap / opts.tolerance, f.angle_deg / opts.angle_tolerance,
+                                      f.curvature / CURVATURE_TOLERANCE if f.continuity == "G2" else 0.0))
+    h1.notes = [n for n in h1.notes if not n.startswith("continuity auto")] + [
+        f"continuity auto: G1: the G2 fill missed the tolerances (edge {loops[w.loop].edges[w.edge].index}: "
+        f"gap {w.gap:.2e}, angle {w.angle_deg:.4f} deg, curvature jump {w.curvature:.3g}); the G1 fill is "
+        + ("within them" if score(h1) <= 1.0 else "nearer them")]
+    return h1
 
 
 #: Resolutions (factors on the caller's) a hole whose fit folded inside is filled at again.

@@ -670,7 +670,7 @@ def _add_fill_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentP
 
 def _add_fill_options(f: argparse.ArgumentParser) -> None:
     """The fill's tuning options (continuity to cross), as for :func:`cq_biharmonic.fill_holes`."""
-    f.add_argument("--continuity", type=str.upper, choices=["G0", "G1", "G2", "AUTO"], default="G1",
+    f.add_argument("--continuity", type=str.upper, choices=["G0", "G1", "G2", "AUTO"], default="AUTO",
                    help="G1: tangent to the faces around the hole; G2: their curvature too (curvature "
                         "continuity); G0: position only; auto: G2 where the neighbours' curvatures agree "
                         "at the hole's vertices, else G1 (default: %(default)s)")

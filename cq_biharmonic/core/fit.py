@@ -14,7 +14,9 @@ squares solution of
                               on the mesh triangles; the Laplacian energy, which the
                               biharmonic patch itself minimises, would leave harmonic
                               wiggles free) and a weak thin-plate energy over the whole
-                              parameter box, which keeps control points off the domain tame.
+                              parameter box, which keeps control points off the domain tame;
+                              where the curvature is imposed along the boundary (G2), the
+                              triharmonic energy of S instead (TRI_SHARE).
 
 * curvature (G2 samples):     N_j . (S_uu + S_vv)(p_j) = II_j(S_u, S_u) + II_j(S_v, S_v)
                               (residuals / (margin x curvature tolerance x |J|^2))
@@ -31,10 +33,21 @@ already agrees on both sides (dN/dtau is the same), so the whole second fundamen
 form agrees: curvature continuity.  The right-hand side depends on S_u, S_v; it is
 taken at the previous solve (G2_ROUNDS solves of one factorisation, the first
 from the G1 fit).  The tangential part of S's second derivatives is left to the
-rest of the fit.  (A mixed P1 triharmonic solve with the Laplacian given on the
-boundary was tried for the interior first and does not converge on refined meshes:
-max errors 0.17, 0.78, 0.17, 0.023 on a disk at spacings 0.2 to 0.025 against
-r^4 e^x cos y; the interior data are the biharmonic solution's.)
+rest of the fit.
+
+The triharmonic patch.  With position, tangent plane and curvature given along the
+boundary the fair surface is the triharmonic one (Delta^3 S = 0, the paper's outlook).
+On the mesh it does not come out of P1 mixed elements: tried
+against r^4 e^x cos y on a disk at spacings 0.2 to 0.025, the Laplacian given on the
+boundary (lumped: max errors 0.17, 0.78, 0.17, 0.023; consistent mass, the Laplacian as
+Dirichlet data of the auxiliary variable: 0.40, 0.16, 0.33, 0.47), and with region
+conditions (a collar of 3 to 6 rings held, (L M^-1)^2 L: 0.09, 0.22, 0.14, 0.026): the
+P1 Laplacian's boundary rows (or its pointwise consistency on unstructured meshes) are
+off by O(1), which the biharmonic's auxiliary variable absorbs and the triharmonic's
+cannot.  The B-spline space is smooth enough for the third derivatives themselves, so
+the fit is the Ritz method: its fairness energy becomes the integral of |S_uuu|^2 +
+3|S_uuv|^2 + 3|S_uvv|^2 + |S_vvv|^2 over the domain, the biharmonic solution only a
+loose pull on the parameterisation (TRI_DATA); see TRI_SHARE for when.
 
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
 together: the unknowns are interleaved so that the normal equations are banded,
