@@ -381,8 +381,11 @@ def test_an_unmeasured_angle_or_curvature_is_not_a_success():
     assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1"), opts)
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, float("nan"), "G1"), opts)
     assert _edge_ok(EdgeFigures(0, 0, 1e-7, float("nan"), "G0"), opts)
-    assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=1e-3), opts)
+    assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=1e-3, curvature_over=0.1), opts)
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=float("nan")), opts)
+    # near a seam's vertex the jump may reach the faces' own mismatch (curvature_over <= 1)
+    assert _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=0.03, curvature_over=0.3), opts)
+    assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G2", curvature=0.03, curvature_over=3.0), opts)
     assert not _edge_ok(EdgeFigures(0, 0, 1e-7, 0.001, "G1", gap_over=1.5), opts)
 
 

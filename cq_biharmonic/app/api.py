@@ -46,7 +46,9 @@ class EdgeReport:
         permitted: G2 edges: the neighbours' own curvature mismatch at the edge's ends
             (same measure).  Where it is large the fill is G1 only near that vertex (the
             report's notes say where), and ``curvature`` is measured away from it; it
-            must be within :data:`CURVATURE_TOLERANCE`.
+            must be within :data:`CURVATURE_TOLERANCE`, but near a vertex where the edges
+            run on smoothly and the faces' own curvatures differ (a seam of one face,
+            ``occt.hole.SEAM_REACH``): within that mismatch there.
         gap_allowed, angle_allowed: what the gap and the angle may be where they are
             largest: the tolerances, or more where the hole's data permit no less (an
             edge lying off its face, a corner whose edges' ends are apart or whose faces
@@ -835,7 +837,7 @@ def _edge_ok(f, opts: Options) -> bool:
     curvature that could not be measured (NaN: the face has no normal or curvature at any
     point measured) is not a success."""
     return (f.within_gap and (f.continuity == "G0" or (not math.isnan(f.angle_deg) and f.within_angle))
-            and (f.continuity != "G2" or (not math.isnan(f.curvature) and f.curvature <= CURVATURE_TOLERANCE)))
+            and (f.continuity != "G2" or (not math.isnan(f.curvature_over) and f.curvature_over <= 1.0)))
 
 
 def _where_missed(e) -> str:
@@ -955,7 +957,7 @@ def _warn_missed(report: Report) -> None:
     what = (["the filled shape is not valid"] if not report.valid else []) + (
         [f"{len(bad)} place(s) miss the tolerances (gap {report.tolerance:g}, angle {report.angle_tolerance:g} "
          f"deg): {'; '.join(bad[:5])}"] if bad else [])
-    curv = any(e.continuity == "G2" and e.curvature > CURVATURE_TOLERANCE for e in report.edges)
+    curv = any(not e.ok and e.continuity == "G2" and e.curvature > CURVATURE_TOLERANCE for e in report.edges)
     warnings.warn("; ".join(what) + "; the result is returned as it is (strict=True raises instead); raise "
                   "resolution or relax tolerance/angle_tolerance" +
                   ("; a curvature jump beyond 1e-2: fill those edges G1 (edge_continuity)" if curv else ""),

@@ -115,6 +115,7 @@ class EdgeFigures:
     limit: str = ""
     angle_beyond: float = 0.0
     gap_beyond: float = 0.0
+    curvature_over: float = float("nan")
 
     @property
     def within_gap(self) -> bool:
@@ -188,7 +189,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                   samples: list | None = None, n: int = 24,
                   permitted: dict[int, float] | None = None,
                   g1_zones: list | None = None, permits=None,
-                  tolerances: tuple[float, float] | None = None) -> list[EdgeFigures]:
+                  tolerances: tuple[float, float] | None = None,
+                  seam_zones: list | None = None, curvature_tol: float = 1e-2) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
     For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
@@ -201,7 +203,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     edges also the curvature jump (EdgeFigures.curvature) at the same points but the
     edge's ends and points within ``g1_zones`` ((point (3,), radius) pairs: about
     vertices where the fill is G1 only); ``permitted`` gives per G2 edge index its
-    EdgeFigures.permitted.  With ``tolerances`` (gap, angle in degrees) every point is
+    EdgeFigures.permitted; ``seam_zones`` ((point (3,), radius, mismatch) triples: about
+    vertices where the edges run on smoothly and the neighbours' own curvatures differ by
+    the mismatch) raise the curvature allowed there from ``curvature_tol`` to that mismatch
+    (EdgeFigures.curvature_over).  With ``tolerances`` (gap, angle in degrees) every point is
     judged against its allowance: those, raised where ``permits`` (a
     :class:`~cq_biharmonic.occt.permits.Permits`) say the data permit no less
     (EdgeFigures.gap_allowed and the rest)."""
@@ -261,14 +266,22 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 ang = float(angs.max())
             cont = continuity.get(le.index, "G1")
             judged = _judge(le.index, GX, gaps, np.asarray(X, float)[fin], angs, cont, permits, tolerances)
-            curv = float("nan")
+            curv = over = float("nan")
             if cont == "G2":
                 keep = np.ones(len(ts), bool)
                 keep[[0, -1]] = False
                 for p, rad in g1_zones or []:
                     keep &= np.linalg.norm(np.asarray(X) - p, axis=1) >= rad
-                curv = _curvature_jump(fs, c2, le, np.asarray(ts, float)[keep], size)
-            out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged))
+                jumps = _curvature_jumps(fs, c2, le, np.asarray(ts, float)[keep], size)
+                allow = np.full(len(jumps), curvature_tol)
+                Xk = np.asarray(X, float)[keep]
+                for p, rad, rel in seam_zones or []:
+                    allow[np.linalg.norm(Xk - p, axis=1) < rad] = max(curvature_tol, rel)
+                fin = np.isfinite(jumps)
+                curv = (float(jumps[fin].max()) if fin.any() else float("nan")) if len(jumps) else 0.0
+                over = (float((jumps[fin] / allow[fin]).max()) if fin.any() else float("nan")) if len(jumps) else 0.0
+            out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged,
+                                   curvature_over=over))
     return out
 
 
@@ -311,10 +324,10 @@ def _loops_size(loops: list[Loop]) -> float:
     return float(lo.Distance(hi)) or 1.0
 
 
-def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
-    """The largest relative curvature jump (EdgeFigures.curvature) between the fill's
+def _curvature_jumps(fs, c2, le, ts: np.ndarray, size: float) -> np.ndarray:
+    """(#m,) the relative curvature jumps (EdgeFigures.curvature) between the fill's
     surface ``fs`` (through the edge's pcurve ``c2`` on it) and the edge's face at the
-    edge parameters ts (#m,)."""
+    edge parameters ts (#m,); NaN where either has no curvature."""
     from .ribbons import shape_tensor, shape_tensors
     Wn = shape_tensors(le, ts)
     q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
@@ -329,10 +342,11 @@ def _curvature_jump(fs, c2, le, ts: np.ndarray, size: float) -> float:
     # oriented with its neighbours), so the two tensors are relative to the same normal
     Wf = shape_tensor(*(D[:, i] for i in range(5)))
     ok = np.isfinite(Wn).all((1, 2)) & np.isfinite(Wf).all((1, 2))
-    if not ok.any():
-        return 0.0 if len(ts) == 0 else float("nan")
-    kn = np.abs(np.linalg.eigvalsh(Wn[ok])).max(1)
-    return float((np.abs(np.linalg.eigvalsh(Wf[ok] - Wn[ok])).max(1) / (kn + 1.0 / size)).max())
+    out = np.full(len(ts), np.nan)
+    if ok.any():
+        kn = np.abs(np.linalg.eigvalsh(Wn[ok])).max(1)
+        out[ok] = np.abs(np.linalg.eigvalsh(Wf[ok] - Wn[ok])).max(1) / (kn + 1.0 / size)
+    return out
 
 
 def settle_tolerances(loops: list[Loop], figures: list[EdgeFigures]) -> None:

@@ -315,6 +315,7 @@ class _EdgeCurves:
     junctions: list = field(default_factory=list)
     permitted: dict = field(default_factory=dict)
     zones: list = field(default_factory=list)
+    seams: list = field(default_factory=list)
 
 
 def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
@@ -377,12 +378,14 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     # where the edges continue smoothly, a knot line through the vertex lets the fill's
     # curvature jump as the neighbours' does; at a corner it would crease the fill's inside
     kinks_uv += [j.uv for j in junctions if j.rel > CURVATURE_TOL and not j.corner]
-    zones = []
+    zones, seams = [], []
     for j in junctions:     # no curvature rows near vertices whose neighbours disagree: G1 there
         if j.rel > (CURVATURE_TOL if j.corner else JUNCTION_EASE):
             j.released = CORNER_RELEASE * j.reach
             v["W"][np.linalg.norm(v["X"] - j.point, axis=1) < j.released] = np.nan
             zones.append((j.point, j.released))
+        elif j.rel > CURVATURE_TOL:     # the fill's curvature jumps there as the faces' does
+            seams.append((j.point, SEAM_REACH * j.reach, j.rel))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
                       W=v["W"] if np.isfinite(v["W"]).any() else None)
@@ -390,7 +393,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     for j in junctions:
         for index in j.edges:
             permitted[index] = max(permitted.get(index, 0.0), j.rel)
-    return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones)
+    return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones, seams)
 
 
 #: Where the neighbours' curvatures at a corner differ (Junction.rel beyond the curvature
@@ -403,6 +406,11 @@ CORNER_RELEASE = 0.2
 #: curvature jump as the neighbours' does (a seam of one face); beyond this mismatch (a
 #: plane meeting a fillet tangentially) the fill is G1 near it as at corners.
 JUNCTION_EASE = 0.25
+#: ... and within SEAM_REACH times the shorter edge of such a vertex, where the fill's
+#: curvature passes from one face's to the other's, its jump across the edges is allowed
+#: up to the faces' own mismatch there (the referee's loft: 0.03 within 1% of an edge of
+#: its seam's vertex, where the loft's own curvature jumps by 0.107), not 1e-2.
+SEAM_REACH = 0.05
 
 
 @dataclass
@@ -719,7 +727,8 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     notes += _g2_notes(loops, opts, curves.junctions)
     figs = measure_edges(face, loops, cont, samples=curves.check_samples, permitted=curves.permitted,
-                         g1_zones=curves.zones, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance))
+                         g1_zones=curves.zones, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance),
+                         seam_zones=curves.seams, curvature_tol=CURVATURE_TOL)
     notes += _permit_notes(permits, figs, opts)
     settle_tolerances(loops, figs)
     held = [measure_points(face, c.label, c.point if c.point is not None else _curve_samples(c.edges, 201),
