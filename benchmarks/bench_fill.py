@@ -2,9 +2,10 @@
 
 For every sample of ``cq_biharmonic.app.samples.SAMPLES`` the hole(s) are filled by
 
-* ``project``: ``cq_biharmonic.fill_holes(sample.shell, sample.holes)`` (fill and sew);
-* ``project_g2``: the same with ``continuity="G2"`` (curvature continuity), side by side
-  with G1 for its cost;
+* ``project``: ``cq_biharmonic.fill_holes(sample.shell, sample.holes)`` (fill and sew), at
+  its defaults (``continuity="auto"``: G2 where the neighbours' curvatures agree);
+* ``project_g1``, ``project_g2``: the same with ``continuity="G1"`` or ``"G2"``, side by
+  side for G2's cost (the summary prints the median ratio of their times);
 * ``occt_default``: ``BRepOffsetAPI_MakeFilling()`` with its default parameters, every
   hole edge added with its adjacent face as support, order ``GeomAbs_G1``;
 * ``occt_tuned``: the same with ``BRepOffsetAPI_MakeFilling(3, 30, 6, False, 1e-5, 1e-5,
@@ -57,7 +58,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _measure as ms  # noqa: E402
 
-METHODS = ("project", "project_g2", "occt_default", "occt_tuned")
+METHODS = ("project", "project_g1", "project_g2", "occt_default", "occt_tuned")
 TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 MARK = "@@bench_fill "
@@ -71,6 +72,12 @@ NotApplicable = ms.NotApplicable
 def fill_project(sample, order):
     import cq_biharmonic as cqb
     res = cqb.fill_holes(sample.shell, sample.holes)
+    return res.faces, res.shape, res
+
+
+def fill_project_g1(sample, order):
+    import cq_biharmonic as cqb
+    res = cqb.fill_holes(sample.shell, sample.holes, continuity="G1")
     return res.faces, res.shape, res
 
 
@@ -93,7 +100,8 @@ def fill_occt_tuned(sample, order):
     return _fill_occt(sample, TUNED, order)
 
 
-FILLERS = {"project": fill_project, "project_g2": fill_project_g2, "occt_default": fill_occt_default,
+FILLERS = {"project": fill_project, "project_g1": fill_project_g1, "project_g2": fill_project_g2,
+           "occt_default": fill_occt_default,
            "occt_tuned": fill_occt_tuned}
 
 
@@ -227,7 +235,7 @@ def main(argv=None) -> int:
             r = run_case(case, method, args)
             rows.append(r)
             print("  " + " | ".join(table_row(r)), file=sys.stderr, flush=True)
-    table = ms.markdown_table(HEADER + ["note"], [table_row(r) for r in rows])
+    table = ms.markdown_table(HEADER + ["note"], [table_row(r) for r in rows]) + _ratios(rows)
     print(table)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
@@ -247,6 +255,20 @@ def main(argv=None) -> int:
     return 0
 
 
+def _ratios(rows) -> str:
+    """Median time ratios over the cases both methods of a pair filled: G2 / G1, and the
+    project at its defaults / OCCT tuned."""
+    t = {(r["case"], r["method"]): r.get("time_s") for r in rows
+         if r.get("status") == "done" and r.get("closed") and r.get("valid")}
+    out = []
+    for a, b in (("project_g2", "project_g1"), ("project", "occt_tuned")):
+        q = [t[c, a] / t[c, b] for c, m in t if m == a and t.get((c, b))]
+        if q:
+            out.append(f"median time ratio {a} / {b}: {ms.median(q):.2f} over {len(q)} cases "
+                       f"({min(q):.2f} to {max(q):.2f})")
+    return ("\n\n" + "; ".join(out) + "\n") if out else ""
+
+
 def write_readme_table(rows, started) -> None:
     """The README's comparison: one line per case, the three methods side by side."""
     by = {}
@@ -258,11 +280,13 @@ def write_readme_table(rows, started) -> None:
         if d is None or d.get("success") in ("n/a", "", None):
             return "n/a" if len(keys) == 1 else " / ".join(["n/a"] * len(keys))
         return " / ".join(d.get(k, "") for k in keys)
-    hdr = ["case", "project: bars, time [s], gap, angle [deg], poles", "project G2: bars, time [s], h std",
+    hdr = ["case", "project (defaults, auto): bars, time [s], gap, angle [deg], poles",
+           "project G1: bars, time [s], h std", "project G2: bars, time [s], h std",
            "OCCT default: bars, time [s], gap, angle [deg]", "OCCT tuned: bars, time [s], gap, angle [deg], poles"]
     lines = []
     for case, m in by.items():
         lines.append([case, cell(m.get("project"), "bars", "time [s]", "max gap", "max angle [deg]", "poles"),
+                      cell(m.get("project_g1"), "bars", "time [s]", "h std"),
                       cell(m.get("project_g2"), "bars", "time [s]", "h std"),
                       cell(m.get("occt_default"), "bars", "time [s]", "max gap", "max angle [deg]"),
                       cell(m.get("occt_tuned"), "bars", "time [s]", "max gap", "max angle [deg]", "poles")])
@@ -270,7 +294,7 @@ def write_readme_table(rows, started) -> None:
             "benchmark itself, full table and method in benchmarks/RESULTS.md; bars: a valid closed "
             "solid with gap <= 1e-6 and angle <= 0.01 deg; degree: 3,3 for the project (5,5 for a quadric "
             "hole), 8,8 (default) and 10,10 (tuned) for OCCT; n/a: OCCT's filler takes one boundary loop).\n\n"
-            + ms.markdown_table(hdr, lines))
+            + ms.markdown_table(hdr, lines) + _ratios(rows))
     readme = Path(__file__).resolve().parents[1] / "README.md"
     start, end = "<!-- bench_fill:start -->", "<!-- bench_fill:end -->"
     text = readme.read_text()
