@@ -757,7 +757,7 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.
     w = np.sqrt(d.quad_w) * we
     W = sp.diags(w)
     ref = d.quad_ref
-    if st.tri:      # the triharmonic energy: the third derivatives, one span longer
+    if st.tri:      # the triharmonic energy: third derivatives, weighted one span (2h) more
         D3 = S.designs(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
         W3 = sp.diags(w * (TRI_ENERGY / ENERGY) * 2 * h)
         c3 = np.sqrt(3.0)

@@ -277,9 +277,9 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 Xk = np.asarray(X, float)[keep]
                 for p, rad, rel in seam_zones or []:
                     allow[np.linalg.norm(Xk - p, axis=1) < rad] = max(curvature_tol, rel)
-                fin = np.isfinite(jumps)
-                curv = (float(jumps[fin].max()) if fin.any() else float("nan")) if len(jumps) else 0.0
-                over = (float((jumps[fin] / allow[fin]).max()) if fin.any() else float("nan")) if len(jumps) else 0.0
+                got = np.isfinite(jumps)
+                curv = (float(jumps[got].max()) if got.any() else float("nan")) if len(jumps) else 0.0
+                over = (float((jumps[got] / allow[got]).max()) if got.any() else float("nan")) if len(jumps) else 0.0
             out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged,
                                    curvature_over=over))
     return out
