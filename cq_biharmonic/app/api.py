@@ -550,8 +550,15 @@ def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, 
 
 
 def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
-    """Fill hole ``hi``; a FillError from inside the fill is said with the hole's name and
-    where it is (its first edge, in model coordinates), and what to try."""
+    """Fill hole ``hi`` (:func:`_checked_fill`), with continuity="auto" again G1 where its
+    G2 fill misses (:func:`_auto_fallback`)."""
+    return _auto_fallback(hi, loops, _checked_fill(hi, loops, opts, through), opts, through)
+
+
+def _checked_fill(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
+    """Fill hole ``hi``, filled again where it folds inside or misses by far, refused where
+    it folds against a face; a FillError from inside the fill is said with the hole's name
+    and where it is (its first edge, in model coordinates), and what to try."""
     try:
         h = _unfolded(hi, loops, opts, through)
     except FillError as e:
@@ -564,7 +571,7 @@ def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
         raise FillError(f"hole {hi} ({len(loops)} loop{'s' if len(loops) > 1 else ''}, {n} edge{'s' if n > 1 else ''}, "
                         f"edge {loops[0].edges[0].index} {where(loops[0].edges[0].edge)}): {msg}{hint}") from e
     _refuse_folds(hi, loops, h)
-    return _auto_fallback(hi, loops, _mend_far_misses(hi, loops, h, opts, through), opts, through)
+    return _mend_far_misses(hi, loops, h, opts, through)
 
 
 def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, through: list) -> HoleFill:
@@ -582,20 +589,17 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
     g1 = dataclasses.replace(opts, continuity="G1" if opts.continuity == "AUTO" else opts.continuity,
                              per_edge={k: ("G1" if v == "AUTO" else v) for k, v in opts.per_edge.items()})
     try:
-        h1 = _mend_far_misses(hi, loops, _unfolded(hi, loops, g1, through), g1, through)
-        _refuse_folds(hi, loops, h1)
+        h1 = _checked_fill(hi, loops, g1, through)
     except FillError:
         return h
 
     def score(g: HoleFill) -> float:
-        """The largest gap or angle over its tolerance."""
-        return max((max(f.gap / opts.tolerance, 0.0 if f.continuity == "G0" or math.isnan(f.angle_deg)
-                        else f.angle_deg / opts.angle_tolerance) for f in g.figures), default=0.0)
+        """The largest gap or angle over what it may be (the tolerances, or what the data permit)."""
+        return max((max(f.gap_over, 0.0 if f.continuity == "G0" else f.angle_over) for f in g.figures), default=0.0)
     if score(h1) > max(1.0, score(h)):
         return h
     missed = [f for f in h.figures if not _edge_ok(f, opts)]
-    w = max(missed, key=lambda f: max(f.gap / opts.tolerance, f.angle_deg / opts.angle_tolerance,
-                                      f.curvature / CURVATURE_TOLERANCE if f.continuity == "G2" else 0.0))
+    w = max(missed, key=lambda f: max(f.gap_over, f.angle_over, f.curvature_over if f.continuity == "G2" else 0.0))
     h1.notes = [n for n in h1.notes if not n.startswith("continuity auto")] + [
         f"continuity auto: G1: the G2 fill missed the tolerances (edge {loops[w.loop].edges[w.edge].index}: "
         f"gap {w.gap:.2e}, angle {w.angle_deg:.4f} deg, curvature jump {w.curvature:.3g}); the G1 fill is "

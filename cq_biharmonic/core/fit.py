@@ -753,15 +753,15 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
-    Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
     w = np.sqrt(d.quad_w) * we
-    W = sp.diags(w)
-    ref = d.quad_ref
     if st.tri:      # the triharmonic energy: third derivatives, weighted one span (2h) more
         D3 = S.designs(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
         W3 = sp.diags(w * (TRI_ENERGY / ENERGY) * 2 * h)
         c3 = np.sqrt(3.0)
         return sp.vstack((W3 @ D3[0], c3 * (W3 @ D3[1]), c3 * (W3 @ D3[2]), W3 @ D3[3]), format="csr"), None
+    Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
+    W = sp.diags(w)
+    ref = d.quad_ref
     if DOMAIN_ENERGY == "laplacian":
         return (W @ (Suu + Svv)).tocsr(), None if ref is None else w[:, None] * (ref[0] + ref[2])
     # thin plate: no harmonic wiggle goes free

@@ -278,8 +278,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 for p, rad, rel in seam_zones or []:
                     allow[np.linalg.norm(Xk - p, axis=1) < rad] = max(curvature_tol, rel)
                 got = np.isfinite(jumps)
-                curv = (float(jumps[got].max()) if got.any() else float("nan")) if len(jumps) else 0.0
-                over = (float((jumps[got] / allow[got]).max()) if got.any() else float("nan")) if len(jumps) else 0.0
+                if not len(jumps):
+                    curv = over = 0.0
+                elif got.any():
+                    curv, over = float(jumps[got].max()), float((jumps[got] / allow[got]).max())
             out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged,
                                    curvature_over=over))
     return out
