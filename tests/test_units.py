@@ -113,6 +113,37 @@ def test_thin_plate_gram_is_the_quadrature_of_the_energy():
     assert energy == pytest.approx(dens.mean() * 2.0, rel=1e-3)
 
 
+@pytest.mark.parametrize("k", [3, 5])
+def test_cellwise_gram_is_the_sparse_product_of_the_rows(k):
+    """Local.gram (per knot cell, in the grid's offset form) gives R^T R of the rows as a
+    sparse product of the design matrices does: plain rows (several per point, weighted,
+    many points in one cell, a subset of the points) and rows coupled by normals
+    (N . S_u on the interleaved unknowns); a canonical CSR matrix."""
+    rng = np.random.default_rng(11)
+    tu = knot_vector(np.linspace(0, 2, 6), k)
+    tv = knot_vector(np.r_[np.linspace(0, 1, 8), 0.31], k, breaks=np.array([0.31]))
+    nu, nv = len(tu) - k - 1, len(tv) - k - 1
+    S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
+    uv = np.vstack((rng.uniform((0, 0), (2, 1), (300, 2)), rng.uniform((0.1, 0.1), (0.2, 0.15), (90, 2))))
+    loc = S.local(uv, [(0, 0), (2, 0), (1, 1)])
+    w = rng.uniform(0.5, 2.0, len(uv))
+    V = np.stack([w[:, None] * v for v in loc.vals], 1)
+    R = sp.vstack([loc.csr(V[:, i]) for i in range(3)])
+    G = loc.gram(V)
+    assert G.has_canonical_format
+    np.testing.assert_allclose(G.toarray(), (R.T @ R).toarray(), rtol=1e-12, atol=1e-12)
+    sel = rng.uniform(size=len(uv)) < 0.6
+    N = rng.normal(size=(int(sel.sum()), 3))
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    Vs = np.stack((loc.vals[1][sel], loc.vals[2][sel]), 1)
+    part = _fit.Local(loc.fu[sel], loc.fv[sel], k, loc.shape, [])
+    T = sp.vstack([_fit._normal_rows(part.csr(Vs[:, i]), N) for i in range(2)])
+    G3 = loc.gram(Vs, N=N, sel=sel)
+    np.testing.assert_allclose(G3.toarray(), (T.T @ T).toarray(), rtol=1e-12, atol=1e-12)
+    r = rng.normal(size=(len(uv), 3, 3))
+    np.testing.assert_allclose(loc.scatter(V, r), sum(loc.csr(V[:, i]).T @ r[:, i] for i in range(3)), atol=1e-12)
+
+
 def test_nearest_distance_and_its_strip_filter():
     rng = np.random.default_rng(6)
     P, Q = rng.uniform(0, 1, (300, 2)), rng.uniform(0, 1, (700, 2))

@@ -300,6 +300,117 @@ def tensor(Bu: sp.spmatrix, Bv: sp.spmatrix) -> sp.csr_matrix:
     return sp.csr_matrix((val, (np.repeat(Bu.row, cnt), col)), shape=(Bu.shape[0], Bu.shape[1] * nv))
 
 
+#: Rows gathered per block of one knot cell in :meth:`Local.gram` (at most this many
+#: points' rows per batched product; a cell with more is split into several blocks).
+GRAM_BLOCK = 24
+
+
+@dataclass
+class Local:
+    """Basis values at points in the compact form tensor-product B-splines allow: at each
+    point only the (k+1)^2 basis functions of its knot cell are non-zero.
+
+    Attributes:
+        fu, fv: (#p,) the first non-zero basis index in u and in v at each point.
+        k: degree; shape: (nu, nv) the pole grid.
+        vals: one (#p, (k+1)^2) array per derivative order asked for: entry (j, a (k+1) + b)
+            is the derivative of basis function (fu[j] + a, fv[j] + b) at point j.
+    """
+    fu: np.ndarray
+    fv: np.ndarray
+    k: int
+    shape: tuple[int, int]
+    vals: list[np.ndarray]
+
+    def cols(self) -> np.ndarray:
+        """(#p, (k+1)^2) the pole indices iu * nv + iv of each point's non-zero values."""
+        r = np.arange(self.k + 1)
+        nv = self.shape[1]
+        cols = (self.fu[:, None] + r)[:, :, None] * nv + (self.fv[:, None] + r)[:, None, :]
+        return cols.reshape(len(self.fu), len(r) ** 2)
+
+    def csr(self, v: np.ndarray) -> sp.csr_matrix:
+        """The design matrix (#p, nu nv) of values v (#p, (k+1)^2) (one of ``vals``, or a
+        combination of them)."""
+        m, q = v.shape
+        return sp.csr_matrix((v.ravel(), self.cols().ravel(), np.arange(0, m * q + 1, q)),
+                             shape=(m, self.shape[0] * self.shape[1]))
+
+    def gram(self, V: np.ndarray, N: np.ndarray | None = None, sel: np.ndarray | None = None) -> sp.csr_matrix:
+        """R^T R of the rows R that V (#p, #r, (k+1)^2) gives: #r rows at each point (its
+        values V[j, i], already weighted), summed over the points (the normal equations'
+        pieces of least squares rows).
+
+        N: (#p, 3) unit normals: the rows are then N_j . (row P) on the interleaved
+            unknowns (3 * pole + coordinate), and the result is (3 n, 3 n); else (n, n).
+        sel: (#all,) bool, the points of this basis that V and N belong to (default all).
+
+        Formed per knot cell, not as a sparse matrix product: the points of a cell share
+        their columns, so the cell's block is one dense product (batched over the cells,
+        at most GRAM_BLOCK points at a time); the blocks are added into the pole grid's
+        offset form G[iu, iv, (c,) du, dv, (c')] -- for one local pole (a, b) no two cells
+        share a target, so each of the (k+1)^2 additions is one vectorised step -- and that
+        form is the canonical CSR matrix (columns in increasing order) without a sort."""
+        fu, fv = (self.fu, self.fv) if sel is None else (self.fu[sel], self.fv[sel])
+        nu, nv = self.shape
+        k, kk = self.k, self.k + 1
+        c3 = 1 if N is None else 3
+        if N is not None:
+            V = (V[:, :, :, None] * N[:, None, None, :]).reshape(len(V), V.shape[1], -1)
+        m, nr, q = V.shape
+        G = np.zeros((nu, nv, c3, 2 * k + 1, 2 * k + 1, c3))
+        if m:
+            cell = fu * nv + fv
+            order = np.argsort(cell, kind="stable")
+            cs = cell[order]
+            start = np.flatnonzero(np.r_[True, cs[1:] != cs[:-1]])
+            count = np.diff(np.r_[start, m])
+            rank = np.arange(m) - np.repeat(start, count)
+            # blocks of at most GRAM_BLOCK points of one cell, in cell order
+            nb = (count + GRAM_BLOCK - 1) // GRAM_BLOCK
+            bstart = np.r_[0, np.cumsum(nb)[:-1]]
+            blk = np.repeat(bstart, count) + rank // GRAM_BLOCK
+            X = np.zeros((int(nb.sum()), GRAM_BLOCK * nr, q))
+            X[blk[:, None], (rank % GRAM_BLOCK)[:, None] * nr + np.arange(nr)] = V[order]
+            Gb = np.matmul(X.transpose(0, 2, 1), X)
+            Gc = np.add.reduceat(Gb, bstart, axis=0) if len(Gb) > len(start) else Gb
+            Gc = Gc.reshape(len(start), kk, kk, c3, kk, kk, c3)
+            cu, cv = fu[order][start], fv[order][start]
+            r = np.arange(kk)
+            for a in range(kk):
+                for b in range(kk):
+                    # G[cu + a, cv + b, :, a' - a + k, b' - b + k, :] += the cell's block
+                    G[(cu + a)[:, None, None], (cv + b)[:, None, None], :,
+                      (r - a + k)[None, :, None], (r - b + k)[None, None, :], :] += \
+                        Gc[:, a, b].transpose(0, 2, 3, 1, 4)
+        return _offset_csr(G)
+
+    def scatter(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """R^T r (n, 3) for the rows V (#p, #r, (k+1)^2) as in :meth:`gram` and their
+        right-hand sides r (#p, #r, 3)."""
+        n = self.shape[0] * self.shape[1]
+        c = np.einsum("pri,prc->pic", V, r)
+        idx = self.cols().ravel()
+        return np.stack([np.bincount(idx, c[:, :, j].ravel(), minlength=n) for j in range(3)], axis=1)
+
+
+def _offset_csr(G: np.ndarray) -> sp.csr_matrix:
+    """The matrix (c nu nv, c nu nv) whose entry (c (iu nv + iv) + i, c ((iu + du - k) nv
+    + iv + dv - k) + j) is G[iu, iv, i, du, dv, j] (G (nu, nv, c, 2k+1, 2k+1, c), entries
+    off the grid dropped): canonical CSR, built without a sort."""
+    nu, nv, c, w, _, _ = G.shape
+    k = (w - 1) // 2
+    off = np.arange(w) - k
+    iu = np.arange(nu)[:, None, None, None, None, None] + off[None, None, None, :, None, None]
+    iv = np.arange(nv)[None, :, None, None, None, None] + off[None, None, None, None, :, None]
+    ok = (iu >= 0) & (iu < nu) & (iv >= 0) & (iv < nv)
+    ok = np.broadcast_to(ok, G.shape)
+    col = np.broadcast_to(c * (iu * nv + iv) + np.arange(c)[None, None, None, None, None, :], G.shape)
+    counts = ok.reshape(nu * nv * c, -1).sum(1)
+    indptr = np.r_[0, np.cumsum(counts)]
+    return sp.csr_matrix((G[ok], col[ok], indptr), shape=(nu * nv * c, nu * nv * c))
+
+
 @dataclass
 class Surface:
     """A B-spline surface over the domain.
@@ -320,21 +431,19 @@ class Surface:
     def designs(self, uv: np.ndarray, orders: list[tuple[int, int]]) -> list[sp.csr_matrix]:
         """Design matrices (#p, nu*nv) of the partial derivatives d^(a+b)/du^a dv^b at the
         points uv (#p,2), one per (a, b) in orders, from one basis evaluation per direction."""
+        loc = self.local(uv, orders)
+        return [loc.csr(v) for v in loc.vals]
+
+    def local(self, uv: np.ndarray, orders: list[tuple[int, int]]) -> Local:
+        """The non-zero basis values of the partial derivatives in ``orders`` at the points
+        uv (#p,2) (see :class:`Local`), from one basis evaluation per direction."""
         k = self.k
-        nu, nv = len(self.tu) - k - 1, len(self.tv) - k - 1
         nd = max(max(a for a, _ in orders), max(b for _, b in orders))
         fu, Du = ders(uv[:, 0], self.tu, k, nd)
         fv, Dv = ders(uv[:, 1], self.tv, k, nd)
-        m = len(uv)
-        r = np.arange(k + 1)
-        q = (k + 1) ** 2       # (not -1: there may be no points)
-        cols = ((fu[:, None] + r)[:, :, None] * nv + (fv[:, None] + r)[:, None, :]).reshape(m, q)
-        indptr = np.arange(0, m * (k + 1) ** 2 + 1, (k + 1) ** 2)
-        out = []
-        for a, b in orders:
-            val = (Du[a][:, :, None] * Dv[b][:, None, :]).reshape(m, q)
-            out.append(sp.csr_matrix((val.ravel(), cols.ravel(), indptr), shape=(m, nu * nv)))
-        return out
+        m, q = len(uv), (k + 1) ** 2
+        vals = [(Du[a][:, :, None] * Dv[b][:, None, :]).reshape(m, q) for a, b in orders]
+        return Local(fu, fv, k, (len(self.tu) - k - 1, len(self.tv) - k - 1), vals)
 
     def __call__(self, uv: np.ndarray, du: int = 0, dv: int = 0) -> np.ndarray:
         """S or its partial derivatives at (#p,2) domain points: (#p,3)."""
@@ -468,20 +577,6 @@ def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
     cols = (cu[:, None] * nv + cv[None, :]).ravel()
     n = (len(S.tu) - S.k - 1) * nv
     return sp.csr_matrix((vals.ravel(), (rows, cols)), shape=(n, n))
-
-
-def _tangent_rows(Bu: sp.spmatrix, Bv: sp.spmatrix, N: np.ndarray) -> sp.csr_matrix:
-    """The tangent-plane rows N . S_u = 0 and N . S_v = 0 of every G1 sample, on the
-    interleaved unknowns (3 * control point + coordinate): (2 #g, 3 n).
-
-    Bu, Bv: (#g, n) designs of S_u and S_v at the samples; N: (#g, 3) their normals."""
-    parts = []
-    for k, D in enumerate((Bu, Bv)):
-        D = D.tocoo()
-        parts.append((np.repeat(2 * D.row + k, 3), (3 * D.col[:, None] + np.arange(3)).ravel(),
-                      (D.data[:, None] * N[D.row]).ravel()))
-    r, c, v = (np.concatenate(x) for x in zip(*parts))
-    return sp.csr_matrix((v, (r, c)), shape=(2 * Bu.shape[0], 3 * Bu.shape[1]))
 
 
 def _factor(K: sp.spmatrix, grid: tuple[int, int] | None = None) -> Callable[[np.ndarray], np.ndarray]:
@@ -745,30 +840,34 @@ def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> n
     return out
 
 
-def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[sp.csr_matrix, np.ndarray | None]:
-    """Rows R and right-hand sides r (#rows, 3) whose squared residuals |R P - r|^2 sum to
-    the fairness energy over the domain (see DOMAIN_ENERGY) at knot span h (its weight:
-    a curvature of 1/size over the domain costs like the interior's sigma); r is None
-    without a reference surface (FitData.quad_ref), whose second derivatives it holds."""
+def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray, np.ndarray | None]:
+    """The rows whose squared residuals sum to the fairness energy over the domain (see
+    DOMAIN_ENERGY) at knot span h (its weight: a curvature of 1/size over the domain costs
+    like the interior's sigma), as (the quadrature points' basis, V (#q, #r, (k+1)^2) the
+    rows' values at each point (see :meth:`Local.gram`), r (#q, #r, 3) their right-hand
+    sides or None without a reference surface (FitData.quad_ref), whose second
+    derivatives they hold)."""
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     w = np.sqrt(d.quad_w) * we
     if st.tri:      # the triharmonic energy: third derivatives, weighted one span (2h) more
-        D3 = S.designs(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
-        W3 = sp.diags(w * (TRI_ENERGY / ENERGY) * 2 * h)
+        loc = S.local(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
+        w3 = (w * (TRI_ENERGY / ENERGY) * 2 * h)[:, None]
         c3 = np.sqrt(3.0)
-        return sp.vstack((W3 @ D3[0], c3 * (W3 @ D3[1]), c3 * (W3 @ D3[2]), W3 @ D3[3]), format="csr"), None
-    Suu, Suv, Svv = S.designs(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
-    W = sp.diags(w)
+        V3 = np.stack((w3 * loc.vals[0], c3 * w3 * loc.vals[1], c3 * w3 * loc.vals[2], w3 * loc.vals[3]), 1)
+        return loc, V3, None
+    loc = S.local(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
+    Suu, Suv, Svv = (w[:, None] * v for v in loc.vals)
     ref = d.quad_ref
     if DOMAIN_ENERGY == "laplacian":
-        return (W @ (Suu + Svv)).tocsr(), None if ref is None else w[:, None] * (ref[0] + ref[2])
+        return loc, (Suu + Svv)[:, None, :], None if ref is None else (w[:, None] * (ref[0] + ref[2]))[:, None, :]
     # thin plate: no harmonic wiggle goes free
-    R = sp.vstack((W @ Suu, np.sqrt(2.0) * (W @ Suv), W @ Svv), format="csr")
+    c2 = np.sqrt(2.0)
+    V = np.stack((Suu, c2 * Suv, Svv), 1)
     if ref is None:
-        return R, None
-    return R, np.vstack((w[:, None] * ref[0], np.sqrt(2.0) * w[:, None] * ref[1], w[:, None] * ref[2]))
+        return loc, V, None
+    return loc, V, np.stack((w[:, None] * ref[0], c2 * w[:, None] * ref[1], w[:, None] * ref[2]), 1)
 
 
 def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
@@ -823,7 +922,8 @@ def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> s
 def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     """The margin-free pieces of the normal equations for one pair of knot vectors after
     r refinements (the second margin pair reuses them), and the designs of the points
-    the fit is judged at."""
+    the fit is judged at.  Every product of rows with themselves is formed per knot
+    cell (:meth:`Local.gram`)."""
     d, k = st.data, st.opts.degree
     nu, nv = len(tu) - k - 1, len(tv) - k - 1
     # the weights' length scale: the starting spans' geometric mean (a narrow domain's
@@ -831,35 +931,37 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     # shortest span, which a break may make arbitrarily short)
     h = float(np.sqrt(st.ext[0] / st.cells0[0] * st.ext[1] / st.cells0[1])) / 2 ** r
     S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
-    B, Bu, Bv = S.designs(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
-    Bu, Bv = Bu[st.g1], Bv[st.g1]
+    lb = S.local(d.bnd_uv, [(0, 0), (1, 0), (0, 1)])
+    B, Bu, Bv = lb.vals
     wi = np.minimum(1.0, st.dist / (TAPER * h * 2 ** r)) ** 2 / st.sigma_i     # h * 2**r = h0
     if st.tri:
         wi = TRI_DATA * wi
-    Bi = sp.diags(wi) @ S.design(d.int_uv)
+    li = S.local(d.int_uv, [(0, 0)])
+    Vi = wi[:, None] * li.vals[0]
     DtD = _thin_plate_gram(S)
     # fairness weight: a curvature of 1/size over the box costs like sigma_i
     ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
-    rhs_f = Bi.T @ (d.int_X * wi[:, None])
-    if d.quad_uv is not None and ENERGY > 0:      # one product for the interior and the fairness
-        Rf, rf = _fairness_rows(S, st, h)
-        Ri = sp.vstack((Bi, Rf), format="csr")
-        Gf = Ri.T @ Ri + (ws ** 2) * DtD
-        if rf is not None:
-            rhs_f = rhs_f + Rf.T @ rf
-    else:
-        Gf = Bi.T @ Bi + (ws ** 2) * DtD
+    rhs_f = li.scatter(Vi[:, None, :], (d.int_X * wi[:, None])[:, None, :])
+    Gf = li.gram(Vi[:, None, :]) + (ws ** 2) * DtD
+    if d.quad_uv is not None and ENERGY > 0:
+        lq, Vq, rq = _fairness_rows(S, st, h)
+        Gf = Gf + lq.gram(Vq)
+        if rq is not None:
+            rhs_f = rhs_f + lq.scatter(Vq, rq)
     if len(st.brk) and CREASE > 0:
         Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
-    T = _tangent_rows(Bu, Bv, d.bnd_N[st.g1])
-    out = dict(S=S, h=h, BtB=B.T @ B, BtX=B.T @ d.bnd_X, Gf=Gf, rhs_f=rhs_f,
-               C=(T.T @ T).tocsr(), I3=sp.identity(3, format="csr"),
-               **dict(zip(("E0", "Eu", "Ev"), S.designs(st.pts, [(0, 0), (1, 0), (0, 1)]))))
-    out["Eu"], out["Ev"] = out["Eu"][st.good], out["Ev"][st.good]
+    g1 = st.g1
+    C = lb.gram(np.stack((Bu[g1], Bv[g1]), 1), N=d.bnd_N[g1], sel=g1)
+    E = S.designs(st.pts, [(0, 0), (1, 0), (0, 1)])
+    out = dict(S=S, h=h, BtB=lb.gram(B[:, None, :]), BtX=lb.scatter(B[:, None, :], d.bnd_X[:, None, :]),
+               Gf=Gf, rhs_f=rhs_f, C=C, I3=sp.identity(3, format="csr"),
+               E0=E[0], Eu=E[1][st.good], Ev=E[2][st.good])
     if st.g2.any():
-        Buu, Bvv, Bu2, Bv2 = S.designs(d.bnd_uv[st.g2], [(2, 0), (0, 2), (1, 0), (0, 1)])
-        out.update(T2=_normal_rows(Buu + Bvv, d.bnd_N[st.g2]), Bu2=Bu2, Bv2=Bv2)
+        l2 = S.local(d.bnd_uv[st.g2], [(2, 0), (0, 2), (1, 0), (0, 1)])
+        L2 = l2.vals[0] + l2.vals[1]
+        out.update(T2=_normal_rows(l2.csr(L2), d.bnd_N[st.g2]), L2=(l2, L2), Bu2=l2.csr(l2.vals[2]),
+                   Bv2=l2.csr(l2.vals[3]))
     return out
 
 
@@ -874,7 +976,9 @@ def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np
     scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
     w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
     T2 = A["T2"]
-    solve = _factor(K + T2.T @ sp.diags(w2) @ T2, A["S"].P.shape[:2])
+    l2, L2 = A["L2"]
+    solve = _factor(K + l2.gram(np.sqrt(w2)[:, None, None] * L2[:, None, :], N=st.data.bnd_N[st.g2]),
+                    A["S"].P.shape[:2])
     for _ in range(G2_ROUNDS):
         c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
         x = solve(rhs.ravel() + T2.T @ (w2 * c))
