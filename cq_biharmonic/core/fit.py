@@ -65,6 +65,7 @@ Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geom
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -172,6 +173,10 @@ TIE = 0.01
 MAX_POLES = 8000
 
 
+#: Basis values below this are zeros (see :func:`ders`).
+TINY = 1e-100
+
+
 def basis(x: np.ndarray, t: np.ndarray, k: int, deriv: int = 0) -> sp.csr_matrix:
     """B-spline basis of degree k on knots t (or its deriv-th derivative) at x:
     (#x, #t-k-1) sparse matrix (from :func:`ders`)."""
@@ -235,6 +240,9 @@ def ders(x: np.ndarray, t: np.ndarray, k: int, nd: int) -> tuple[np.ndarray, np.
     for d in range(1, nd + 1):
         D[d] *= fac
         fac *= k - d
+    # values that are round-off's zeros (a point on a knot: 1e-80 for a quintic) would make
+    # subnormal products in the normal equations, which cost a hundred times more
+    D[np.abs(D) < TINY] = 0.0
     return i - k, D
 
 
@@ -300,9 +308,9 @@ def tensor(Bu: sp.spmatrix, Bv: sp.spmatrix) -> sp.csr_matrix:
     return sp.csr_matrix((val, (np.repeat(Bu.row, cnt), col)), shape=(Bu.shape[0], Bu.shape[1] * nv))
 
 
-#: Rows gathered per block of one knot cell in :meth:`Local.gram` (at most this many
-#: points' rows per batched product; a cell with more is split into several blocks).
-GRAM_BLOCK = 24
+#: At most this many points' rows per batched product in :meth:`Local.gram` (a cell with
+#: more is split into several blocks, added up).
+GRAM_BLOCK = 64
 
 
 @dataclass
@@ -358,31 +366,35 @@ class Local:
         if N is not None:
             V = (V[:, :, :, None] * N[:, None, None, :]).reshape(len(V), V.shape[1], -1)
         m, nr, q = V.shape
-        G = np.zeros((nu, nv, c3, 2 * k + 1, 2 * k + 1, c3))
-        if m:
-            cell = fu * nv + fv
-            order = np.argsort(cell, kind="stable")
-            cs = cell[order]
-            start = np.flatnonzero(np.r_[True, cs[1:] != cs[:-1]])
-            count = np.diff(np.r_[start, m])
-            rank = np.arange(m) - np.repeat(start, count)
-            # blocks of at most GRAM_BLOCK points of one cell, in cell order
-            nb = (count + GRAM_BLOCK - 1) // GRAM_BLOCK
-            bstart = np.r_[0, np.cumsum(nb)[:-1]]
-            blk = np.repeat(bstart, count) + rank // GRAM_BLOCK
-            X = np.zeros((int(nb.sum()), GRAM_BLOCK * nr, q))
-            X[blk[:, None], (rank % GRAM_BLOCK)[:, None] * nr + np.arange(nr)] = V[order]
-            Gb = np.matmul(X.transpose(0, 2, 1), X)
-            Gc = np.add.reduceat(Gb, bstart, axis=0) if len(Gb) > len(start) else Gb
-            Gc = Gc.reshape(len(start), kk, kk, c3, kk, kk, c3)
-            cu, cv = fu[order][start], fv[order][start]
-            r = np.arange(kk)
-            for a in range(kk):
-                for b in range(kk):
-                    # G[cu + a, cv + b, :, a' - a + k, b' - b + k, :] += the cell's block
-                    G[(cu + a)[:, None, None], (cv + b)[:, None, None], :,
-                      (r - a + k)[None, :, None], (r - b + k)[None, None, :], :] += \
-                        Gc[:, a, b].transpose(0, 2, 3, 1, 4)
+        w = 2 * k + 1
+        if not m:
+            return _offset_csr(np.zeros((nu, nv, c3, w, w, c3)))
+        cell = fu * nv + fv
+        order = np.argsort(cell, kind="stable")
+        cs = cell[order]
+        start = np.flatnonzero(np.r_[True, cs[1:] != cs[:-1]])
+        count = np.diff(np.r_[start, m])
+        rank = np.arange(m) - np.repeat(start, count)
+        # blocks of at most `cap` points of one cell, in cell order: all of a cell in one
+        # unless a few cells hold many more points than the rest (then padding would cost)
+        cap = int(count.max())
+        if cap > 3 * count.mean():
+            cap = int(max(8, np.percentile(count, 90)))
+        nb = (count + cap - 1) // cap
+        bstart = np.r_[0, np.cumsum(nb)[:-1]]
+        blk = np.repeat(bstart, count) + rank // cap
+        X = np.zeros((int(nb.sum()), cap * nr, q))
+        X[blk[:, None], (rank % cap)[:, None] * nr + np.arange(nr)] = V[order]
+        Gc = np.matmul(X.transpose(0, 2, 1), X)
+        if len(Gc) > len(start):
+            Gc = np.add.reduceat(Gc, bstart, axis=0)
+        cu, cv = fu[order][start], fv[order][start]
+        # (cell, c, a', b', c') for local pole (a, b): G[cu + a, cv + b, c, a' - a + k, b' - b + k, c']
+        Gc = Gc.reshape(len(start), kk, kk, c3, kk, kk, c3)
+        G = np.zeros((nu, nv, c3, w, w, c3))
+        for a in range(kk):
+            for b in range(kk):
+                G[cu + a, cv + b, :, k - a:w - a, k - b:w - b, :] += Gc[:, a, b]
         return _offset_csr(G)
 
     def scatter(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -398,17 +410,25 @@ def _offset_csr(G: np.ndarray) -> sp.csr_matrix:
     """The matrix (c nu nv, c nu nv) whose entry (c (iu nv + iv) + i, c ((iu + du - k) nv
     + iv + dv - k) + j) is G[iu, iv, i, du, dv, j] (G (nu, nv, c, 2k+1, 2k+1, c), entries
     off the grid dropped): canonical CSR, built without a sort."""
-    nu, nv, c, w, _, _ = G.shape
+    ok, col, indptr = _offset_pattern(G.shape)
+    n = indptr.shape[0] - 1
+    return sp.csr_matrix((G.ravel()[ok], col, indptr), shape=(n, n))
+
+
+@functools.lru_cache(maxsize=16)
+def _offset_pattern(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(flat indices of G's entries on the grid, their columns, indptr) for
+    :func:`_offset_csr` (the same few grids recur within a fit)."""
+    nu, nv, c, w, _, _ = shape
     k = (w - 1) // 2
     off = np.arange(w) - k
     iu = np.arange(nu)[:, None, None, None, None, None] + off[None, None, None, :, None, None]
     iv = np.arange(nv)[None, :, None, None, None, None] + off[None, None, None, None, :, None]
-    ok = (iu >= 0) & (iu < nu) & (iv >= 0) & (iv < nv)
-    ok = np.broadcast_to(ok, G.shape)
-    col = np.broadcast_to(c * (iu * nv + iv) + np.arange(c)[None, None, None, None, None, :], G.shape)
+    ok = np.broadcast_to((iu >= 0) & (iu < nu) & (iv >= 0) & (iv < nv), shape)
+    col = np.broadcast_to(c * (iu * nv + iv) + np.arange(c)[None, None, None, None, None, :], shape)
     counts = ok.reshape(nu * nv * c, -1).sum(1)
-    indptr = np.r_[0, np.cumsum(counts)]
-    return sp.csr_matrix((G[ok], col[ok], indptr), shape=(nu * nv * c, nu * nv * c))
+    flat = np.flatnonzero(ok.ravel())
+    return flat, col.ravel()[flat], np.r_[0, np.cumsum(counts)]
 
 
 @dataclass
