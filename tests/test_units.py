@@ -129,7 +129,7 @@ def test_cellwise_gram_is_the_sparse_product_of_the_rows(k):
     w = rng.uniform(0.5, 2.0, len(uv))
     V = np.stack([w[:, None] * v for v in loc.vals], 1)
     R = sp.vstack([loc.csr(V[:, i]) for i in range(3)])
-    G = loc.gram(V)
+    G = loc.gram(V).csr()
     assert G.has_canonical_format
     np.testing.assert_allclose(G.toarray(), (R.T @ R).toarray(), rtol=1e-12, atol=1e-12)
     sel = rng.uniform(size=len(uv)) < 0.6
@@ -138,10 +138,43 @@ def test_cellwise_gram_is_the_sparse_product_of_the_rows(k):
     Vs = np.stack((loc.vals[1][sel], loc.vals[2][sel]), 1)
     part = _fit.Local(loc.fu[sel], loc.fv[sel], k, loc.shape, [])
     T = sp.vstack([_fit._normal_rows(part.csr(Vs[:, i]), N) for i in range(2)])
-    G3 = loc.gram(Vs, N=N, sel=sel)
+    G3 = loc.gram(Vs, N=N, sel=sel).csr()
     np.testing.assert_allclose(G3.toarray(), (T.T @ T).toarray(), rtol=1e-12, atol=1e-12)
     r = rng.normal(size=(len(uv), 3, 3))
     np.testing.assert_allclose(loc.scatter(V, r), sum(loc.csr(V[:, i]).T @ r[:, i] for i in range(3)), atol=1e-12)
+
+
+@pytest.mark.parametrize("grid", [(9, 6), (5, 11)])
+def test_banded_normal_equations_multiply_and_solve_as_their_sparse_matrix(grid):
+    """Banded (offset form, plus far entries): its product with a vector, its CSR matrix
+    and _factor's solve agree with a direct sparse solve, in both renumberings."""
+    rng = np.random.default_rng(12)
+    k = 3
+    nu, nv = grid
+    tu = knot_vector(np.linspace(0, 1, nu - k + 1), k)
+    tv = knot_vector(np.linspace(0, 1, nv - k + 1), k)
+    S = Surface(tu, tv, k, np.zeros((nu, nv, 3)))
+    uv = rng.uniform(0, 1, (400, 2))
+    loc = S.local(uv, [(0, 0), (1, 0)])
+    N = rng.normal(size=(len(uv), 3))
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    K = loc.gram(loc.vals[0][:, None, :]).kron3() + loc.gram(loc.vals[1][:, None, :], N=N) * 10.0
+    i3 = np.arange(3)
+    eye = np.zeros_like(K.O)
+    eye[:, :, i3, k, k, i3] = 1e-3
+    K = K + _fit.Banded(eye)
+    x = rng.normal(size=3 * nu * nv)
+    M = K.csr()
+    np.testing.assert_allclose(K.matvec(x), M @ x, rtol=1e-12, atol=1e-12)
+    rhs = rng.normal(size=(nu * nv, 3))
+    np.testing.assert_allclose(_fit._factor(K)(rhs).ravel(), spla.spsolve(M.tocsc(), rhs.ravel()),
+                               rtol=1e-8, atol=1e-10)
+    far = sp.csr_matrix(([0.5, 0.5], ([0, 3 * nu * nv - 1], [3 * nu * nv - 1, 0])), shape=M.shape)
+    K2 = K + _fit.Banded(np.zeros_like(K.O), far)
+    M2 = K2.csr()
+    np.testing.assert_allclose(K2.matvec(x), M2 @ x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(_fit._factor(K2)(rhs).ravel(), spla.spsolve(M2.tocsc(), rhs.ravel()),
+                               rtol=1e-8, atol=1e-10)
 
 
 def test_nearest_distance_and_its_strip_filter():

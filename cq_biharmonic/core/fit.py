@@ -82,7 +82,7 @@ FAIR = 0.1
 #: wiggles go free: the fits then ripple at the knot spacing near the boundary).
 DOMAIN_ENERGY = "thin"
 #: Weight of the penalty on creases along the breaks' knot lines away from the breaks
-#: (see _add_crease_penalty), and how far (in starting knot spans) from a break a crease
+#: (see _crease_penalty), and how far (in starting knot spans) from a break a crease
 #: is free.
 CREASE = 10.0
 CREASE_FREE = 2.0
@@ -344,7 +344,7 @@ class Local:
         return sp.csr_matrix((v.ravel(), self.cols().ravel(), np.arange(0, m * q + 1, q)),
                              shape=(m, self.shape[0] * self.shape[1]))
 
-    def gram(self, V: np.ndarray, N: np.ndarray | None = None, sel: np.ndarray | None = None) -> sp.csr_matrix:
+    def gram(self, V: np.ndarray, N: np.ndarray | None = None, sel: np.ndarray | None = None) -> Banded:
         """R^T R of the rows R that V (#p, #r, (k+1)^2) gives: #r rows at each point (its
         values V[j, i], already weighted), summed over the points (the normal equations'
         pieces of least squares rows).
@@ -353,12 +353,12 @@ class Local:
             unknowns (3 * pole + coordinate), and the result is (3 n, 3 n); else (n, n).
         sel: (#all,) bool, the points of this basis that V and N belong to (default all).
 
-        Formed per knot cell, not as a sparse matrix product: the points of a cell share
+        Returns the sum in the pole grid's offset form (:class:`Banded`).  Formed per knot
+        cell, not as a sparse matrix product: the points of a cell share
         their columns, so the cell's block is one dense product (batched over the cells,
         at most GRAM_BLOCK points at a time); the blocks are added into the pole grid's
         offset form G[iu, iv, (c,) du, dv, (c')] -- for one local pole (a, b) no two cells
-        share a target, so each of the (k+1)^2 additions is one vectorised step -- and that
-        form is the canonical CSR matrix (columns in increasing order) without a sort."""
+        share a target, so each of the (k+1)^2 additions is one vectorised step."""
         fu, fv = (self.fu, self.fv) if sel is None else (self.fu[sel], self.fv[sel])
         nu, nv = self.shape
         k, kk = self.k, self.k + 1
@@ -368,7 +368,7 @@ class Local:
         m, nr, q = V.shape
         w = 2 * k + 1
         if not m:
-            return _offset_csr(np.zeros((nu, nv, c3, w, w, c3)))
+            return Banded(np.zeros((nu, nv, c3, w, w, c3)))
         cell = fu * nv + fv
         order = np.argsort(cell, kind="stable")
         cs = cell[order]
@@ -395,7 +395,7 @@ class Local:
         for a in range(kk):
             for b in range(kk):
                 G[cu + a, cv + b, :, k - a:w - a, k - b:w - b, :] += Gc[:, a, b]
-        return _offset_csr(G)
+        return Banded(G)
 
     def scatter(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
         """R^T r (n, 3) for the rows V (#p, #r, (k+1)^2) as in :meth:`gram` and their
@@ -429,6 +429,113 @@ def _offset_pattern(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.
     counts = ok.reshape(nu * nv * c, -1).sum(1)
     flat = np.flatnonzero(ok.ravel())
     return flat, col.ravel()[flat], np.r_[0, np.cumsum(counts)]
+
+
+def _csr_offset(M: sp.spmatrix, grid: tuple[int, int], k: int) -> tuple[np.ndarray, sp.csr_matrix | None]:
+    """(O, rest): the offset form (nu, nv, 1, 2k+1, 2k+1, 1) of a matrix M (nu nv, nu nv)
+    on a pole grid (see :class:`Banded`), and its entries that couple poles more than k
+    apart as a sparse matrix (None if there are none)."""
+    nu, nv = grid
+    w = 2 * k + 1
+    C = M.tocoo()
+    iu, iv = np.divmod(C.row, nv)
+    ju, jv = np.divmod(C.col, nv)
+    du, dv = ju - iu + k, jv - iv + k
+    near = (du >= 0) & (du < w) & (dv >= 0) & (dv < w)
+    O = np.zeros((nu, nv, 1, w, w, 1))
+    np.add.at(O, (iu[near], iv[near], 0, du[near], dv[near], 0), C.data[near])
+    if near.all():
+        return O, None
+    far = ~near
+    return O, sp.csr_matrix((C.data[far], (C.row[far], C.col[far])), shape=M.shape)
+
+
+@dataclass
+class Banded:
+    """A symmetric matrix on a pole grid's unknowns (c per pole: c = 1, or 3 interleaved
+    coordinates, unknown c (iu nv + iv) + i) in offset form: O (nu, nv, c, 2k+1, 2k+1, c),
+    entry (c (iu nv + iv) + i, c ((iu + du - k) nv + iv + dv - k) + j) = O[iu, iv, i, du, dv, j]
+    -- the pattern of tensor-product B-spline normal equations, whose poles couple with
+    those at most k away -- plus ``extra``, a sparse matrix for rows that reach further
+    (the crease penalty across a break's knot line) or None.  The form adds and scales
+    entry by entry, turns into LAPACK's band storage by slices (:func:`_factor`), and
+    multiplies vectors without a sparse matrix."""
+    O: np.ndarray
+    extra: sp.csr_matrix | None = None
+
+    def __add__(self, other: Banded) -> Banded:
+        if other.extra is None:
+            extra = self.extra
+        else:
+            extra = other.extra if self.extra is None else self.extra + other.extra
+        return Banded(self.O + other.O, extra)
+
+    def __mul__(self, f: float) -> Banded:
+        return Banded(self.O * f, None if self.extra is None else self.extra * f)
+
+    __rmul__ = __mul__
+
+    def kron3(self) -> Banded:
+        """I3 x self for a c = 1 matrix: the same entries for x, y and z."""
+        nu, nv, _, w, _, _ = self.O.shape
+        O3 = np.zeros((nu, nv, 3, w, w, 3))
+        for c in range(3):
+            O3[:, :, c, :, :, c] = self.O[:, :, 0, :, :, 0]
+        return Banded(O3, None if self.extra is None else sp.kron(self.extra, sp.identity(3), format="csr"))
+
+    def csr(self) -> sp.csr_matrix:
+        """The matrix as CSR."""
+        M = _offset_csr(self.O)
+        return M if self.extra is None else (M + self.extra).tocsr()
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """self @ x for x (c nu nv,)."""
+        nu, nv, c, w, _, _ = self.O.shape
+        k = (w - 1) // 2
+        xp = np.zeros((nu + 2 * k, nv + 2 * k, c))
+        xp[k:k + nu, k:k + nv] = x.reshape(nu, nv, c)
+        win = np.lib.stride_tricks.sliding_window_view(xp, (w, w), axis=(0, 1))    # (nu, nv, c, w, w)
+        y = np.einsum("abiuvj,abjuv->abi", self.O, win, optimize=True).ravel()
+        return y if self.extra is None else y + self.extra @ x
+
+    def band(self, transpose: bool = False) -> tuple[np.ndarray, int, sp.csr_matrix | None]:
+        """(ab, bw, extra): the upper triangle in LAPACK's band storage
+        (ab[bw + i - j, j] = K[i, j], i <= j) of the matrix, or with ``transpose`` of the
+        matrix on the unknowns renumbered c (iv nu + iu) + i, and ``extra`` renumbered
+        likewise (its entries are added into ab here)."""
+        O = self.O.transpose(1, 0, 2, 4, 3, 5) if transpose else self.O
+        n1, n2, c, w, _, _ = O.shape
+        k = (w - 1) // 2
+        extra = self.extra
+        if extra is not None and transpose:
+            cp = np.arange(n1 * n2).reshape(n2, n1).T.ravel()        # new index -> old
+            perm = (c * cp[:, None] + np.arange(c)).ravel()
+            extra = extra[perm][:, perm].tocsr()
+        bw = c * (k * n2 + k) + c - 1
+        U = None
+        if extra is not None:
+            U = sp.triu(extra).tocoo()
+            if U.nnz:
+                bw = max(bw, int((U.col - U.row).max()))
+        ab = np.zeros((bw + 1, c * n1 * n2))
+        abv = ab.reshape(bw + 1, n1, n2, c)
+        for d1 in range(w):
+            a1, b1 = max(0, k - d1), min(n1, n1 + k - d1)
+            if a1 >= b1:
+                continue
+            for d2 in range(w):
+                a2, b2 = max(0, k - d2), min(n2, n2 + k - d2)
+                if a2 >= b2:
+                    continue
+                for i in range(c):
+                    for j in range(c):
+                        s = c * ((d1 - k) * n2 + d2 - k) + j - i
+                        if s < 0:
+                            continue
+                        abv[bw - s, a1 + d1 - k:b1 + d1 - k, a2 + d2 - k:b2 + d2 - k, j] = O[a1:b1, a2:b2, i, d1, d2, j]
+        if U is not None and U.nnz:
+            np.add.at(ab, (bw + U.row - U.col, U.col), U.data)
+        return ab, bw, extra
 
 
 @dataclass
@@ -599,7 +706,7 @@ def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
     return sp.csr_matrix((vals.ravel(), (rows, cols)), shape=(n, n))
 
 
-def _factor(K: sp.spmatrix, grid: tuple[int, int] | None = None) -> Callable[[np.ndarray], np.ndarray]:
+def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """Factorise the normal equations  K P = rhs  by banded Cholesky; returns the solve
     rhs (n, 3) -> P (n, 3).
 
@@ -607,45 +714,83 @@ def _factor(K: sp.spmatrix, grid: tuple[int, int] | None = None) -> Callable[[np
     point + coordinate, control point iu * nv + iv): I3 x G for the rows shared by x, y
     and z plus the coupling of the tangent-plane (and curvature) rows, banded for
     tensor-product B-spline columns, so the factorisation is linear in the number of
-    unknowns.  Its bandwidth follows the inner index: with grid = (nu, nv) and nv > nu
+    unknowns; sparse, or in the grid's offset form (:class:`Banded`, whose grid it
+    knows).  Its bandwidth follows the inner index: with grid = (nu, nv) and nv > nu
     the unknowns are renumbered iv * nu + iu first, which makes the band nu / nv as wide
     (a long narrow domain refined along its length costs as much as a short one).  Each
     solve takes one step of iterative refinement."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
-    n = K.shape[0] // 3
     perm = None
-    if grid is not None and grid[1] > grid[0]:
-        nu, nv = grid
-        cp = np.arange(n).reshape(nu, nv).T.ravel()        # new index iv * nu + iu -> old
-        perm = (3 * cp[:, None] + np.arange(3)).ravel()
-    Kp = K if perm is None else K[perm][:, perm]
-    U = sp.triu(Kp).tocoo()
-    r, c, v = U.row, U.col, U.data
-    bw = int((c - r).max())
-    ab = np.zeros((bw + 1, 3 * n))
-    ab[bw + r - c, c] = v
-    # a whisper of ridge, relative to each diagonal entry (a ridge relative to the largest
-    # one pulls the weakly held interior control points towards 0), keeps round-off from
-    # breaking definiteness
-    ab[bw] += 1e-12 * ab[bw] + 1e-300
-    # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
-    d = 1.0 / np.sqrt(ab[bw])
-    ab[bw + r - c, c] *= d[r] * d[c]
+    if isinstance(K, Banded) and K.extra is None:
+        nu, nv = K.O.shape[:2]
+        n = nu * nv
+        # the ridge and the diagonal scaling (below) in the offset form, then the band
+        k = (K.O.shape[3] - 1) // 2
+        i3 = np.arange(3)
+        O = K.O.copy()
+        diag = O[:, :, i3, k, k, i3] * (1.0 + 1e-12) + 1e-300          # (nu, nv, 3)
+        O[:, :, i3, k, k, i3] = diag
+        d = 1.0 / np.sqrt(diag)
+        dp = np.zeros((nu + 2 * k, nv + 2 * k, 3))
+        dp[k:k + nu, k:k + nv] = d
+        win = np.lib.stride_tricks.sliding_window_view(dp, (2 * k + 1, 2 * k + 1), axis=(0, 1))
+        O *= d[:, :, :, None, None, None] * win.transpose(0, 1, 3, 4, 2)[:, :, None]
+        ab, bw, _ = Banded(O).band(transpose=nv > nu)
+        if nv > nu:
+            cp = np.arange(n).reshape(nu, nv).T.ravel()        # new index iv * nu + iu -> old
+            perm = (3 * cp[:, None] + np.arange(3)).ravel()
+        d = d.ravel()
+        matvec = K.matvec
+    else:
+        if isinstance(K, Banded):
+            K = K.csr()
+        n = K.shape[0] // 3
+        if grid is not None and grid[1] > grid[0]:
+            nu, nv = grid
+            cp = np.arange(n).reshape(nu, nv).T.ravel()
+            perm = (3 * cp[:, None] + np.arange(3)).ravel()
+        Kp = K if perm is None else K[perm][:, perm]
+        U = sp.triu(Kp).tocoo()
+        r, c, v = U.row, U.col, U.data
+        bw = int((c - r).max())
+        ab = np.zeros((bw + 1, 3 * n))
+        ab[bw + r - c, c] = v
+        matvec = K.__matmul__
+        # a whisper of ridge, relative to each diagonal entry (a ridge relative to the
+        # largest one pulls the weakly held interior control points towards 0), keeps
+        # round-off from breaking definiteness
+        ab[bw] += 1e-12 * ab[bw] + 1e-300
+        # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
+        dd = 1.0 / np.sqrt(ab[bw])
+        ab[bw + r - c, c] *= dd[r] * dd[c]
+        ab[bw] = 1.0
+        d = dd if perm is None else _unpermute(dd, perm)
     cb = cholesky_banded(ab, lower=False)
 
+    def step(f: np.ndarray) -> np.ndarray:
+        """K^-1 f in the original numbering (d there too)."""
+        if perm is None:
+            return d * cho_solve_banded((cb, False), d * f)
+        x = np.empty_like(f)
+        x[perm] = cho_solve_banded((cb, False), (d * f)[perm])
+        return d * x
+
     def solve(rhs: np.ndarray) -> np.ndarray:
-        f = rhs.ravel() if perm is None else rhs.ravel()[perm]
-        x = d * cho_solve_banded((cb, False), d * f)
-        x += d * cho_solve_banded((cb, False), d * (f - Kp @ x))
-        if perm is not None:
-            out = np.empty_like(x)
-            out[perm] = x
-            x = out
+        f = np.asarray(rhs, float).ravel()
+        x = step(f)
+        x += step(f - matvec(x))
         return x.reshape(n, 3)
     return solve
 
 
-def _solve(K: sp.spmatrix, rhs: np.ndarray, grid: tuple[int, int] | None = None) -> np.ndarray:
+def _unpermute(v: np.ndarray, perm: np.ndarray) -> np.ndarray:
+    """w with w[perm] = v."""
+    w = np.empty_like(v)
+    w[perm] = v
+    return w
+
+
+def _solve(K: sp.spmatrix | Banded, rhs: np.ndarray, grid: tuple[int, int] | None = None) -> np.ndarray:
     """Solve the normal equations  K P = rhs  (see :func:`_factor`); rhs (n, 3), P (n, 3)."""
     return _factor(K, grid)(rhs)
 
@@ -890,8 +1035,8 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
     return loc, V, np.stack((w[:, None] * ref[0], c2 * w[:, None] * ref[1], w[:, None] * ref[2]), 1)
 
 
-def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> sp.spmatrix:
-    """Gf plus a penalty on the jump of the second derivative across the knot lines through
+def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
+    """The normal equations' part (n, n) of a penalty on the jump of the second derivative across the knot lines through
     the breaks (multiplicity degree - 1, so the surface may crease along them): the data
     need the crease only at the boundary, where its curvature jumps at the break;
     inside the domain a crease is a flaw (a kink in reflection lines).  The jump
@@ -921,7 +1066,7 @@ def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> s
             which.append(np.full(len(P), axis))
             wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
     if not pts:
-        return Gf
+        return None
     P, ax, w = np.vstack(pts), np.concatenate(which), np.concatenate(wts)
     eps = 1e-9 * size
     rows = []
@@ -932,11 +1077,16 @@ def _add_crease_penalty(Gf: sp.spmatrix, S: Surface, st: _Setup, h0: float) -> s
         shift = np.zeros(2)
         shift[a] = eps
         order = (2, 0) if a == 0 else (0, 2)
-        J = S.design(P[sel] + shift, *order) - S.design(P[sel] - shift, *order)
+        J = (S.design(P[sel] + shift, *order) - S.design(P[sel] - shift, *order)).tocsr()
+        # only the k + 1 basis functions through the whole break jump; the others'
+        # differences are the shift's round-off, and would widen the normal equations' band
+        big = np.maximum.reduceat(np.abs(J.data), J.indptr[:-1]) if J.nnz else np.zeros(0)
+        J.data[np.abs(J.data) < 1e-6 * np.repeat(big, np.diff(J.indptr))] = 0.0
+        J.eliminate_zeros()
         rows.append(sp.diags(w[sel] * np.sqrt(0.5 * spacing)) @ J)
     Jm = sp.vstack(rows).tocsr()
     scale = CREASE * h0 ** 2 / st.sigma_i / np.sqrt(h0)
-    return Gf + (scale ** 2) * (Jm.T @ Jm)
+    return ((scale ** 2) * (Jm.T @ Jm)).tocsr()
 
 
 def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
@@ -962,20 +1112,23 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     # fairness weight: a curvature of 1/size over the box costs like sigma_i
     ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     rhs_f = li.scatter(Vi[:, None, :], (d.int_X * wi[:, None])[:, None, :])
-    Gf = li.gram(Vi[:, None, :]) + (ws ** 2) * DtD
+    Gf = li.gram(Vi[:, None, :]) + Banded(_csr_offset(DtD, (nu, nv), k)[0] * ws ** 2)
     if d.quad_uv is not None and ENERGY > 0:
         lq, Vq, rq = _fairness_rows(S, st, h)
         Gf = Gf + lq.gram(Vq)
         if rq is not None:
             rhs_f = rhs_f + lq.scatter(Vq, rq)
     if len(st.brk) and CREASE > 0:
-        Gf = _add_crease_penalty(Gf, S, st, h * 2 ** r)
+        Jc = _crease_penalty(S, st, h * 2 ** r)
+        if Jc is not None:
+            Oc, rest = _csr_offset(Jc, (nu, nv), k)
+            Gf = Gf + Banded(Oc, rest)
     # coupling of the tangent-plane rows N . S_u = 0, N . S_v = 0 (before their weight)
     g1 = st.g1
     C = lb.gram(np.stack((Bu[g1], Bv[g1]), 1), N=d.bnd_N[g1], sel=g1)
     E = S.designs(st.pts, [(0, 0), (1, 0), (0, 1)])
     out = dict(S=S, h=h, BtB=lb.gram(B[:, None, :]), BtX=lb.scatter(B[:, None, :], d.bnd_X[:, None, :]),
-               Gf=Gf, rhs_f=rhs_f, C=C, I3=sp.identity(3, format="csr"),
+               Gf=Gf, rhs_f=rhs_f, C=C,
                E0=E[0], Eu=E[1][st.good], Ev=E[2][st.good])
     if st.g2.any():
         l2 = S.local(d.bnd_uv[st.g2], [(2, 0), (0, 2), (1, 0), (0, 1)])
@@ -985,7 +1138,7 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     return out
 
 
-def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np.ndarray,
+def _curvature_rows(st: _Setup, A: dict, K: Banded, rhs: np.ndarray, Su: np.ndarray,
                     Sv: np.ndarray) -> np.ndarray:
     """The solution x (n, 3) of K x = rhs with the G2 rows (see FitData.bnd_W) added:
     G2_ROUNDS solves of one factorisation, the rows' right-hand side II(S_u, S_u) +
@@ -997,8 +1150,7 @@ def _curvature_rows(st: _Setup, A: dict, K: sp.spmatrix, rhs: np.ndarray, Su: np
     w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
     T2 = A["T2"]
     l2, L2 = A["L2"]
-    solve = _factor(K + l2.gram(np.sqrt(w2)[:, None, None] * L2[:, None, :], N=st.data.bnd_N[st.g2]),
-                    A["S"].P.shape[:2])
+    solve = _factor(K + l2.gram(np.sqrt(w2)[:, None, None] * L2[:, None, :], N=st.data.bnd_N[st.g2]))
     for _ in range(G2_ROUNDS):
         c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
         x = solve(rhs.ravel() + T2.T @ (w2 * c))
@@ -1043,9 +1195,8 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             cache[key] = _assemble(st, tu, tv, r)
         A = cache[key]
         wp, wa = 1.0 / (pos_margin * st.w_gap) ** 2, 1.0 / (ang_margin * st.w_ang) ** 2
-        G = A["BtB"] * wp + A["Gf"]
         rhs = A["BtX"] * wp + A["rhs_f"]
-        K = sp.kron(G, A["I3"], format="csr") + A["C"] * wa
+        K = (A["BtB"] * wp + A["Gf"]).kron3() + A["C"] * wa
         if not st.g2.any():
             x = _solve(K, rhs, A["S"].P.shape[:2])
         else:
