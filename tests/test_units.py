@@ -140,6 +140,8 @@ def test_cellwise_gram_is_the_sparse_product_of_the_rows(k):
     T = sp.vstack([_fit._normal_rows(part.csr(Vs[:, i]), N) for i in range(2)])
     G3 = loc.gram(Vs, N=N, sel=sel).csr()
     np.testing.assert_allclose(G3.toarray(), (T.T @ T).toarray(), rtol=1e-12, atol=1e-12)
+    none = np.zeros(len(uv), bool)           # no rows at all (a G0 hole's tangent rows)
+    assert not loc.gram(Vs[:0], N=N[:0], sel=none).csr().toarray().any()
     r = rng.normal(size=(len(uv), 3, 3))
     np.testing.assert_allclose(loc.scatter(V, r), sum(loc.csr(V[:, i]).T @ r[:, i] for i in range(3)), atol=1e-12)
 

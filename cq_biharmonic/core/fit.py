@@ -364,7 +364,7 @@ class Local:
         k, kk = self.k, self.k + 1
         c3 = 1 if N is None else 3
         if N is not None:
-            V = (V[:, :, :, None] * N[:, None, None, :]).reshape(len(V), V.shape[1], -1)
+            V = (V[:, :, :, None] * N[:, None, None, :]).reshape(len(V), V.shape[1], 3 * V.shape[2])
         m, nr, q = V.shape
         w = 2 * k + 1
         if not m:
