@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -916,6 +916,7 @@ class _Setup:
     W2: np.ndarray
     brk: np.ndarray
     tri: bool = False
+    stretch: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -963,7 +964,25 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
            if opts.triharmonic is None else bool(opts.triharmonic))
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri)
+                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2])
+
+
+def _stretch(uv: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """(#b,) the ratio of the boundary samples' spacing in the model to their spacing in
+    the domain at each sample (uv (#b,2), X (#b,3), consecutive along the loops): the
+    geometric mean of the ratios over the steps before and after it, leaving out steps
+    longer than CORNER_STEP times the median (jumps between loops) and empty ones."""
+    du = np.linalg.norm(np.diff(uv, axis=0), axis=1)
+    dX = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    ok = (du > 0) & (du < CORNER_STEP * np.median(du)) if len(du) else du > 0
+    lr = np.where(ok, np.log(np.where(ok, dX, 1.0) / np.where(ok, du, 1.0)), 0.0)
+    n = len(uv)
+    tot, cnt = np.zeros(n), np.zeros(n)
+    for side in (slice(0, n - 1), slice(1, n)):       # the step after, the step before
+        tot[side] += lr
+        cnt[side] += ok
+    fallback = float(np.exp(lr[ok].mean())) if ok.any() else 1.0
+    return np.where(cnt > 0, np.exp(tot / np.maximum(cnt, 1)), fallback)
 
 
 def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> np.ndarray:
@@ -1138,23 +1157,40 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     return out
 
 
-def _curvature_rows(st: _Setup, A: dict, K: Banded, rhs: np.ndarray, Su: np.ndarray,
-                    Sv: np.ndarray) -> np.ndarray:
+def _curvature_rows(st: _Setup, A: dict, K: Banded, rhs: np.ndarray,
+                    start: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
     """The solution x (n, 3) of K x = rhs with the G2 rows (see FitData.bnd_W) added:
-    G2_ROUNDS solves of one factorisation, the rows' right-hand side II(S_u, S_u) +
-    II(S_v, S_v) from the previous solve, the first from Su, Sv (#g2, 3) (a surface
-    close by: the G1 fit, or the previous refinement's); each row scaled by
-    1 / (|S_u|^2 + |S_v|^2) of the first."""
+    solves of one factorisation, the rows' right-hand side II(S_u, S_u) + II(S_v, S_v)
+    from the previous solve, the first from ``start`` = (Su, Sv) (#g2, 3) of a surface
+    close by (the previous refinement's; G2_ROUNDS solves), or without one from the
+    boundary's stretch (G2_ROUNDS + 1 solves): a map that stretches the domain by
+    lambda in every direction at a sample (|S_u| = |S_v| = lambda, S_u . S_v = 0) has
+    II(S_u, S_u) + II(S_v, S_v) = lambda^2 trace(W), and lambda is the ratio of the
+    samples' spacings in the model and in the domain there (st.stretch).  The first
+    solve has the surface's first derivatives nearly right whatever its curvature
+    rows say (positions and tangent planes hold them), so the next has the rows
+    right; a G1 fit to start from cost a factorisation as large.  Each row is scaled
+    by 1 / (|S_u|^2 + |S_v|^2) of the start."""
     W = st.W2
-    scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
+    if start is None:
+        lam2 = st.stretch ** 2
+        scale = 2.0 * lam2
+        c = lam2 * np.trace(W, axis1=1, axis2=2)
+        rounds = G2_ROUNDS + 1
+    else:
+        Su, Sv = start
+        scale = (Su * Su).sum(1) + (Sv * Sv).sum(1)
+        c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
+        rounds = G2_ROUNDS
     w2 = 1.0 / (G2_MARGIN * CURVATURE_TOL * st.kappa * scale) ** 2
     T2 = A["T2"]
     l2, L2 = A["L2"]
     solve = _factor(K + l2.gram(np.sqrt(w2)[:, None, None] * L2[:, None, :], N=st.data.bnd_N[st.g2]))
-    for _ in range(G2_ROUNDS):
+    x = solve(rhs.ravel() + T2.T @ (w2 * c))
+    for _ in range(rounds - 1):
+        Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
         c = np.einsum("ij,ijk,ik->i", Su, W, Su) + np.einsum("ij,ijk,ik->i", Sv, W, Sv)
         x = solve(rhs.ravel() + T2.T @ (w2 * c))
-        Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
     return x
 
 
@@ -1200,13 +1236,11 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         if not st.g2.any():
             x = _solve(K, rhs, A["S"].P.shape[:2])
         else:
-            if near is None:      # the G1 fit starts the curvature rows
-                x = _solve(K, rhs, A["S"].P.shape[:2])
-                Su, Sv = A["Bu2"] @ x, A["Bv2"] @ x
-            else:                 # the previous refinement's surface does
+            start = None          # the boundary's own stretch starts the curvature rows
+            if near is not None:  # the previous refinement's surface does
                 uv2 = st.data.bnd_uv[st.g2]
-                Su, Sv = near(uv2, 1, 0), near(uv2, 0, 1)
-            x = _curvature_rows(st, A, K, rhs, Su, Sv)
+                start = near(uv2, 1, 0), near(uv2, 0, 1)
+            x = _curvature_rows(st, A, K, rhs, start)
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
         curv = _curvature_errors(st, A, x) if st.g2.any() else np.zeros(0)
