@@ -765,20 +765,22 @@ def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Cal
         ab[bw + r - c, c] *= dd[r] * dd[c]
         ab[bw] = 1.0
         d = dd if perm is None else _unpermute(dd, perm)
-    cb = cholesky_banded(ab, lower=False)
+    cb = cholesky_banded(ab, lower=False, check_finite=False)
 
     def step(f: np.ndarray) -> np.ndarray:
         """K^-1 f in the original numbering (d there too)."""
         if perm is None:
-            return d * cho_solve_banded((cb, False), d * f)
+            return d * cho_solve_banded((cb, False), d * f, check_finite=False)
         x = np.empty_like(f)
-        x[perm] = cho_solve_banded((cb, False), (d * f)[perm])
+        x[perm] = cho_solve_banded((cb, False), (d * f)[perm], check_finite=False)
         return d * x
 
     def solve(rhs: np.ndarray) -> np.ndarray:
         f = np.asarray(rhs, float).ravel()
         x = step(f)
         x += step(f - matvec(x))
+        if not np.isfinite(x).all():     # (LAPACK's inputs are not checked: faster)
+            raise ValueError("the fit's normal equations are not finite")
         return x.reshape(n, 3)
     return solve
 

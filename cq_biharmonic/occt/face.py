@@ -193,9 +193,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                   seam_zones: list | None = None, curvature_tol: float = 1e-2) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
-    For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N)``: edge
-    parameters (#m,), the edge's points there (#m,3) and the adjacent face's unit
-    normals (#m,3, NaN without a face), as the fill sampled them between its fit
+    For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N, W)``: edge
+    parameters (#m,), the edge's points there (#m,3), the adjacent face's unit
+    normals (#m,3, NaN without a face) and its second fundamental forms (#m,3,3, or
+    None: evaluated here where needed), as the fill sampled them between its fit
     samples, where the fit is least constrained, and for the gap also n points uniform
     in the edge's parameter; without samples, those n points and the edge's ends.
     The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
@@ -216,12 +217,14 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     fs = BRepAdaptor_Surface(face)
     size = _loops_size(loops)
     out = []
-    q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    q = gp_Pnt()
     uv = gp_Pnt2d()
     for li, loop in enumerate(loops):
         for ei, le in enumerate(loop.edges):
+            cont = continuity.get(le.index, "G1")
+            Wn = None
             if samples is not None:
-                ts, X, N = samples[len(out)]
+                ts, X, N, Wn = samples[len(out)]
             else:
                 c3 = BRepAdaptor_Curve(le.edge)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
@@ -229,14 +232,10 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 rib = sample_edge(le, ts)
                 X, N = rib.X, rib.N
             c2 = BRepAdaptor_Curve2d(le.edge, face)
-            S, Su, Sv = [], [], []
-            for t in np.asarray(ts, float).tolist():
-                c2.D0(t, uv)
-                fs.D1(*uv.Coord(), q, du, dv)
-                S.append(q.Coord())
-                Su.append(du.Coord())
-                Sv.append(dv.Coord())
-            gaps = np.linalg.norm(np.array(S) - X, axis=1)
+            # the fill's points and first derivatives, and its second ones along G2 edges
+            D = _surface_derivatives(fs, c2, np.asarray(ts, float), 2 if cont == "G2" else 1)
+            S, Su, Sv = D[:, 0], D[:, 1], D[:, 2]
+            gaps = np.linalg.norm(S - X, axis=1)
             GX = np.asarray(X, float)
             if samples is not None:
                 # and the gap alone at n points uniform in t (where BRepCheck looks)
@@ -259,12 +258,11 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             ang = float("nan")
             angs = np.zeros(0)
             if has:
-                nf = np.cross(np.array(Su)[fin], np.array(Sv)[fin])
+                nf = np.cross(Su[fin], Sv[fin])
                 # signed: a fold shows as ~180 degrees
                 c = (nf * np.asarray(N, float)[fin]).sum(1) / np.maximum(np.linalg.norm(nf, axis=1), 1e-300)
                 angs = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
                 ang = float(angs.max())
-            cont = continuity.get(le.index, "G1")
             judged = _judge(le.index, GX, gaps, np.asarray(X, float)[fin], angs, cont, permits, tolerances)
             curv = over = float("nan")
             if cont == "G2":
@@ -272,7 +270,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 keep[[0, -1]] = False
                 for p, rad in g1_zones or []:
                     keep &= np.linalg.norm(np.asarray(X) - p, axis=1) >= rad
-                jumps = _curvature_jumps(fs, c2, le, np.asarray(ts, float)[keep], size)
+                jumps = _curvature_jumps(D[keep], le, np.asarray(ts, float)[keep], size,
+                                         None if Wn is None else np.asarray(Wn)[keep])
                 allow = np.full(len(jumps), curvature_tol)
                 Xk = np.asarray(X, float)[keep]
                 for p, rad, rel in seam_zones or []:
@@ -326,23 +325,34 @@ def _loops_size(loops: list[Loop]) -> float:
     return float(lo.Distance(hi)) or 1.0
 
 
-def _curvature_jumps(fs, c2, le, ts: np.ndarray, size: float) -> np.ndarray:
-    """(#m,) the relative curvature jumps (EdgeFigures.curvature) between the fill's
-    surface ``fs`` (through the edge's pcurve ``c2`` on it) and the edge's face at the
-    edge parameters ts (#m,); NaN where either has no curvature."""
-    from .ribbons import shape_tensor, shape_tensors
-    Wn = shape_tensors(le, ts)
+def _surface_derivatives(fs, c2, ts: np.ndarray, order: int) -> np.ndarray:
+    """(#m, 3 or 6, 3) the surface ``fs`` through the pcurve ``c2`` at the edge parameters
+    ts (#m,): S, S_u, S_v and with order 2 also S_uu, S_uv, S_vv."""
     q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
     uv = gp_Pnt2d()
     rows = []
     for t in ts.tolist():
         c2.D0(t, uv)
-        fs.D2(*uv.Coord(), q, du, dv, duu, dvv, duv)
-        rows += (du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
-    D = np.array(rows, float).reshape(len(ts), 5, 3)
+        if order >= 2:
+            fs.D2(*uv.Coord(), q, du, dv, duu, dvv, duv)
+            rows += (q.Coord(), du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
+        else:
+            fs.D1(*uv.Coord(), q, du, dv)
+            rows += (q.Coord(), du.Coord(), dv.Coord())
+    return np.array(rows, float).reshape(len(ts), 6 if order >= 2 else 3, 3)
+
+
+def _curvature_jumps(D: np.ndarray, le, ts: np.ndarray, size: float, Wn: np.ndarray | None = None) -> np.ndarray:
+    """(#m,) the relative curvature jumps (EdgeFigures.curvature) between the fill, its
+    derivatives D (#m, 6, 3) (:func:`_surface_derivatives`) at the edge parameters ts
+    (#m,), and the edge's face there (its second fundamental forms Wn (#m,3,3), or None:
+    evaluated here); NaN where either has no curvature."""
+    from .ribbons import shape_tensor, shape_tensors
+    if Wn is None:
+        Wn = shape_tensors(le, ts)
     # the fill's normal S_u x S_v and the face's outward normal agree (the fill is
     # oriented with its neighbours), so the two tensors are relative to the same normal
-    Wf = shape_tensor(*(D[:, i] for i in range(5)))
+    Wf = shape_tensor(D[:, 1], D[:, 2], D[:, 3], D[:, 4], D[:, 5])
     ok = np.isfinite(Wn).all((1, 2)) & np.isfinite(Wf).all((1, 2))
     out = np.full(len(ts), np.nan)
     if ok.any():

@@ -276,7 +276,9 @@ def _sample(loops: list[Loop], opts: Options) -> _Samples:
             fl.append(m)
             t, on = edge_parameters(le, 2 * sub * m, snap_every=2)
             own = opts.cross == "own" or (opts.cross == "auto" and is_ribbon_edge(le))
-            rl.append(sample_edge(le, t, own=own))
+            # the face's curvature from the same evaluations where the edge may be G2
+            second = opts.per_edge.get(le.index, opts.continuity) in ("G2", "AUTO")
+            rl.append(sample_edge(le, t, own=own, second=second))
             kl.append([j // 2 for j in on])
         out.ribs.append(rl)
         out.segs.append(fl)
@@ -359,14 +361,17 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             rows["X"].append(r.X[:-1])
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
             g2 = _continuity(le, opts) == "G2"
-            W = shape_tensors(le, r.t) if g2 else np.full((len(r.t), 3, 3), np.nan)
+            if not g2:
+                W = np.full((len(r.t), 3, 3), np.nan)
+            else:
+                W = r.W if r.W is not None else shape_tensors(le, r.t)
             rows["W"].append(W[:-1])
             ends.append(_EdgeEnd(li, le.index, pts[0], r.X[0], W[0], W[-1], le.length(), ei in lp.corners))
             if g2:     # where the face's own curvature jumps, the fill's may too
                 kinks_uv += [spl(np.array([tb]))[0] for tb in curvature_breaks(le, r.t)]
             tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
-            rm = sample_edge(le, tm)
-            check.append((tm, rm.X, rm.N))
+            rm = sample_edge(le, tm, second=g2)
+            check.append((tm, rm.X, rm.N, rm.W))
             rows["cuv"].append(spl(tm))
             cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
             rows["cX"].append(cX)

@@ -58,6 +58,8 @@ class EdgeRibbon:
             inward normal in the face's parameter plane (the direction the face's
             own parameter lines leave the edge), so R = T + a tangential skew;
             R = T for other faces (and where the image degenerates).
+        W: (m,3,3) the face's second fundamental form there (see :func:`shape_tensors`),
+            when sampled with ``second``; else None.
     """
     t: np.ndarray
     X: np.ndarray
@@ -65,6 +67,7 @@ class EdgeRibbon:
     N: np.ndarray
     T: np.ndarray
     R: np.ndarray | None = None
+    W: np.ndarray | None = None
 
     def __post_init__(self):
         if self.R is None:
@@ -82,25 +85,29 @@ def _pcurve(le: LoopEdge):
         return None
 
 
-def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False) -> EdgeRibbon:
+def sample_edge(le: LoopEdge, t: np.ndarray, own: bool = False, second: bool = False) -> EdgeRibbon:
     """Sample the ribbon of one edge at the parameters ``t`` (any order).
 
     own: also compute ``R`` from a B-spline or Bezier face's own parameterisation
-    (else R = T)."""
+    (else R = T).  second: also the face's second fundamental form ``W`` (as
+    :func:`shape_tensors`, from the same surface evaluations)."""
     t = np.asarray(t, dtype=float)
     m = len(t)
     X, D = _curve_samples(le, t)
     N = np.full((m, 3), np.nan)
+    W = np.full((m, 3, 3), np.nan) if second else None
     own_dir: list[tuple[float, float, float]] = []
     if le.face is not None:
-        N, own_dir = _face_samples(le, t, X, own)
+        N, own_dir, W2 = _face_samples(le, t, X, own, second)
+        if second:
+            W = W2
     elif le.normals is not None:
         N = np.asarray(le.normals(X), float).reshape(m, 3)
         N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
     tang = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
     T = np.cross(N, tang)
     T /= np.linalg.norm(T, axis=1, keepdims=True)
-    return EdgeRibbon(t, X, D, N, T, _own_cross(T, own_dir))
+    return EdgeRibbon(t, X, D, N, T, _own_cross(T, own_dir), W)
 
 
 def edge_points(le: LoopEdge, t: np.ndarray) -> np.ndarray:
@@ -126,18 +133,20 @@ def _curve_samples(le: LoopEdge, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return X, D
 
 
-def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
-                  own: bool) -> tuple[np.ndarray, list[tuple[float, float, float]]]:
+def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray, own: bool,
+                  second: bool = False) -> tuple[np.ndarray, list[tuple[float, float, float]], np.ndarray | None]:
     """The adjacent face along the edge at the (m,) parameters ``t`` (points X (m, 3)).
 
     The face's point is found through the edge's pcurve, or by projecting X where
     the edge has none.
 
     Returns:
-        (N, own_dir): N (m, 3) the face's unit outward normals (NaN where it has
+        (N, own_dir, W): N (m, 3) the face's unit outward normals (NaN where it has
         none); own_dir, with ``own`` on a B-spline or Bezier face with a pcurve,
         the m images of the pcurve's normal under the surface's Jacobian (the
-        direction the face's own parameter lines leave the edge), else empty.
+        direction the face's own parameter lines leave the edge), else empty; with
+        ``second`` W (m, 3, 3) its second fundamental form (see :func:`shape_tensors`),
+        else None.
     """
     m = len(t)
     N = np.full((m, 3), np.nan)
@@ -147,9 +156,14 @@ def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
     own = own and c2d is not None and _own_parameterisation(surf)
     UV, dUV = _face_params(le, c2d, t, X, own)
     q, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-    ns, own_dir = [], []
+    duu, dvv, duv = gp_Vec(), gp_Vec(), gp_Vec()
+    ns, own_dir, rows = [], [], []
     for k, (u, w) in enumerate(UV.tolist()):
-        surf.D1(u, w, q, du, dv)
+        if second:
+            surf.D2(u, w, q, du, dv, duu, dvv, duv)
+            rows += (du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
+        else:
+            surf.D1(u, w, q, du, dv)
         ns.append(du.Crossed(dv).Coord())
         if own:
             # the pcurve's normal in (u, v), mapped by the surface's Jacobian
@@ -159,7 +173,11 @@ def _face_samples(le: LoopEdge, t: np.ndarray, X: np.ndarray,
     mag = np.linalg.norm(Nr, axis=1, keepdims=True)
     ok = mag[:, 0] > 1e-300
     N[ok] = flip * Nr[ok] / mag[ok]
-    return N, own_dir
+    W = None
+    if second:
+        D = np.array(rows, float).reshape(m, 5, 3)
+        W = flip * shape_tensor(*(D[:, i] for i in range(5)))
+    return N, own_dir, W
 
 
 def _face_params(le: LoopEdge, c2d, t: np.ndarray, X: np.ndarray | None,
