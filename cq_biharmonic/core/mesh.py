@@ -148,10 +148,26 @@ def _check_loops(loops: Sequence[np.ndarray]) -> list[np.ndarray]:
 
 
 def _boundary_edges(F: np.ndarray) -> np.ndarray:
-    """#E by 2 sorted vertex pairs of the edges used by exactly one triangle."""
+    """#E by 2 sorted vertex pairs of the edges used by exactly one triangle (in
+    lexicographic order)."""
     E = np.sort(np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    E, count = np.unique(E, axis=0, return_counts=True)
-    return E[count == 1]
+    key, count = np.unique(_pair_keys(E), return_counts=True)
+    return _pairs(key[count == 1])
+
+
+#: Vertex pairs as one integer, first * _KEY_BASE + second (meshes of fewer than 2^31
+#: vertices): np.unique over them is much faster than over rows, in the same order.
+_KEY_BASE = 2 ** 31
+
+
+def _pair_keys(E: np.ndarray) -> np.ndarray:
+    """The keys (#E,) of vertex pairs E (#E by 2)."""
+    return E[:, 0].astype(np.int64) * _KEY_BASE + E[:, 1]
+
+
+def _pairs(key: np.ndarray) -> np.ndarray:
+    """The vertex pairs (#E by 2) of keys from :func:`_pair_keys`."""
+    return np.column_stack(np.divmod(key, _KEY_BASE)).astype(np.intp)
 
 
 def triangulate(
@@ -322,7 +338,7 @@ def _check_boundary_kept(V: np.ndarray, F: np.ndarray, pslg: dict[str, np.ndarra
     B = pslg["vertices"].shape[0]
     if V.shape[0] < B or not np.array_equal(V[:B], pslg["vertices"]):
         raise FillError("the mesher did not keep the boundary points: loops may overlap")
-    expected = np.unique(np.sort(loop_segments, axis=1), axis=0)
+    expected = _pairs(np.unique(_pair_keys(np.sort(loop_segments, axis=1))))
     if not np.array_equal(_boundary_edges(F), expected):
         raise FillError(
             "the mesh boundary differs from the given loops: loops cross or touch each "
