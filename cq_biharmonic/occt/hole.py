@@ -676,8 +676,9 @@ def fill_hole_loops(loops: list[Loop], opts: Options, through: Sequence[Through]
 
 def _check_orientation(surf, rows: BoundaryRows) -> None:
     """The fit's normal must agree with the neighbours' (an orientation-preserving domain)."""
-    good = np.isfinite(rows.N).all(1)
-    if good.any():
+    good = np.flatnonzero(np.isfinite(rows.N).all(1))
+    if len(good):
+        good = good[::max(1, len(good) // 256)]        # a sign: a few hundred samples decide it
         sgn = float(np.median((surf.normals(rows.uv[good]) * rows.N[good]).sum(1)))
         if sgn < 0:
             raise FillError("the fitted patch is oriented against the faces around the hole; "

@@ -148,8 +148,9 @@ class Permits:
             t = tilt[near] + angle_tolerance
             up = t > ang
             ang[up] = t[up]
+            text = f"edge {index} leaves its face's tangent plane by {tilt.max():.2g} deg"
             for i in np.flatnonzero(up):
-                why[i] = why[i] or f"edge {index} leaves its face's tangent plane by {tilt.max():.2g} deg"
+                why[i] = why[i] or text
         for c in self.corners:
             if index not in c.edges:
                 continue
