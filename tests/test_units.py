@@ -230,38 +230,6 @@ def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypa
     assert passes == [_fit.MARGINS[0]]
 
 
-def test_a_fit_is_judged_against_what_its_data_permit(monkeypatch):
-    """Normals tilted 0.05 degrees along the boundary (an edge that leaves its face's
-    tangent plane: no surface through it meets 0.01 degrees): judged against the
-    tolerance the fit misses (score 5.5) and is fitted again with the next MARGINS; with
-    the data's allowance (0.06 degrees, as Permits.edge_allowance gives) at the samples
-    and check points the same fit is within it, and one pass is all it takes."""
-    a = 2 * np.pi * np.arange(200) / 200
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / 200), np.sin(a + np.pi / 200)])
-
-    def tilted(p):
-        t = np.radians(0.05)
-        return np.column_stack([np.sin(t) * np.column_stack([-p[:, 1], p[:, 0]]), np.full(len(p), np.cos(t))])
-    inner = 0.5 * b[::4]
-
-    def fit(allow):
-        data = FitData(b, np.column_stack([b, np.zeros(200)]), tilted(b), inner,
-                       np.column_stack([inner, np.zeros(len(inner))]), c, np.column_stack([c, np.zeros(200)]),
-                       tilted(c), bnd_allow=allow, chk_allow=allow)
-        passes: list = []
-        refine = _fit._refine
-        monkeypatch.setattr(_fit, "_refine", lambda st, m, *a: passes.append(m) or refine(st, m, *a))
-        _, rep = fit_surface(data, FitOptions(1e-6, 0.01))
-        monkeypatch.setattr(_fit, "_refine", refine)
-        return rep, passes
-    rep, passes = fit(None)
-    assert rep.score > 1.0 and rep.angle_deg > 0.05 and passes == list(_fit.MARGINS)
-    rep, passes = fit(np.tile([1e-6, 0.06], (200, 1)))
-    assert rep.score <= 1.0 and 0.05 < rep.angle_deg <= 0.06 and rep.gap <= 1e-6
-    assert passes == [_fit.MARGINS[0]]
-
-
 def test_between_fits_tied_in_their_worst_figure_the_better_other_one_is_kept(monkeypatch):
     """Where one figure cannot improve (a corner's angle the data force), the refinements
     tie on it; the fit kept is the one with the smaller gap, not the first: here the

@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -586,16 +586,12 @@ class FitReport:
     """Figures of the last fit, at the check points: max gap (length) and angle (degrees);
     at the G2 samples the largest curvature error relative to the data's curvature scale
     (|N . (S_uu + S_vv) - II(S_u, S_u) - II(S_v, S_v)| / ((|S_u|^2 + |S_v|^2) / 2) over the
-    data's largest curvature plus 1/size; 0 without G2 samples); score: the largest ratio
-    of a gap or an angle to what it may be at its point (FitData.bnd_allow), or of the
-    curvature error to CURVATURE_TOL."""
+    data's largest curvature plus 1/size; 0 without G2 samples)."""
     gap: float
     angle_deg: float
     cells: tuple[int, int]
     refinements: int
     curvature: float = 0.0
-    #: the worst of gap, angle and curvature error over what each may be (> 1: a miss)
-    score: float = 0.0
 
 
 def knot_vector(values: np.ndarray, k: int, breaks: np.ndarray | None = None) -> np.ndarray:
@@ -838,11 +834,6 @@ class FitData:
             the quadrature points (:mod:`cq_biharmonic.core.reference`): the fairness
             energy over the domain is then of S - R (its second derivatives less R's), so
             the fit is not pulled flat where the hole is curved; None: of S itself.
-        bnd_allow, chk_allow: (#b,2) and (#c,2) the gap (model units) and angle (degrees)
-            the fit may have at the samples and at the check points, where the data
-            permit no less than the tolerances (an edge that lies off its face, or leaves
-            its tangent plane); NaN rows or None: the tolerances.  The fit is judged and
-            refined against them; its rows are weighted by the tolerances all the same.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -857,8 +848,6 @@ class FitData:
     breaks_uv: np.ndarray | None = None
     bnd_W: np.ndarray | None = None
     quad_ref: np.ndarray | None = None
-    bnd_allow: np.ndarray | None = None
-    chk_allow: np.ndarray | None = None
 
 
 @dataclass
@@ -930,13 +919,14 @@ class _Setup:
     brk: np.ndarray
     tri: bool = False
     stretch: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    allow: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
     """Centre the data, pad the parameter box, and place the starting knots."""
     c0 = data.bnd_X.mean(axis=0)
-    d = replace(data, bnd_X=data.bnd_X - c0, int_X=data.int_X - c0, chk_X=data.chk_X - c0)
+    d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
+                data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
+                data.quad_ref)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -974,15 +964,9 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     tri = (bool(g2.sum() >= TRI_SHARE * max(int(g1.sum()), 1) and g2.any())
            if opts.triharmonic is None else bool(opts.triharmonic))
-    allow = np.tile([opts.gap_tol, opts.angle_tol_deg], (len(allN), 1))
-    for a, A in ((0, d.chk_allow), (len(d.chk_uv), d.bnd_allow)):
-        if A is not None:
-            part = allow[a:a + len(A)]
-            given = np.isfinite(A)
-            part[given] = np.maximum(part[given], np.asarray(A, float)[given])
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2], allow)
+                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2])
 
 
 def _stretch(uv: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -1262,15 +1246,12 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         S = Surface(tu, tv, k, np.asarray(x).reshape(A["S"].P.shape))
         gaps, angs = _measure(st, A, S)
         curv = _curvature_errors(st, A, x) if st.g2.any() else np.zeros(0)
-        # judged against what the data permit at each point (the tolerances, or more)
-        g_over, a_over = float((gaps / st.allow[:, 0]).max()), float((angs / st.allow[:, 1]).max())
-        curv_max = float(curv.max()) if len(curv) else 0.0
-        score = max(g_over, a_over, curv_max / CURVATURE_TOL)
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r,
-                        curv_max, score)
+                        float(curv.max()) if len(curv) else 0.0)
+        score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)
         # the other figure decides between fits whose worst one ties (within TIE): a
         # corner's angle that no fit can lower must not keep a fit with the larger gap
-        other = min(g_over, a_over)
+        other = min(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg)
         if best is None or score < best[0] * (1.0 - TIE) or (score <= best[0] * (1.0 + TIE) and other < best[3]):
             best = (score, S, rep, other)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
@@ -1278,7 +1259,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         if r >= opts.max_refinements and (score > NEAR_MISS or S.P.shape[0] * S.P.shape[1] > EXTRA_POLES):
             break                       # the extra rounds are for near misses on small grids
         prev, near = score, S
-        bad = (gaps > REFINE_AT * st.allow[:, 0]) | (angs > REFINE_AT * st.allow[:, 1])
+        bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
         where = st.pts[bad]
         if len(curv):
             where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))

@@ -32,7 +32,7 @@ from .boundary import (
     side_starts,
 )
 from .domain import Domain
-from .fit import FitData, FitOptions, FitReport, Surface, fit_surface
+from .fit import CURVATURE_TOL, FitData, FitOptions, FitReport, Surface, fit_surface
 from .mesh import default_max_area, triangulate
 from .operators import boundary_mass, cotmatrix, massmatrix, triangle_areas
 from .parameterization import LocalParam, Side, harmonic, local_parameterizations, normal_derivative
@@ -63,9 +63,6 @@ class BoundaryRows:
         W: (#b,3,3) the neighbours' second fundamental forms at the samples (3D tensors,
             II(a, b) = a . W b, relative to N) where the patch must meet their curvature
             (G2), NaN elsewhere; None: no G2 samples.
-        allow, chk_allow: (#b,2) and (#c,2) the gap and angle (degrees) the fit may have
-            at the samples and the check points (``FitData.bnd_allow``); None: the
-            tolerances.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -75,8 +72,6 @@ class BoundaryRows:
     chk_N: np.ndarray
     breaks_uv: np.ndarray | None = None
     W: np.ndarray | None = None
-    allow: np.ndarray | None = None
-    chk_allow: np.ndarray | None = None
 
 
 class Patch:
@@ -272,7 +267,7 @@ class Patch:
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(quad), quad_w=triangle_areas(V, F), breaks_uv=brk,
-                       bnd_W=rows.W, quad_ref=qref, bnd_allow=rows.allow, chk_allow=rows.chk_allow)
+                       bnd_W=rows.W, quad_ref=qref)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -286,8 +281,7 @@ class Patch:
         W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W,
-                            _padded(rows.allow, len(uv)), _padded(rows.chk_allow, len(cuv)))
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False,
@@ -301,7 +295,8 @@ class Patch:
         best = None
         for c in cells:
             surf, rep = self.fit(U, rows_for(c), replace(options, cells=c), rotate, ref)
-            score = rep.score
+            score = max(rep.gap / options.gap_tol, rep.angle_deg / options.angle_tol_deg,
+                        rep.curvature / CURVATURE_TOL)
             if best is None or score < best[0]:
                 best = (score, surf, rep, c)
             if score <= 1.0:
@@ -322,19 +317,10 @@ def _every_other_row(rows: BoundaryRows) -> BoundaryRows:
     keep[::2] = True
     if not len(rows.uv) or len(rows.uv) % 2:
         return rows
-    allow = chk_allow = None
-    if rows.allow is not None and rows.chk_allow is not None:
-        allow, chk_allow = rows.allow[keep], np.vstack((rows.chk_allow, rows.allow[~keep]))
     return BoundaryRows(rows.uv[keep], rows.X[keep], rows.N[keep],
                         np.vstack((rows.chk_uv, rows.uv[~keep])), np.vstack((rows.chk_X, rows.X[~keep])),
                         np.vstack((rows.chk_N, rows.N[~keep])), rows.breaks_uv,
-                        None if rows.W is None else rows.W[keep], allow, chk_allow)
-
-
-def _padded(allow: np.ndarray | None, n: int) -> np.ndarray | None:
-    """Allowances (#,2) with n rows more of NaN (the tolerances: points and curves inside
-    the hole), or None."""
-    return None if allow is None else np.vstack((allow, np.full((n, 2), np.nan)))
+                        None if rows.W is None else rows.W[keep])
 
 
 def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:
@@ -342,4 +328,4 @@ def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:
     in -u reflected is a basis in u on the knots -t reversed, its poles in reverse order."""
     S = Surface(-surf.tv[::-1].copy(), surf.tu, surf.k,
                 np.ascontiguousarray(surf.P[:, ::-1, :].transpose(1, 0, 2)))
-    return S, FitReport(rep.gap, rep.angle_deg, (rep.cells[1], rep.cells[0]), rep.refinements, rep.curvature, rep.score)
+    return S, FitReport(rep.gap, rep.angle_deg, (rep.cells[1], rep.cells[0]), rep.refinements, rep.curvature)

@@ -329,15 +329,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[_EdgeEnd] = []
-    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W", "A", "cA")}
-
-    def allowed(le, X: np.ndarray) -> np.ndarray:
-        """(m, 2) the gap and angle the fit may have at points X of edge ``le`` (the
-        tolerances, more where the edge lies off its face or leaves its tangent plane)."""
-        if permits is None:
-            return np.tile([opts.tolerance, opts.angle_tolerance], (len(X), 1))
-        gap, ang, _ = permits.edge_allowance(le.index, X, opts.tolerance, opts.angle_tolerance)
-        return np.column_stack((gap, ang))
+    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
 
     def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
@@ -367,7 +359,6 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             uv[0::2] = pts[:-1]
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
-            rows["A"].append(allowed(le, r.X[:-1]))
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
             g2 = _continuity(le, opts) == "G2"
             if not g2:
@@ -384,7 +375,6 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             rows["cuv"].append(spl(tm))
             cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
             rows["cX"].append(cX)
-            rows["cA"].append(allowed(le, rm.X))
             rows["cN"].append(cN if g1 else np.full_like(rm.N, np.nan))
             off += m
         splines.append(row)
@@ -403,7 +393,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             seams.append((j.point, SEAM_REACH * j.reach, j.rel))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
-                      W=v["W"] if np.isfinite(v["W"]).any() else None, allow=v["A"], chk_allow=v["cA"])
+                      W=v["W"] if np.isfinite(v["W"]).any() else None)
     permitted: dict[int, float] = {}
     for j in junctions:
         for index in j.edges:

@@ -122,12 +122,16 @@ class Permits:
         t = self.tilts.get(index)
         return 0.0 if t is None else float(t[1].max())
 
-    def edge_allowance(self, index: int, X: np.ndarray, tolerance: float,
-                       angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """What :meth:`allowance` allows at points X (m, 3) of edge ``index`` from the
-        edge alone, its corners aside: the gap max(tolerance, the edge's offset from its
-        face), the angle the tolerance plus its tilt off the face's tangent plane near
-        there (the fit is held to these: the mended corners' data are its rows already)."""
+    def allowance(self, index: int, X: np.ndarray, tolerance: float,
+                  angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """The gap and angle allowed at points X (m, 3) of edge ``index``.
+
+        Returns:
+            (gap (m,), angle in degrees (m,), why (m,)): max(tolerance, the edge's
+            offset, the gap of a corner whose reach holds the point), the same for the
+            angle, and per point what set the gap or angle beyond the tolerances
+            ("" where nothing did).
+        """
         X = np.asarray(X, float).reshape(-1, 3)
         m = len(X)
         gap = np.full(m, float(tolerance))
@@ -147,20 +151,6 @@ class Permits:
             text = f"edge {index} leaves its face's tangent plane by {tilt.max():.2g} deg"
             for i in np.flatnonzero(up):
                 why[i] = why[i] or text
-        return gap, ang, why
-
-    def allowance(self, index: int, X: np.ndarray, tolerance: float,
-                  angle_tolerance: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """The gap and angle allowed at points X (m, 3) of edge ``index``.
-
-        Returns:
-            (gap (m,), angle in degrees (m,), why (m,)): max(tolerance, the edge's
-            offset, the gap of a corner whose reach holds the point), the same for the
-            angle, and per point what set the gap or angle beyond the tolerances
-            ("" where nothing did).
-        """
-        X = np.asarray(X, float).reshape(-1, 3)
-        gap, ang, why = self.edge_allowance(index, X, tolerance, angle_tolerance)
         for c in self.corners:
             if index not in c.edges:
                 continue
