@@ -251,8 +251,6 @@ class Patch:
         def to_fit(uv: np.ndarray) -> np.ndarray:
             return np.column_stack((uv[:, 1], -uv[:, 0])) if rot else uv
         interior = np.setdiff1d(np.arange(len(V)), np.concatenate((self.boundary, self.mesh.inner)))
-        if ref is not None and ref.exact:
-            rows = _every_other_row(rows)
         rows = self._with_interior(rows)
         brk = None if rows.breaks_uv is None else to_fit(np.asarray(rows.breaks_uv, float).reshape(-1, 2))
         if ref is not None and ref.exact:
@@ -304,23 +302,6 @@ class Patch:
         if best is None:
             raise ValueError("fit_best: no starting knot spans given")
         return best[1], best[2], best[3]
-
-
-def _every_other_row(rows: BoundaryRows) -> BoundaryRows:
-    """The boundary rows of an exact quadric hole for its fit: every other sample (each
-    edge's samples come in an even number, so every edge keeps its first, the loop's
-    corner), the others judged as check points.  Its data lie on the quadric, smooth
-    to every order, and a quintic on EXACT_CELLS spans has some 30 samples per
-    boundary cell at the default resolution: half as many fix it as well, for half the
-    rows' cost, and the fit is judged at every sample as before."""
-    keep = np.zeros(len(rows.uv), bool)
-    keep[::2] = True
-    if not len(rows.uv) or len(rows.uv) % 2:
-        return rows
-    return BoundaryRows(rows.uv[keep], rows.X[keep], rows.N[keep],
-                        np.vstack((rows.chk_uv, rows.uv[~keep])), np.vstack((rows.chk_X, rows.X[~keep])),
-                        np.vstack((rows.chk_N, rows.N[~keep])), rows.breaks_uv,
-                        None if rows.W is None else rows.W[keep])
 
 
 def unrotate(surf: Surface, rep: FitReport) -> tuple[Surface, FitReport]:
