@@ -380,6 +380,7 @@ class Local:
         cap = int(count.max())
         if cap > 3 * count.mean():
             cap = int(max(8, np.percentile(count, 90)))
+        cap = min(cap, GRAM_BLOCK)          # (fine meshes: the blocks' memory stays that of the rows)
         nb = (count + cap - 1) // cap
         bstart = np.r_[0, np.cumsum(nb)[:-1]]
         blk = np.repeat(bstart, count) + rank // cap
