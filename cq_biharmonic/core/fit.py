@@ -31,8 +31,8 @@ boundary curve's normal curvature, the same on both sides, so the row matches th
 normal curvature across the edge, II_S(S_n, S_n) = II_j(S_n, S_n); and II(tau, .)
 already agrees on both sides (dN/dtau is the same), so the whole second fundamental
 form agrees: curvature continuity.  The right-hand side depends on S_u, S_v; it is
-taken at the previous solve (G2_ROUNDS solves of one factorisation, the first
-from the G1 fit).  The tangential part of S's second derivatives is left to the
+taken at the previous solve (solves of one factorisation, the first from the
+boundary's stretch, see :func:`_curvature_rows`).  The tangential part of S's second derivatives is left to the
 rest of the fit.
 
 The triharmonic patch.  With position, tangent plane and curvature given along the
@@ -52,7 +52,11 @@ loose pull on the parameterisation (TRI_DATA); see TRI_SHARE for when.
 The tangent-plane rows couple x, y and z, so the three coordinates are solved
 together: the unknowns are interleaved so that the normal equations are banded,
 and one banded Cholesky factorisation (refined once against the residual) solves them;
-the band follows the shorter side of the pole grid.  The knots are refined locally
+the band follows the shorter side of the pole grid.  The normal equations are never
+a sparse matrix product: the rows' non-zero basis values at each point
+(:class:`Local`) are multiplied per knot cell, whose points share their columns, and
+added into the pole grid's offset form (:class:`Banded`: each pole's couplings with
+the poles at most k away), which goes into LAPACK's band storage by slices.  The knots are refined locally
 (the spans around the points that miss the tolerances are halved, degree unchanged)
 until the measured gap and normal angle at the samples and at check points between
 them meet the tolerances, refining stops helping, the refinement budget is spent or
