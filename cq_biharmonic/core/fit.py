@@ -503,25 +503,17 @@ class Banded:
         y = np.einsum("abiuvj,abjuv->abi", self.O, win, optimize=True).ravel()
         return y if self.extra is None else y + self.extra @ x
 
-    def band(self, transpose: bool = False) -> tuple[np.ndarray, int, sp.csr_matrix | None]:
-        """(ab, bw, extra): the upper triangle in LAPACK's band storage
-        (ab[bw + i - j, j] = K[i, j], i <= j) of the matrix, or with ``transpose`` of the
-        matrix on the unknowns renumbered c (iv nu + iu) + i, and ``extra`` renumbered
-        likewise (its entries are added into ab here)."""
+    def band(self, transpose: bool = False) -> tuple[np.ndarray, int]:
+        """(ab, bw): the upper triangle in LAPACK's band storage (ab[bw + i - j, j] =
+        K[i, j], i <= j) of the matrix, or with ``transpose`` of the matrix on the
+        unknowns renumbered c (iv nu + iu) + i.  Only for a matrix without ``extra``
+        (:func:`_factor` takes one with far entries through its CSR form)."""
+        if self.extra is not None:
+            raise ValueError("Banded.band: the matrix has entries beyond its offset form")
         O = self.O.transpose(1, 0, 2, 4, 3, 5) if transpose else self.O
         n1, n2, c, w, _, _ = O.shape
         k = (w - 1) // 2
-        extra = self.extra
-        if extra is not None and transpose:
-            cp = np.arange(n1 * n2).reshape(n2, n1).T.ravel()        # new index -> old
-            perm = (c * cp[:, None] + np.arange(c)).ravel()
-            extra = extra[perm][:, perm].tocsr()
         bw = c * (k * n2 + k) + c - 1
-        U = None
-        if extra is not None:
-            U = sp.triu(extra).tocoo()
-            if U.nnz:
-                bw = max(bw, int((U.col - U.row).max()))
         ab = np.zeros((bw + 1, c * n1 * n2))
         abv = ab.reshape(bw + 1, n1, n2, c)
         for d1 in range(w):
@@ -538,9 +530,7 @@ class Banded:
                         if s < 0:
                             continue
                         abv[bw - s, a1 + d1 - k:b1 + d1 - k, a2 + d2 - k:b2 + d2 - k, j] = O[a1:b1, a2:b2, i, d1, d2, j]
-        if U is not None and U.nnz:
-            np.add.at(ab, (bw + U.row - U.col, U.col), U.data)
-        return ab, bw, extra
+        return ab, bw
 
 
 @dataclass
@@ -696,19 +686,28 @@ def _grams_1d(t: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return key // n, key % n, vals
 
 
-def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
+def _thin_plate_offset(S: Surface) -> np.ndarray:
     """The thin-plate energy of S over its whole parameter box as a quadratic form in the
-    control points: integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 = P^T T P, with T built from
-    1D Gram matrices (tensor-product B-splines: T = G2u x G0v + 2 G1u x G1v + G0u x G2v,
-    the three on one pattern, so summed entry by entry)."""
-    nv = len(S.tv) - S.k - 1
-    ru, cu, gu = _grams_1d(S.tu, S.k)
-    rv, cv, gv = _grams_1d(S.tv, S.k)
-    vals = np.outer(gu[2], gv[0]) + 2.0 * np.outer(gu[1], gv[1]) + np.outer(gu[0], gv[2])
-    rows = (ru[:, None] * nv + rv[None, :]).ravel()
-    cols = (cu[:, None] * nv + cv[None, :]).ravel()
-    n = (len(S.tu) - S.k - 1) * nv
-    return sp.csr_matrix((vals.ravel(), (rows, cols)), shape=(n, n))
+    control points, in the pole grid's offset form (nu, nv, 1, 2k+1, 2k+1, 1) (see
+    :class:`Banded`): integral of |S_uu|^2 + 2 |S_uv|^2 + |S_vv|^2 = P^T T P, with
+    T = G2u x G0v + 2 G1u x G1v + G0u x G2v from the 1D Gram matrices, each a band of
+    2k+1 offsets per pole, so T is their outer products entry by entry."""
+    k = S.k
+
+    def bands(t: np.ndarray) -> np.ndarray:
+        r, c, vals = _grams_1d(t, k)
+        g = np.zeros((3, len(t) - k - 1, 2 * k + 1))
+        g[:, r, c - r + k] = vals
+        return g
+    gu, gv = bands(S.tu), bands(S.tv)
+    T = (gu[2][:, None, :, None] * gv[0][None, :, None, :] + 2.0 * gu[1][:, None, :, None] * gv[1][None, :, None, :]
+         + gu[0][:, None, :, None] * gv[2][None, :, None, :])
+    return T[:, :, None, :, :, None]
+
+
+def _thin_plate_gram(S: Surface) -> sp.csr_matrix:
+    """:func:`_thin_plate_offset` as a sparse matrix (nu nv, nu nv)."""
+    return _offset_csr(_thin_plate_offset(S))
 
 
 def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Callable[[np.ndarray], np.ndarray]:
@@ -725,10 +724,17 @@ def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Cal
     (a long narrow domain refined along its length costs as much as a short one).  Each
     solve takes one step of iterative refinement."""
     from scipy.linalg import cho_solve_banded, cholesky_banded
+    if isinstance(K, Banded):
+        grid = (K.O.shape[0], K.O.shape[1])
+        if K.extra is not None:          # far entries: through the CSR form
+            K = K.csr()
+    n = K.O.shape[0] * K.O.shape[1] if isinstance(K, Banded) else K.shape[0] // 3
     perm = None
-    if isinstance(K, Banded) and K.extra is None:
+    if grid is not None and grid[1] > grid[0]:
+        cp = np.arange(n).reshape(grid).T.ravel()          # new index iv * nu + iu -> old
+        perm = (3 * cp[:, None] + np.arange(3)).ravel()
+    if isinstance(K, Banded):
         nu, nv = K.O.shape[:2]
-        n = nu * nv
         # the ridge and the diagonal scaling (below) in the offset form, then the band
         k = (K.O.shape[3] - 1) // 2
         i3 = np.arange(3)
@@ -740,20 +746,10 @@ def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Cal
         dp[k:k + nu, k:k + nv] = d
         win = np.lib.stride_tricks.sliding_window_view(dp, (2 * k + 1, 2 * k + 1), axis=(0, 1))
         O *= d[:, :, :, None, None, None] * win.transpose(0, 1, 3, 4, 2)[:, :, None]
-        ab, bw, _ = Banded(O).band(transpose=nv > nu)
-        if nv > nu:
-            cp = np.arange(n).reshape(nu, nv).T.ravel()        # new index iv * nu + iu -> old
-            perm = (3 * cp[:, None] + np.arange(3)).ravel()
+        ab, bw = Banded(O).band(transpose=nv > nu)
         d = d.ravel()
         matvec = K.matvec
     else:
-        if isinstance(K, Banded):
-            K = K.csr()
-        n = K.shape[0] // 3
-        if grid is not None and grid[1] > grid[0]:
-            nu, nv = grid
-            cp = np.arange(n).reshape(nu, nv).T.ravel()
-            perm = (3 * cp[:, None] + np.arange(3)).ravel()
         Kp = K if perm is None else K[perm][:, perm]
         U = sp.triu(Kp).tocoo()
         r, c, v = U.row, U.col, U.data
@@ -768,7 +764,6 @@ def _factor(K: sp.spmatrix | Banded, grid: tuple[int, int] | None = None) -> Cal
         # symmetric diagonal scaling: the boundary rows weigh some 1e12 times the rest
         dd = 1.0 / np.sqrt(ab[bw])
         ab[bw + r - c, c] *= dd[r] * dd[c]
-        ab[bw] = 1.0
         d = dd if perm is None else _unpermute(dd, perm)
     cb = cholesky_banded(ab, lower=False, check_finite=False)
 
@@ -1134,11 +1129,11 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
         wi = TRI_DATA * wi
     li = S.local(d.int_uv, [(0, 0)])
     Vi = wi[:, None] * li.vals[0]
-    DtD = _thin_plate_gram(S)
+    DtD = _thin_plate_offset(S)
     # fairness weight: a curvature of 1/size over the box costs like sigma_i
     ws = FAIR * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     rhs_f = li.scatter(Vi[:, None, :], (d.int_X * wi[:, None])[:, None, :])
-    Gf = li.gram(Vi[:, None, :]) + Banded(_csr_offset(DtD, (nu, nv), k)[0] * ws ** 2)
+    Gf = li.gram(Vi[:, None, :]) + Banded(DtD * ws ** 2)
     if d.quad_uv is not None and ENERGY > 0:
         lq, Vq, rq = _fairness_rows(S, st, h)
         Gf = Gf + lq.gram(Vq)
