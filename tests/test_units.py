@@ -192,14 +192,54 @@ def test_nearest_distance_and_its_strip_filter():
     assert np.array_equal(full < 0.1, part < 0.1) and np.allclose(full[full < 0.1], part[full < 0.1])
 
 
+def _wave(u, v):
+    return 0.05 * (u * u + v * v) ** 4 * np.cos(12 * np.arctan2(v, u))
+
+
+def _wave_disc():
+    e = 1e-6
+    f = _wave
+    data, _ = _disc_data(f, lambda u, v: ((f(u + e, v) - f(u - e, v)) / (2 * e), (f(u, v + e) - f(u, v - e)) / (2 * e)))
+    return data
+
+
+def _boundary_gap(S) -> float:
+    """Largest distance from z = _wave on the unit circle (4000 points, ten times the
+    samples) to the surface at the same parameters."""
+    a = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
+    uv = np.column_stack([np.cos(a), np.sin(a)])
+    X = np.column_stack([uv, _wave(uv[:, 0], uv[:, 1])])
+    return float(np.linalg.norm(S(uv) - X, axis=1).max())
+
+
+def test_a_near_miss_is_fitted_again_at_the_higher_degree(monkeypatch):
+    """The boundary of z = 0.05 r^8 cos 12 theta waves faster than bicubic spans follow:
+    the bicubic fit refines and still misses the gap (3.0e-6 at its check points); a fit
+    within RETRY_BELOW of its tolerances is fitted again at ALT_DEGREE, and the quartic one
+    meets them on its starting spans, measured here at ten times the samples against the
+    function itself."""
+    data = _wave_disc()
+    opts = FitOptions(1e-6, 0.01, max_refinements=4)
+    monkeypatch.setattr(_fit, "ALT_DEGREE", 3)
+    cubic, rep3 = fit_surface(data, opts)
+    monkeypatch.undo()
+    S, rep = fit_surface(data, opts)
+    assert cubic.k == 3 and 1e-6 < rep3.gap <= _fit.RETRY_BELOW * 1e-6
+    assert _boundary_gap(cubic) > 2e-6                     # measured 3.0e-6
+    assert S.k == _fit.ALT_DEGREE == 4
+    assert rep.gap <= 1e-6 and rep.angle_deg <= 0.01, rep
+    assert _boundary_gap(S) <= 1e-6                         # measured 7.0e-7
+    assert S.P.shape[0] * S.P.shape[1] < cubic.P.shape[0] * cubic.P.shape[1]
+
+
 def test_refinement_stops_at_the_pole_budget(monkeypatch):
     """No refinement beyond MAX_POLES control points: on a surface whose boundary waves
     (z = 0.05 r^8 cos 12 theta on the unit disc) the starting knots cannot follow, the fit
     refines to 52 x 51 poles unbudgeted; with a budget of 1200 it keeps the 29 x 29 it
-    started with and reports the miss."""
-    f = lambda u, v: 0.05 * (u * u + v * v) ** 4 * np.cos(12 * np.arctan2(v, u))   # noqa: E731
-    e = 1e-6
-    data, _ = _disc_data(f, lambda u, v: ((f(u + e, v) - f(u - e, v)) / (2 * e), (f(u, v + e) - f(u, v - e)) / (2 * e)))
+    started with and reports the miss (bicubic only: the quartic retry of a near miss,
+    ALT_DEGREE, meets the tolerances on its starting spans, see the next test)."""
+    monkeypatch.setattr(_fit, "ALT_DEGREE", 3)
+    data = _wave_disc()
     opts = FitOptions(1e-6, 0.01, max_refinements=4)
     free, _ = fit_surface(data, opts)
     assert free.P.shape[0] * free.P.shape[1] > 1200

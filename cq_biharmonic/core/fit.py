@@ -71,7 +71,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -170,6 +170,15 @@ REFINE_AT = 0.8
 #: bar's vertex blend: its angle 2.6 times the tolerance at a corner in every round, its
 #: gap 1.2e-6 in the round kept and 2.2e-7 in the next).
 TIE = 0.01
+#: A fit still missing its tolerances by at most RETRY_BELOW after MARGINS is fitted
+#: once more at this degree (from the same starting spans, the first margins) and the
+#: better of the two kept.  Where the boundary turns fast over a few spans (a fillet's
+#: short arcs, a quarter circle over 3 units of a strip 70 long) halving cubic spans
+#: stops helping once they near the samples' spacing (the poles between samples are
+#: then held by the fairness alone; the mouse's side blend went from 4.0e-6 at its
+#: first refinement to 5e-6 and then 0.3 at the next two), while quartic spans of the
+#: same length follow it (4.7e-7, within the tolerance).  Only near misses pay for it.
+ALT_DEGREE = 4
 #: No refinement beyond this many control points: every inserted knot adds a whole row
 #: of them, the banded factorisation grows with their number times the square of the
 #: shorter side, and on the real-parts corpus no fit that needed more met the
@@ -1287,6 +1296,9 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
             break
         best = _refine(st, margins, cache, best)
     assert best is not None
+    if 1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE:
+        # a near miss: once more at the higher degree, from the same starting spans
+        best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE)), MARGINS[0], {}, best)
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
     return S, rep
