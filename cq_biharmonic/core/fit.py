@@ -170,9 +170,11 @@ REFINE_AT = 0.8
 #: bar's vertex blend: its angle 2.6 times the tolerance at a corner in every round, its
 #: gap 1.2e-6 in the round kept and 2.2e-7 in the next).
 TIE = 0.01
-#: A fit still missing its tolerances by at most RETRY_BELOW after MARGINS is fitted
-#: once more at this degree (from the same starting spans, the first margins) and the
-#: better of the two kept.  Where the boundary turns fast over a few spans (a fillet's
+#: A fit still missing its gap tolerance by at most RETRY_BELOW after MARGINS (its
+#: angles and curvature within theirs) is fitted once more at this degree (from the
+#: same starting spans, the first margins) and the better of the two kept.  (An angle
+#: missed at a corner is the data's, which no degree mends: the valve's vertex blends
+#: kept theirs at degree 4, at 1.6 times the time.)  Where the boundary turns fast over a few spans (a fillet's
 #: short arcs, a quarter circle over 3 units of a strip 70 long) halving cubic spans
 #: stops helping once they near the samples' spacing (the poles between samples are
 #: then held by the fairness alone; the mouse's side blend went from 4.0e-6 at its
@@ -1296,8 +1298,10 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
             break
         best = _refine(st, margins, cache, best)
     assert best is not None
-    if 1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE:
-        # a near miss: once more at the higher degree, from the same starting spans
+    rep = best[2]
+    if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.angle_deg <= opts.angle_tol_deg
+            and rep.curvature <= CURVATURE_TOL):
+        # a near miss of the gap alone: once more at the higher degree, same starting spans
         best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE)), MARGINS[0], {}, best)
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
