@@ -506,6 +506,34 @@ def test_annular_hole_two_loops_one_patch(cq):
     assert dev <= 0.015 * hole_diameter(shell), dev
 
 
+# measured: sphere5 0.013% of the hole's diameter, box_corner 2.7% (its default, projected
+# with the quadric reference, 0.64%): the polygon keeps lengths along the loop only, and a
+# domain that is no projection has no reference quadric, so it is the last resort of auto
+POLYGON_REL_DEVIATION = {"sphere5": 0.002, "box_corner": 0.05}
+
+
+@pytest.mark.parametrize("name", ["sphere5", "box_corner"])
+def test_the_polygon_domain_fills_within_the_bars(cq, name):
+    """domain='polygon' (one loop laid round a circle, its corners on it: convex whatever
+    the hole does) fills the sphere's pentagon and the box's vertex blend within the bars,
+    measured independently, one closed valid solid near the removed face; a hole of two
+    loops is refused with what to use instead."""
+    case = CASES[name](cq)
+    res = cqb.fill_holes(case.shell, domain="polygon")
+    assert any("domain by polygon" in n for n in res.report.notes), res.report.notes
+    check_closed_valid_solid(res, case.volume)
+    assert_g1(boundary_figures(case.shell, res), name)
+    dev = float(np.max(case.distance(fill_points(topods(res.faces[0])))))
+    assert dev <= POLYGON_REL_DEVIATION[name] * hole_diameter(case.shell), dev
+    if name == "sphere5":
+        s = cq.Solid.makeSphere(10, angleDegrees1=-90)
+        keep, _ = cut_region(s, cq.Workplane("XY").circle(6).circle(2.5).extrude(20).val())
+        shell = cq_shell(cq, keep)
+        outer, inner = free_wires(shell)
+        with pytest.raises(cqb.FillError, match=r"domain='polygon' needs a hole of one loop"):
+            cqb.fill_holes(shell, [[cq.Wire(outer), cq.Wire(inner)]], domain="polygon")
+
+
 # --------------------------------------------------------------------------- errors
 
 @pytest.fixture(scope="module")

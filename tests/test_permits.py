@@ -250,8 +250,9 @@ def test_a_fit_folded_inside_is_filled_again_or_refused(monkeypatch):
                for n in res.report.notes), res.report.notes
     monkeypatch.setattr(Patch, "fold", lambda self, U, surf: (170.0, 0))
     with pytest.raises(cqb.FillError, match=r"hole 0 .*folds over inside the hole near \(.*at resolution 1500 and "
-                                            r"at 3750, 750; with domain='project', domain='rectangle' it folds or "
-                                            r"cannot be filled as well; no fill is returned"):
+                                            r"at 3750, 750; with domain='project', domain='rectangle', "
+                                            r"domain='polygon' it folds or cannot be filled as well; no fill is "
+                                            r"returned"):
         cqb.fill_holes(crease_shell(), continuity="G1")
 
 
@@ -280,7 +281,8 @@ def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
         with pytest.raises(cqb.FillError, match=r"hole 0: the fill misses edge \d+ \(through \(.*\)\): it lies up "
                                                 r"to 1\.\d+e-04 off it, .* beyond the 1\.00e-06 the data permit there "
                                                 r".*no fill is returned \(also tried domain='develop': \w[\w ]*; "
-                                                r"domain='rectangle': \w[\w ]*; resolution=3750: misses too\)\.  Try "
+                                                r"domain='rectangle': \w[\w ]*; domain='polygon': \w[\w ]*; "
+                                                r"resolution=3750: misses too\)\.  Try "
                                                 r"filling it in smaller holes; "
                                                 r"tolerance=0\.0001\d accepts") as err:
             cqb.fill_holes(c.shell, c.holes, strict=strict)

@@ -365,6 +365,54 @@ def test_a_four_cornered_loop_is_laid_on_a_rectangle():
     assert d.plane is None
 
 
+def _convex(P: np.ndarray) -> bool:
+    """Whether the closed polygon P (#m,2) turns left (or runs straight) at every point."""
+    a, b = np.roll(P, -1, axis=0) - P, P - np.roll(P, 1, axis=0)
+    return bool(((b[:, 0] * a[:, 1] - b[:, 1] * a[:, 0]) >= -1e-12 * np.abs(P).max() ** 2).all())
+
+
+def _crossing_loop(n: int = 240):
+    """A closed 3D loop that neither projects nor develops without crossing itself: an
+    epicycle (the point of a circle of radius 0.5 turning three times as fast round the
+    unit circle), lifted by 0.3 sin t, its faces' normals all +z, three corners."""
+    t = 2 * np.pi * np.arange(n) / n
+    X = np.column_stack([np.cos(t) + 0.5 * np.cos(3 * t), np.sin(t) + 0.5 * np.sin(3 * t), 0.3 * np.sin(t)])
+    return X, np.tile([0.0, 0.0, 1.0], (n, 1)), [0, n // 3, 2 * n // 3]
+
+
+def test_any_loop_is_laid_on_a_convex_polygon():
+    """The polygon domain: every sample on a circle of the loop's length by arc length or
+    on the side between two corners (the corners on that circle), counter-clockwise, convex
+    and so simple, whatever the loop does in 3D; with fewer than three corners the circle
+    itself; auto takes it for the hole filler's loops (corners given) where the projection
+    and the development cross themselves, and refuses such a loop without corners."""
+    X, N, corners = _crossing_loop()
+    for method in ("project", "develop"):
+        with pytest.raises(FillError, match="cannot be mapped"):
+            domain.flatten([X], [N], method)
+    with pytest.raises(FillError, match="cannot be mapped"):
+        domain.flatten([X], [N], "auto")
+    d = domain.flatten([X], [N], "auto", [corners])
+    P = d.loops[0]
+    assert d.method == "polygon" and d.plane is None and not d.mirrored
+    seg = np.linalg.norm(np.roll(X, -1, axis=0) - X, axis=1)
+    cum = np.concatenate(([0.0], np.cumsum(seg)))
+    L = cum[-1]
+    R = L / (2 * np.pi)
+    ang = 2 * np.pi * cum[corners] / L
+    np.testing.assert_allclose(P[corners], R * np.column_stack([np.cos(ang), np.sin(ang)]), atol=1e-12)
+    # side 0's samples along the chord from corner 0 to corner 1, by arc length
+    a, b = corners[0], corners[1]
+    run = (cum[a:b] - cum[a]) / (cum[b] - cum[a])
+    np.testing.assert_allclose(P[a:b], P[a] + run[:, None] * (P[b] - P[a]), atol=1e-12)
+    assert domain.check([P]) is None and domain.signed_area(P) > 0 and _convex(P)
+    C = domain.flatten([X], [N], "polygon").loops[0]          # no corners: the circle
+    np.testing.assert_allclose(np.linalg.norm(C, axis=1), R, rtol=1e-12)
+    assert domain.check([C]) is None and domain.signed_area(C) > 0 and _convex(C)
+    with pytest.raises(FillError, match="one loop"):
+        domain.flatten([X, X[::-1] * 0.5], [N, N[::-1]], "polygon")
+
+
 def test_auto_lays_a_steep_four_cornered_loop_on_a_rectangle():
     """auto: a strip whose normals turn 150 degrees across (no plane sees it at less than
     75 degrees) goes on the rectangle when its corners are given; without them (ribbon

@@ -201,8 +201,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
         raise FillError(f"option resolution={resolution!r} exceeds the cap of {MAX_RESOLUTION} mesh vertices "
                         "per hole (time and memory grow with it: about a minute and 2 GB at the cap); "
                         "use a smaller resolution")
-    if not isinstance(domain, str) or domain not in ("auto", "project", "develop", "rectangle"):
-        raise FillError(f"option domain={domain!r} must be 'auto', 'project', 'develop' or 'rectangle'")
+    if not isinstance(domain, str) or domain not in ("auto", "project", "develop", "rectangle", "polygon"):
+        raise FillError(f"option domain={domain!r} must be 'auto', 'project', 'develop', 'rectangle' or 'polygon'")
     if not isinstance(cross, str) or cross not in ("auto", "perpendicular", "own"):
         raise FillError(f"option cross={cross!r} must be 'auto', 'perpendicular' or 'own'")
     if not isinstance(reference, str) or reference not in ("quadric", "none"):
@@ -411,9 +411,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
         angle_tolerance: largest normal angle allowed along G1 edges (degrees).
         resolution: about how many vertices the domain mesh of each hole has
             (a whole number, 100 to :data:`MAX_RESOLUTION` = 200000).
-        domain: "auto", "project", "develop" or "rectangle" (how loops are mapped to the
-            plane, :mod:`cq_biharmonic.core.domain`; "rectangle" for one loop of four
-            corners, which "auto" takes where the neighbours are steep).
+        domain: "auto", "project", "develop", "rectangle" or "polygon" (how loops are
+            mapped to the plane, :mod:`cq_biharmonic.core.domain`; "rectangle" for one loop
+            of four corners, which "auto" takes where the neighbours are steep; "polygon"
+            for one loop, convex whatever the hole does, which "auto" takes where neither
+            the projection nor the development is simple).
         strict: raise :class:`FillError` when a tolerance is missed, or when G1 is
             asked along a hole edge that borders no face (True or False).
         cross: the ribbons' cross-boundary direction: "auto" (a B-spline face's own
@@ -518,7 +520,8 @@ class HoleProgress:
         ok: every edge (and point or curve of ``through``) within the tolerances.
         seconds: time taken by this hole's fill.
         mesh_vertices: vertices of its domain mesh.
-        domain: how its loops were mapped to the plane ("project", "develop" or "rectangle").
+        domain: how its loops were mapped to the plane ("project", "develop", "rectangle" or
+            "polygon").
     """
     hole: int
     loops: int
@@ -618,8 +621,8 @@ def _other_domains(opts: Options, h: HoleFill) -> list[tuple[str, Options]]:
     """(label, options) with each planar domain other than the one ``h`` was filled on;
     none where the caller chose the domain."""
     import dataclasses
-    return [(f"domain={m!r}", dataclasses.replace(opts, domain=m)) for m in ("project", "develop", "rectangle")
-            if opts.domain == "auto" and m != h.domain_method]
+    return [(f"domain={m!r}", dataclasses.replace(opts, domain=m))
+            for m in ("project", "develop", "rectangle", "polygon") if opts.domain == "auto" and m != h.domain_method]
 
 
 def _first_fill(loops: list[Loop], through: list, tries: list[tuple[str, Options]],
@@ -768,7 +771,8 @@ def _far_miss_message(hi: int, loops: list[Loop], h: HoleFill, missed: list, opt
             f"{f' ({len(missed)} edges miss so)' if len(missed) > 1 else ''}; no fill is returned"
             + (f" (also tried {'; '.join(tried)})." if tried else ".")
             + f"{hint}  {'Or try' if hint else 'Try'} "
-            + ("" if tried else "another domain (domain='project', 'develop' or 'rectangle'), a higher resolution, or ")
+            + ("" if tried else "another domain (domain='project', 'develop', 'rectangle' or 'polygon'), a higher "
+               "resolution, or ")
             + f"filling it in smaller holes; {accept} accepts a fill this far off")
 
 

@@ -690,10 +690,11 @@ def _add_fill_options(f: argparse.ArgumentParser) -> None:
     f.add_argument("--resolution", type=int, default=1500, metavar="N",
                    help="about how many vertices the domain mesh of each hole has; more is slower and "
                         "closer (default: %(default)s)")
-    f.add_argument("--domain", choices=["auto", "project", "develop", "rectangle"], default="auto",
+    f.add_argument("--domain", choices=["auto", "project", "develop", "rectangle", "polygon"], default="auto",
                    help="how the hole's loops are mapped to the plane: best-fit plane projection, "
-                        "development of the loops, a rectangle (one loop of four corners), or "
-                        "chosen per hole (default: %(default)s)")
+                        "development of the loops, a rectangle (one loop of four corners), a convex "
+                        "polygon (one loop, its corners on a circle), or chosen per hole (default: "
+                        "%(default)s)")
     f.add_argument("--cross", choices=["auto", "perpendicular", "own"], default="auto",
                    help="cross-boundary direction of the ribbons: the B-spline face's own parameter "
                         "direction on edges that are its parameter lines and the perpendicular tangent "

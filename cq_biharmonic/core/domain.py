@@ -36,6 +36,20 @@ Two methods, chosen automatically (``method="auto"``):
     ``auto`` takes it for such loops where the projection is not accepted or
     any adjacent tangent plane is steeper than RECTANGLE_STEEP to its plane.
 
+``polygon``
+    For a hole of one loop that neither projects nor develops without crossing itself
+    (a group of faces wrapping round a corner): the loop laid round a circle by arc
+    length, its corners the vertices of the polygon they span on it and the samples
+    between two corners along the side between them, in proportion to their arc
+    length (with fewer than three corners, on the circle itself).  A polygon whose
+    vertices lie on a circle in order is convex, and every side's samples advance along
+    it, so the boundary is simple and the map from the loop one to one whatever the
+    hole does in 3D: it cannot cross itself (the mesh and the fit over it then cannot
+    fold for the domain's sake; a fit can still fold where the data force it, at
+    corners whose faces meet at a large angle).  It keeps lengths only along the loop,
+    not across, so ``auto`` takes it last: for the hole filler's loops (corners known)
+    where the projection and the development are not simple.
+
 Loops come in fill-traversal order (the hole on the left seen from outside);
 the result has the outer loop counter-clockwise and inner loops clockwise,
 mirroring the plane when needed (reported as ``mirrored``).
@@ -65,7 +79,7 @@ RECTANGLE_STEEP = 60.0
 class Domain:
     """Attributes:
         loops: per loop, (#m,2) domain points of the loop's samples.
-        method: "project", "develop" or "rectangle".
+        method: "project", "develop", "rectangle" or "polygon".
         mirrored: True when the plane was mirrored to make the outer loop CCW.
         plane: (4,3) for a projected domain, the rows origin, e1, e2, n of its plane (a
             domain point (u, v) lies over origin + u e1 + v e2, mirroring included); None
@@ -285,6 +299,44 @@ def rectangle(X: np.ndarray, corners: Sequence[int] | np.ndarray) -> np.ndarray:
     return P
 
 
+def polygon(X: np.ndarray, corners: Sequence[int] | np.ndarray | None = None) -> np.ndarray:
+    """The polygon domain of one loop (see the module docstring): a convex domain for
+    any loop, whatever it does in 3D.
+
+    Every sample gets the angle 2 pi s / L on a circle of circumference L (s its arc
+    length from sample 0 along the loop, L the loop's length); with three corners or more
+    the corners are the vertices of the polygon they span on that circle (convex: its
+    vertices lie on a circle, in order) and the samples between two corners lie on the
+    side between them in proportion to their arc length; with fewer the samples lie on
+    the circle itself.
+
+    Args:
+        X: (#m,3) the loop's samples (closed, sample 0 not repeated).
+        corners: sample indices of its corners, or None.
+
+    Returns:
+        (#m,2) the samples' domain points, counter-clockwise about the origin.
+    """
+    m = len(X)
+    seg = np.linalg.norm(np.roll(X, -1, axis=0) - X, axis=1)
+    if (seg <= 0).any():
+        raise FillError("the hole's boundary has coincident consecutive samples (a zero-length edge?)")
+    cum = np.concatenate(([0.0], np.cumsum(seg)))
+    L = float(cum[-1])
+    R = L / (2.0 * np.pi)
+    on_circle = R * np.column_stack((np.cos(2 * np.pi * cum[:m] / L), np.sin(2 * np.pi * cum[:m] / L)))
+    c = sorted({int(k) % m for k in (corners if corners is not None else [])})
+    if len(c) < 3:
+        return on_circle
+    P = np.empty((m, 2))
+    for j in range(len(c)):
+        a, b = c[j], c[(j + 1) % len(c)]
+        idx = (a + np.arange((b - a) % m or m)) % m
+        run = (cum[idx] - cum[a]) % L / ((cum[b] - cum[a]) % L or L)
+        P[idx] = on_circle[a] + run[:, None] * (on_circle[b] - on_circle[a])
+    return P
+
+
 def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "auto",
             corners: Sequence[Sequence[int] | np.ndarray] | None = None) -> Domain:
     """Map the hole's loops to a planar domain.
@@ -292,9 +344,10 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     Args:
         X: per loop, (#m,3) boundary samples in fill-traversal order (outer loop first).
         N: per loop, (#m,3) unit normals of the adjacent faces (NaN rows where none).
-        method: "auto", "project", "develop" or "rectangle".
+        method: "auto", "project", "develop", "rectangle" or "polygon".
         corners: per loop, the sample indices of its corners (increasing), or None:
-            the rectangle needs one loop with four.
+            the rectangle needs one loop with four; "auto" falls back to the polygon
+            only with them.
 
     Returns:
         A :class:`Domain` with loops (#m,2), outer CCW, inner CW.
@@ -302,9 +355,14 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     Raises:
         FillError: when no method gives a valid domain.
     """
-    if method not in ("auto", "project", "develop", "rectangle"):
-        raise FillError(f"domain method must be 'auto', 'project', 'develop' or 'rectangle', not {method!r}")
+    if method not in ("auto", "project", "develop", "rectangle", "polygon"):
+        raise FillError("domain method must be 'auto', 'project', 'develop', 'rectangle' or 'polygon', "
+                        f"not {method!r}")
     quad = list(corners[0]) if corners is not None and len(X) == 1 and len(corners[0]) == 4 else None
+    if method == "polygon":
+        if len(X) != 1:
+            raise FillError("domain='polygon' needs a hole of one loop; use domain='auto', 'project' or 'develop'")
+        return Domain([polygon(X[0], None if corners is None else corners[0])], "polygon", False)
     if method == "rectangle":
         if quad is None:
             raise FillError("domain='rectangle' needs a hole of one loop with four corners; "
@@ -341,5 +399,7 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
         reasons.append(f"development: {why}")
     if candidates:
         return candidates[0]
+    if method == "auto" and len(X) == 1 and corners is not None:
+        return Domain([polygon(X[0], None if corners is None else corners[0])], "polygon", False)
     raise FillError("the hole cannot be mapped to a planar domain (" + "; ".join(reasons) +
                     "); split it into smaller holes or check that its loops are given outer loop first")

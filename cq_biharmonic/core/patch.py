@@ -81,15 +81,15 @@ class Patch:
     Args:
         loops: one :class:`~cq_biharmonic.core.boundary.BoundaryLoop` per loop.
         resolution: about how many vertices the mesh has.
-        method: the domain's method, "auto", "project", "develop" or "rectangle"
+        method: the domain's method, "auto", "project", "develop", "rectangle" or "polygon"
             (:func:`cq_biharmonic.core.domain.flatten`).
         interior: points and curves inside the domain the patch passes through (their
             mesh vertices are held at the given points), or None.
         domain: a domain already flattened from the same loops (a second patch over
             the same boundary, e.g. with interior constraints), or None to flatten.
         rectangle: whether "auto" may lay a loop of four corners on a rectangle (the hole
-            filler's choice for steep strips; the ribbon patches keep projection and
-            development).
+            filler's choice for steep strips) and a loop that neither projects nor develops
+            on a polygon; the ribbon patches keep projection and development.
 
     Attributes:
         loops: as given.
@@ -109,7 +109,7 @@ class Patch:
                  rectangle: bool = False) -> None:
         self.loops = list(loops)
         corners = ([np.asarray(lp.vertices)[list(lp.corners)] for lp in self.loops]
-                   if rectangle or method == "rectangle" else None)
+                   if rectangle or method in ("rectangle", "polygon") else None)
         self.domain = domain if domain is not None else _domain.flatten(
             [lp.X for lp in self.loops], [lp.N for lp in self.loops], method, corners)
         fem = [P[lp.vertices] for P, lp in zip(self.domain.loops, self.loops)]

@@ -65,7 +65,8 @@ class Options:
         tolerance: largest allowed gap between an edge and the fill (model units).
         angle_tolerance: largest allowed normal angle along G1 edges (degrees).
         resolution: about how many vertices the domain mesh has.
-        domain: "auto", "project", "develop" or "rectangle" (see :mod:`cq_biharmonic.core.domain`).
+        domain: "auto", "project", "develop", "rectangle" or "polygon" (see
+            :mod:`cq_biharmonic.core.domain`).
         cross: "auto", "perpendicular" or "own" (see :func:`cq_biharmonic.app.api.fill_holes`).
         max_refinements: knot refinements the fit may take.
         reference: "quadric": the patch and its fit work relative to the quadric best
