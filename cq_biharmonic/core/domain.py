@@ -1,6 +1,6 @@
 """Planar domain: the hole's boundary loops mapped to the plane, point by point.
 
-Two methods, chosen automatically (``method="auto"``):
+The methods (``method="auto"`` chooses among them):
 
 ``project``
     Orthogonal projection onto the plane whose normal is the length-weighted
@@ -400,6 +400,6 @@ def flatten(X: Sequence[np.ndarray], N: Sequence[np.ndarray], method: str = "aut
     if candidates:
         return candidates[0]
     if method == "auto" and len(X) == 1 and corners is not None:
-        return Domain([polygon(X[0], None if corners is None else corners[0])], "polygon", False)
+        return Domain([polygon(X[0], corners[0])], "polygon", False)
     raise FillError("the hole cannot be mapped to a planar domain (" + "; ".join(reasons) +
                     "); split it into smaller holes or check that its loops are given outer loop first")

@@ -172,14 +172,15 @@ REFINE_AT = 0.8
 TIE = 0.01
 #: A fit still missing its gap tolerance by at most RETRY_BELOW after MARGINS (its
 #: angles and curvature within theirs) is fitted once more at this degree (from the
-#: same starting spans, the first margins) and the better of the two kept.  (An angle
-#: missed at a corner is the data's, which no degree mends: the valve's vertex blends
-#: kept theirs at degree 4, at 1.6 times the time.)  Where the boundary turns fast over a few spans (a fillet's
-#: short arcs, a quarter circle over 3 units of a strip 70 long) halving cubic spans
-#: stops helping once they near the samples' spacing (the poles between samples are
-#: then held by the fairness alone; the mouse's side blend went from 4.0e-6 at its
-#: first refinement to 5e-6 and then 0.3 at the next two), while quartic spans of the
-#: same length follow it (4.7e-7, within the tolerance).  Only near misses pay for it.
+#: same starting spans, the first margins) and the better of the two kept.  Where the
+#: boundary turns fast over a few spans (a fillet's short arcs, a quarter circle over 3
+#: units of a strip 70 long) halving cubic spans stops helping once they near the
+#: samples' spacing (the poles between samples are then held by the fairness alone: the
+#: mouse's side blend went from 4.0e-6 at its first refinement to 5e-6 at the second,
+#: and to 0.3 at a third when one was allowed), while quartic spans of the same length
+#: follow it (4.7e-7, within the tolerance).  Only near misses pay for it.  An angle
+#: missed at a corner is the data's, which no degree mends (the valve's vertex blends
+#: kept theirs at degree 4, at 1.6 times the time): not retried.
 ALT_DEGREE = 4
 #: No refinement beyond this many control points: every inserted knot adds a whole row
 #: of them, the banded factorisation grows with their number times the square of the
