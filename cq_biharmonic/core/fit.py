@@ -170,17 +170,19 @@ REFINE_AT = 0.8
 #: bar's vertex blend: its angle 2.6 times the tolerance at a corner in every round, its
 #: gap 1.2e-6 in the round kept and 2.2e-7 in the next).
 TIE = 0.01
-#: A fit still missing its gap tolerance by at most RETRY_BELOW after MARGINS (its
-#: angles and curvature within theirs) is fitted once more at this degree (from the
-#: same starting spans, the first margins) and the better of the two kept.  Where the
+#: A fit still missing its tolerances by at most RETRY_BELOW after MARGINS, the gap by
+#: more than the angle (and its curvature within its tolerance), is fitted once more at
+#: this degree (from the same starting spans, the first margins) and the better of the
+#: two kept.  Where the
 #: boundary turns fast over a few spans (a fillet's short arcs, a quarter circle over 3
 #: units of a strip 70 long) halving cubic spans stops helping once they near the
 #: samples' spacing (the poles between samples are then held by the fairness alone: the
 #: mouse's side blend went from 4.0e-6 at its first refinement to 5e-6 at the second,
 #: and to 0.3 at a third when one was allowed), while quartic spans of the same length
-#: follow it (4.7e-7, within the tolerance).  Only near misses pay for it.  An angle
-#: missed at a corner is the data's, which no degree mends (the valve's vertex blends
-#: kept theirs at degree 4, at 1.6 times the time): not retried.
+#: follow it (4.7e-7, within the tolerance; the Ball's fillet ring from 1.5e-6 and 0.011
+#: degrees to 2.1e-7 and 0.004).  Only near misses pay for it.  A fit missing most in
+#: the angle is not retried: that is a corner's, the data's, which no degree mends (the
+#: valve's vertex blends kept theirs at degree 4, at 1.6 times the time).
 ALT_DEGREE = 4
 #: No refinement beyond this many control points: every inserted knot adds a whole row
 #: of them, the banded factorisation grows with their number times the square of the
@@ -1300,9 +1302,9 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
         best = _refine(st, margins, cache, best)
     assert best is not None
     rep = best[2]
-    if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.angle_deg <= opts.angle_tol_deg
-            and rep.curvature <= CURVATURE_TOL):
-        # a near miss of the gap alone: once more at the higher degree, same starting spans
+    if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
+            and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
+        # a near miss, worst in the gap: once more at the higher degree, same starting spans
         best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE)), MARGINS[0], {}, best)
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
