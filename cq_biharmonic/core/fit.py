@@ -173,10 +173,9 @@ TIE = 0.01
 #: A fit still missing its tolerances by at most RETRY_BELOW after MARGINS, the gap by
 #: more than the angle (and its curvature within its tolerance), is fitted once more at
 #: this degree (from the same starting spans, the first margins) and the better of the
-#: two kept.  Where the
-#: boundary turns fast over a few spans (a fillet's short arcs, a quarter circle over 3
-#: units of a strip 70 long) halving cubic spans stops helping once they near the
-#: samples' spacing (the poles between samples are then held by the fairness alone: the
+#: two kept.  Where the boundary turns fast over a few spans (a fillet's short arcs, a
+#: quarter circle over 3 units of a strip 70 long) halving cubic spans stops helping
+#: once they near the samples' spacing (the poles between samples are then held by the fairness alone: the
 #: mouse's side blend went from 4.0e-6 at its first refinement to 5e-6 at the second,
 #: and to 0.3 at a third when one was allowed), while quartic spans of the same length
 #: follow it (4.7e-7, within the tolerance; the Ball's fillet ring from 1.5e-6 and 0.011

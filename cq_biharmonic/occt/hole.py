@@ -507,7 +507,9 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
     size = float(np.linalg.norm(np.ptp(X, axis=0))) or 1.0
     worst, at, bend = 0.0, None, 0.0
     for lp, rl in zip(loops, smp.ribs):
-        ends = [shape_tensors(le, np.array([r.t[0], r.t[-1]])) for le, r in zip(lp.edges, rl)]
+        # the samples' own tensors where the sampling took them (G2 and auto edges)
+        ends = [r.W[[0, -1]] if r.W is not None else shape_tensors(le, np.array([r.t[0], r.t[-1]]))
+                for le, r in zip(lp.edges, rl)]
         W = [w for e in ends for w in e if np.isfinite(w).all()]
         if W:
             bend = max(bend, float(np.abs(np.linalg.eigvalsh(np.array(W))).max()) * size)

@@ -216,21 +216,14 @@ def shape_tensors(le: LoopEdge, t: np.ndarray) -> np.ndarray:
     face, relative to its outward normal (the face's orientation applied: a ball's
     faces have II(a, a) = -|a|^2 / r, curving away from their outward normal).  See
     :func:`shape_tensor`.  NaN where the edge has no face or the surface no normal.
+    (The same evaluations as :func:`sample_edge` with ``second``.)
     """
     t = np.asarray(t, dtype=float)
-    m = len(t)
     if le.face is None:
-        return np.full((m, 3, 3), np.nan)
-    surf = BRepAdaptor_Surface(le.face)
-    flip = -1.0 if le.face.Orientation() == TopAbs_REVERSED else 1.0
-    UV, _ = _face_params(le, _pcurve(le), t, None)
-    q, du, dv, duu, dvv, duv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
-    rows = []
-    for u, w in UV.tolist():
-        surf.D2(u, w, q, du, dv, duu, dvv, duv)
-        rows += (du.Coord(), dv.Coord(), duu.Coord(), duv.Coord(), dvv.Coord())
-    D = np.array(rows, float).reshape(m, 5, 3)
-    return flip * shape_tensor(*(D[:, i] for i in range(5)))
+        return np.full((len(t), 3, 3), np.nan)
+    _, _, W = _face_samples(le, t, _curve_samples(le, t)[0], False, True)
+    assert W is not None
+    return W
 
 
 def shape_tensor(Su: np.ndarray, Sv: np.ndarray, Suu: np.ndarray, Suv: np.ndarray, Svv: np.ndarray) -> np.ndarray:
