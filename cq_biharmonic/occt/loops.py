@@ -13,6 +13,7 @@ edges that start a new side of the patch.
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -22,10 +23,10 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.gp import gp_Pnt, gp_Vec
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_WIRE
-from OCP.TopExp import TopExp
+from OCP.TopExp import TopExp, TopExp_Explorer
 
 from ..errors import FillError
-from .compat import ancestors, downcast, indexed_shape_map, shapes, static, unique
+from .compat import downcast, indexed_shape_map, shapes, static, unique
 
 #: Junctions whose tangents turn by less than this (degrees) are not corners.
 CORNER_ANGLE_DEG = 5.0
@@ -120,32 +121,34 @@ def _corners(edges: list[LoopEdge]) -> list[int]:
 
 
 class Topology:
-    """Free edges of a shape, their adjacent faces and traversal directions."""
+    """Free edges of a shape, their adjacent faces and traversal directions.
+
+    The edge index map is built at once; the faces' uses of each edge (``orient``) on
+    first use (a caller that only maps the user's edges to indices, such as the
+    original shape's topology beside its copy's, never pays for them)."""
 
     def __init__(self, shape):
         self.shape = shape
         self.emap = indexed_shape_map()
         static(TopExp, "MapShapes")(shape, TopAbs_EDGE, self.emap)
-        self.e2f = ancestors(shape, TopAbs_EDGE, TopAbs_FACE)
-        # the orientation of each edge inside its (oriented) faces
-        self.orient: dict[int, list] = {}
-        for face in shapes(shape, TopAbs_FACE):
-            for e in shapes(face, TopAbs_EDGE):
-                self.orient.setdefault(self.emap.FindIndex(e), []).append((face, e.Orientation()))
+
+    @functools.cached_property
+    def orient(self) -> dict[int, list]:
+        """Edge index -> [(face, the edge's orientation in that oriented face)] per use."""
+        out: dict[int, list] = {}
+        faces = TopExp_Explorer(self.shape, TopAbs_FACE)
+        while faces.More():
+            face = downcast(faces.Current())
+            edges = TopExp_Explorer(face, TopAbs_EDGE)
+            while edges.More():        # the edge needs no downcast for its index and orientation
+                e = edges.Current()
+                out.setdefault(self.emap.FindIndex(e), []).append((face, e.Orientation()))
+                edges.Next()
+            faces.Next()
+        return out
 
     def index(self, edge) -> int:
         return self.emap.FindIndex(edge)
-
-    def faces_of(self, i: int) -> list:
-        if i == 0 or not self.e2f.Contains(self.emap.FindKey(i)):
-            return []
-        lst = self.e2f.FindFromKey(self.emap.FindKey(i))
-        out, seen = [], indexed_shape_map()
-        for f in lst:
-            if seen.FindIndex(f) == 0:
-                seen.Add(f)
-                out.append(f)
-        return out
 
     def is_seam(self, i: int) -> bool:
         uses = self.orient.get(i, [])
@@ -155,9 +158,9 @@ class Topology:
         """Indices of the edges with exactly one adjacent face (seams excluded)."""
         out = []
         for i in range(1, self.emap.Size() + 1):
-            if static(BRep_Tool, "Degenerated")(downcast(self.emap.FindKey(i))):
+            if len(self.orient.get(i, [])) != 1:
                 continue
-            if len(self.orient.get(i, [])) == 1:
+            if not static(BRep_Tool, "Degenerated")(downcast(self.emap.FindKey(i))):
                 out.append(i)
         return out
 
