@@ -754,3 +754,43 @@ def fold_first_fit(monkeypatch) -> list:
         return (170.0, 0) if len(calls) == 1 else real(self, U, surf)
     monkeypatch.setattr(Patch, "fold", first_folds)
     return calls
+
+
+def test_a_fill_that_misses_is_fitted_again_from_denser_samples():
+    """The modelled mouse's top (``benchmarks/parts.py``: a B-spline face between four
+    blends; the parts build with build123d, in both environments): at the default density
+    the fit misses the gap (3.4e-6, measured here from its face alone: points along every
+    hole edge projected onto it); the hole is fitted once more from DENSE_FACTOR times the
+    samples, which comes within the bars measured the same way and along the fill's own
+    edges, and the report's note says so."""
+    import sys
+    import warnings
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from cq_biharmonic.app import api
+
+    import _measure as ms
+    import real_corpus as rc
+    c = rc.cut(rc.by_name("mouse_top"))
+    fills = []
+    real = api.fill_hole_loops
+
+    def spy(loops, opts, through=None):
+        h = real(loops, opts, through)
+        fills.append((opts.fit_density, h))
+        return h
+    with pytest.MonkeyPatch.context() as mp, warnings.catch_warnings():
+        warnings.simplefilter("error")          # within the tolerances: no FillWarning
+        mp.setattr(api, "fill_hole_loops", spy)
+        res = cqb.fill_holes(c.shell, c.holes)
+    density = api.Options().fit_density
+    assert [d for d, _ in fills] == [density, api.DENSE_FACTOR * density]
+    first = ms.boundary_figures([fills[0][1].face], c.shell, c.holes, n=50)
+    assert first["max_gap"] > 2e-6, first                  # measured 3.4e-6
+    faces = ms.faces_in(res.shape, res.faces)
+    fig = ms.boundary_figures(faces, c.shell, c.holes, n=50)
+    assert fig["max_gap"] <= 1e-6 and fig["max_angle_deg"] <= 0.01 and fig["outside"] == 0, fig
+    assert ms.own_edge_gap(faces) <= 1e-6
+    assert res.report.ok and res.report.closed and res.report.valid
+    assert any(n.startswith("hole 0: fitted again from 4 times the samples along the edges: the fill came within")
+               for n in res.report.notes), res.report.notes
