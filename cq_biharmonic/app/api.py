@@ -448,12 +448,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
     permit less than the tolerances (edges off their faces, corners whose edges' ends
     are apart or whose faces meet at an angle), the edges are held to what they permit
     there (:mod:`cq_biharmonic.occt.permits`; the report's notes say where).  A fill that
-    misses them is fitted once more from denser samples along its edges, and the nearer
-    fill kept (the notes say so).  A fill that folds over against a face, a filled shape
-    BRepCheck finds invalid (the input being valid), and a fill far beyond what the data
-    permit (WRONG_GAP_FACTOR times ``tolerance``, WRONG_ANGLE_FACTOR times
-    ``angle_tolerance``: 1e-4, 0.5 degrees at the defaults; filled again first with the
-    other domains and a finer mesh) are a FillError whatever ``strict`` says.
+    folds over against a face, a filled shape BRepCheck finds invalid (the input being
+    valid), and a fill far beyond what the data permit (WRONG_GAP_FACTOR times
+    ``tolerance``, WRONG_ANGLE_FACTOR times ``angle_tolerance``: 1e-4, 0.5 degrees at the
+    defaults; filled again first with the other domains and a finer mesh) are a
+    FillError whatever ``strict`` says.
 
     Returns:
         A :class:`FillResult`; ``.shape`` is in the caller's library.
@@ -555,10 +554,8 @@ def _fill_groups(groups: list[list[Loop]], per_hole: list[list], opts: Options, 
 
 def _fill_one(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
     """Fill hole ``hi`` (:func:`_checked_fill`), with continuity="auto" again G1 where its
-    G2 fill misses (:func:`_auto_fallback`), and fitted again from denser samples where the
-    fill kept still misses (:func:`_denser_if_missed`)."""
-    h = _auto_fallback(hi, loops, _checked_fill(hi, loops, opts, through), opts, through)
-    return _denser_if_missed(loops, opts, through, h)
+    G2 fill misses (:func:`_auto_fallback`)."""
+    return _auto_fallback(hi, loops, _checked_fill(hi, loops, opts, through), opts, through)
 
 
 def _checked_fill(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleFill:
@@ -599,7 +596,9 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
     except FillError:
         return h
 
-    score = _fill_score
+    def score(g: HoleFill) -> float:
+        """The largest gap or angle over what it may be (the tolerances, or what the data permit)."""
+        return max((max(f.gap_over, 0.0 if f.continuity == "G0" else f.angle_over) for f in g.figures), default=0.0)
     if score(h1) > max(1.0, score(h)):
         return h
     missed = [f for f in h.figures if not _edge_ok(f, opts)]
@@ -683,65 +682,6 @@ def _unfolded(hi: int, loops: list[Loop], opts: Options, through: list) -> HoleF
                     + (f"; with {', '.join(domains)} it folds or cannot be filled as well" if domains else "")
                     + f"; no fill is returned.{hint}  {'Or try' if hint else 'Try'} "
                     + ("" if domains else "domain='develop', or ") + "filling the hole in smaller pieces")
-
-
-#: A fill that misses a tolerance somewhere along its edges (beyond what the data permit;
-#: not by far, :func:`_far_misses`) is fitted once more from DENSE_FACTOR times as many
-#: samples along its edges, with up to DENSE_REFINEMENTS rounds of knot refinement, and the
-#: nearer fill kept (:func:`_denser_if_missed`).  At the default density the fit's rows lie
-#: about a fifth of a mesh segment apart; where a fit misses near short arcs or at corners,
-#: its refinements have halved the knot spans down to that spacing, and further halving
-#: only frees poles between the rows (session 14's diagnosis of the mouse's side blend).
-#: On the real-parts corpus four holes that missed by 1.8 to 3.4 times came within what
-#: the data permit this way (the mouse's top and back blend, the valve body's corner, the
-#: bottle's shoulder fillet); twice the density with four refinements rescued one of them.
-#: Only a miss by at most DENSE_BELOW times is tried so: the four came within from 1.8
-#: to 3.4 times, and none of the misses by 7 to 90 times did (they took up to five times
-#: as long, a 14-edge ring 17 s instead of 3).
-DENSE_FACTOR = 4
-DENSE_REFINEMENTS = 4
-DENSE_BELOW = 5.0
-
-
-def _fill_score(h: HoleFill) -> float:
-    """The largest gap or angle (G1, G2 edges) of ``h`` over what it may be there (the
-    tolerances, raised where the data permit no less): at most 1 within them."""
-    return max((max(f.gap_over, 0.0 if f.continuity == "G0" else f.angle_over) for f in h.figures), default=0.0)
-
-
-def _dense(opts: Options) -> Options:
-    """``opts`` with DENSE_FACTOR times the samples and DENSE_REFINEMENTS refinements."""
-    import dataclasses
-    return dataclasses.replace(opts, fit_density=opts.fit_density * DENSE_FACTOR,
-                               max_refinements=max(opts.max_refinements, DENSE_REFINEMENTS))
-
-
-def _denser_if_missed(loops: list[Loop], opts: Options, through: list, h: HoleFill) -> HoleFill:
-    """``h`` (the fill kept for the hole; ``opts`` the caller's options), or where it misses
-    its tolerances by at most DENSE_BELOW times, the hole filled again with h's own options
-    (its continuity, resolution and domain, as any fallback chose them) from DENSE_FACTOR
-    times the samples with DENSE_REFINEMENTS refinements, when that fill neither folds nor
-    misses by far and comes nearer the tolerances; its notes are its own, those the
-    fallbacks added to h's, and one saying so.  Only the fill kept is fitted again: a G2
-    fill that misses is first filled G1 (:func:`_auto_fallback`), which costs less and is
-    what "auto" asks for then."""
-    before = _fill_score(h)
-    o = h.options
-    if before <= 1.0 or before > DENSE_BELOW or o is None or o.fit_density > opts.fit_density:
-        return h
-    try:
-        h2 = fill_hole_loops(loops, _dense(o), through)
-    except FillError:
-        return h
-    after = _fill_score(h2)
-    if (after >= before or h2.inner_fold[0] > INNER_FOLD_DEG or _far_misses(h2, opts)
-            or any(f.continuity != "G0" and f.angle_beyond > FOLD_DEG for f in h2.figures)):
-        return h
-    h2.notes += [n for n in h.notes if n not in h.fill_notes]       # what the fallbacks said
-    h2.notes.append(f"fitted again from {DENSE_FACTOR} times the samples along the edges: the fill "
-                    f"{'came within' if after <= 1.0 else 'came nearer'} the tolerances (from up to "
-                    f"{before:.3g} to {after:.3g} times what they permit)")
-    return h2
 
 
 #: A fill whose normal turns more than this (degrees) from the neighbour's along an edge
@@ -845,8 +785,7 @@ def _mend_far_misses(hi: int, loops: list[Loop], h: HoleFill, opts: Options, thr
     """Fill hole ``hi`` again where its fill ``h`` misses what the data permit by far
     (:func:`_far_misses`): with each other planar domain when the caller left the choice
     to auto, then at REMISS_FACTOR times the resolution; keep the first fill that neither
-    folds nor misses by far, saying so in its notes (denser samples, :func:`_dense`, rescued
-    none of the corpus's far misses).
+    folds nor misses by far, saying so in its notes.
 
     Raises:
         FillError: every fill tried misses by far (the first one's figures, and what was

@@ -99,9 +99,6 @@ class HoleFill:
     through: list[ThroughFigures] = field(default_factory=list)
     permits: Permits | None = None
     inner_fold: tuple[float, np.ndarray] = (0.0, np.zeros(3))
-    #: the options it was filled with, and the notes the fill itself made (callers add more)
-    options: Options | None = None
-    fill_notes: list[str] = field(default_factory=list)
 
 
 def _continuity(le, opts: Options) -> str:
@@ -677,9 +674,7 @@ def fill_hole_loops(loops: list[Loop], opts: Options, through: Sequence[Through]
     """
     from ..core.threads import one_blas_thread
     with one_blas_thread():
-        h = _fill(loops, opts, list(through))
-    h.options, h.fill_notes = opts, list(h.notes)
-    return h
+        return _fill(loops, opts, list(through))
 
 
 def _check_orientation(surf, rows: BoundaryRows) -> None:
