@@ -30,7 +30,9 @@ package's report:
   (--points per edge) to the fill (GeomAPI_ProjectPointOnSurf, nearest point inside
   the trimmed fill face preferred) and (b) the largest distance, over every edge of
   the fill faces as they are in the result, between the edge's 3D curve and the
-  fill's surface at the edge's pcurve (21 parameters per edge, ends included);
+  fill's surface at the edge's pcurve (--points + 1 parameters per edge, ends included;
+  200 and 201 by default: at 50 and 21 a narrow miss near one point of a bore's circle,
+  9e-5 along the fill's edge, measured 1.5e-6);
 * angle: the largest angle between the fill's and the adjacent face's normals at the
   points along the hole edges (each fill face's orientation chosen by the majority, so
   a fold shows as a large angle);
@@ -163,7 +165,7 @@ def result_figures(c, shape, fills, points: int) -> dict:
     rows = ms.edge_figures(fills, c.shell, c.holes, n=points, body=None if c.hole.kind == "delivered" else c.body,
                            permits=permits)
     own_points: list = []
-    own = ms.own_edge_gap(fills, points=own_points)
+    own = ms.own_edge_gap(fills, m=points + 1, points=own_points)
     own_beyond = max((d - permits.allow(p)[0] for p, d in own_points), default=0.0)
     free = len(rc.free_edges(shape))
     solids = len(ms.sub_shapes(shape, TopAbs_SOLID))
@@ -407,7 +409,8 @@ def write_outputs(rows_by, holes, started, args, elapsed) -> str:
             f"fill, {args.points} points per edge; the whole run took {elapsed / 60:.1f} min"
             + (f"; the rows of {', '.join(reused)} taken from {Path(args.reuse).name} (written "
                f"{time.strftime('%Y-%m-%d %H:%M', time.localtime(Path(args.reuse).stat().st_mtime))}), "
-               "an earlier run's --json" if reused else "") + f"). {len(holes)} holes ({comp}).\n\n")
+               "an earlier run's --json, measured as that run measured them" if reused else "")
+            + f"). {len(holes)} holes ({comp}).\n\n")
     body = (head + summ + "\n\n" + LEGEND + "\n\n")
     if not args.no_results:
         RESULTS.write_text("# Real parts: the project vs OCCT's tuned filler\n\nWritten by "
@@ -428,7 +431,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", help="comma-separated hole names (default: the whole corpus)")
     ap.add_argument("--timeout", type=float, default=120.0,
                     help="seconds one fill may take before it is stopped (default %(default)s)")
-    ap.add_argument("--points", type=int, default=50, help="points per hole edge (default %(default)s)")
+    ap.add_argument("--points", type=int, default=200,
+                    help="points per hole edge, and one more along each fill edge (default %(default)s)")
     ap.add_argument("--methods", default="project,occt",
                     help=f"comma-separated, among {','.join(METHODS)} (default %(default)s)")
     ap.add_argument("--json", metavar="FILE", help="also write the raw rows as JSON")
