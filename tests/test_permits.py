@@ -260,7 +260,7 @@ def _independent_beyond(res, c) -> tuple[float, float]:
     """(gap, angle in degrees) by which the fill of ``res`` goes beyond what the data permit
     at worst, measured by the benchmark's code from the shapes alone."""
     data = ms.DataPermits(c.shell, c.holes, res.report.tolerance, res.report.angle_tolerance)
-    rows = ms.edge_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=50, permits=data)
+    rows = ms.edge_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=200, permits=data)
     return max(r["beyond_gap"] for r in rows), max(r["beyond_deg"] for r in rows)
 
 
@@ -271,7 +271,7 @@ def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
     (100) times the tolerance beyond what the data permit, a wrong result.  It is refused
     whatever ``strict`` says, naming the hole, the edge (a point on it), the figures, what
     was tried and what to do; the input is not modified.  The refused fill really is that
-    far off: let through, the benchmark's own measure (50 points per edge) finds it more
+    far off: let through, the benchmark's own measure (200 points per edge) finds it more
     than 50 times the tolerance beyond what the data permit, within a factor 2 of the
     package's figure; and the tolerance the message names accepts it (with a warning)."""
     from cq_biharmonic.app import api
@@ -291,7 +291,7 @@ def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
     with pytest.warns(cqb.FillWarning):
         res = cqb.fill_holes(c.shell, c.holes)
     gap_beyond, _ = _independent_beyond(res, c)
-    # 50 points per edge: it finds a little less than the package's denser measure does
+    # 200 points per edge along the hole's edges (the package also measures along the fill's own)
     assert gap_beyond > 50 * res.report.tolerance, (gap_beyond, str(res.report))
     said = float(re.search(r"off it, ([0-9.e+-]+) beyond the", str(err.value)).group(1))
     assert said == pytest.approx(gap_beyond, rel=0.5), (said, gap_beyond)

@@ -186,7 +186,7 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
 
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],
-                  samples: list | None = None, n: int = 24,
+                  samples: list | None = None, n: int = 200,
                   permitted: dict[int, float] | None = None,
                   g1_zones: list | None = None, permits=None,
                   tolerances: tuple[float, float] | None = None,
