@@ -198,7 +198,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     normals (#m,3, NaN without a face) and its second fundamental forms (#m,3,3, or
     None: evaluated here where needed), as the fill sampled them between its fit
     samples, where the fit is least constrained, and for the gap also n points uniform
-    in the edge's parameter; without samples, those n points and the edge's ends.
+    in the edge's parameter (200: with 24, a fill 1.07e-6 off an edge between them was
+    reported within 1e-6); without samples, those n points and the edge's ends.
     The gap is |C(t) - S(p(t))| with p the edge's pcurve on the fill, the angle is
     between S's normal there and N (signed: a fold shows as ~180 degrees).  Along G2
     edges also the curvature jump (EdgeFigures.curvature) at the same points but the
