@@ -1,7 +1,9 @@
 """Face and solid: the fitted surface as a trimmed OCCT face, sewn into the shape, checked.
 
 * :func:`bspline_surface` / :func:`bspline_curve2d` turn the numeric core's
-  B-splines into ``Geom_BSplineSurface`` / ``Geom2d_BSplineCurve``.
+  B-splines into ``Geom_BSplineSurface`` / ``Geom2d_BSplineCurve``;
+  :func:`analytic_surface` its planes, spheres and cylinders
+  (:mod:`cq_biharmonic.core.analytic`) into OCCT's own.
 * :func:`make_face` trims the surface by the hole's *own* edges: every edge gets
   a pcurve on the new surface (the domain boundary, in the edge's own
   parameter), so the fill shares its edges with the faces around the hole and
@@ -27,6 +29,7 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
 
+from ..core.analytic import Analytic
 from ..core.fit import Surface
 from .compat import array1_int, array1_pnt2d, array1_real, array2_pnt, shapes, static
 from .loops import Loop
@@ -60,6 +63,22 @@ def bspline_surface(S: Surface) -> Geom_BSplineSurface:
     uk, um = _knots(S.tu)
     vk, vm = _knots(S.tv)
     return Geom_BSplineSurface(poles, uk, vk, um, vm, S.k, S.k)
+
+
+def analytic_surface(a: Analytic):
+    """The ``Geom_Plane``, ``Geom_SphericalSurface`` or ``Geom_CylindricalSurface`` of
+    ``a`` in its own frame (an indirect one where ``a.direct`` is False), so that its
+    parameters are ``a``'s chart coordinates."""
+    from OCP.Geom import Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface
+    from OCP.gp import gp_Ax3, gp_Dir
+    ax = gp_Ax3(gp_Pnt(*map(float, a.origin)), gp_Dir(*map(float, a.z)), gp_Dir(*map(float, a.x)))
+    if not a.direct:
+        ax.YReverse()
+    if a.kind == "plane":
+        return Geom_Plane(ax)
+    if a.kind == "sphere":
+        return Geom_SphericalSurface(ax, float(a.radius))
+    return Geom_CylindricalSurface(ax, float(a.radius))
 
 
 def bspline_curve2d(t: np.ndarray, c: np.ndarray, k: int) -> Geom2d_BSplineCurve:
@@ -162,9 +181,9 @@ def measure_points(face: TopoDS_Face, label: str, X: np.ndarray, normal: np.ndar
     return ThroughFigures(label, gap, ang)
 
 
-def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int, Geom2d_BSplineCurve],
+def make_face(surface, loops: list[Loop], pcurves: dict[int, Geom2d_BSplineCurve],
               tol: float = 1e-7) -> TopoDS_Face:
-    """The surface trimmed by the loops' own edges (outer wire first).
+    """The surface (a ``Geom_Surface``) trimmed by the loops' own edges (outer wire first).
 
     ``pcurves`` maps each edge's shape index to its domain curve, in the edge's
     own parameter.  The edges are changed in place (a pcurve is added), so they
@@ -183,6 +202,16 @@ def make_face(surface: Geom_BSplineSurface, loops: list[Loop], pcurves: dict[int
         wire.Closed(True)
         b.Add(face, wire)
     return face
+
+
+def drop_pcurves(surface, loops: list[Loop]) -> None:
+    """Take the pcurves on ``surface`` off the loops' edges again (a face built by
+    :func:`make_face` and then not used)."""
+    b = BRep_Builder()
+    loc = TopLoc_Location()
+    for loop in loops:
+        for le in loop.edges:
+            b.UpdateEdge(le.edge, None, surface, loc, static(BRep_Tool, "Tolerance")(le.edge))
 
 
 def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, str],

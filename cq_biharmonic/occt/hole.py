@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..core.analytic import Analytic, fit_analytic, signed_area
 from ..core.boundary import BoundaryLoop, Interior, SideRibbon
 from ..core.domain import Domain, inside
 from ..core.fit import CURVATURE_TOL, Curve, FitOptions, FitReport, interpolate_curve
@@ -32,7 +33,10 @@ from ..errors import FillError
 from .face import (
     EdgeFigures,
     ThroughFigures,
+    _loops_size,
+    analytic_surface,
     bspline_curve2d,
+    drop_pcurves,
     bspline_surface,
     make_face,
     measure_edges,
@@ -708,11 +712,84 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
     return core.solve(u0, d0, _reference(core, opts))
 
 
+#: The analytic surface must meet the boundary samples within these fractions of the
+#: tolerances (gap, angle) to be tried as the fill (the face is then measured as every
+#: fill is, and kept only within the tolerances).
+ANALYTIC_MARGIN = 0.5
+
+
+def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Permits,
+                   notes: list[str]) -> HoleFill | None:
+    """The hole filled with the plane, sphere or cylinder its boundary data lie on
+    (:mod:`cq_biharmonic.core.analytic`): with the default reference, cross derivatives and
+    domain, the patch relative to that quadric vanishes and the fill is the surface
+    itself, here exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
+    (nothing changed) where the data lie on none of them, the loops do not run round
+    the chart's regular part as a face's boundary must (outer loop counter-clockwise,
+    inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
+    neighbours' curvature (measured as every fill is, :func:`measure_edges`)."""
+    if not (opts.reference == "quadric" and opts.tension == 1.0 and opts.cross == "auto" and opts.domain == "auto"):
+        return None
+    X, N, T = [], [], []
+    for lp, rl in zip(loops, smp.ribs):
+        for le, r in zip(lp.edges, rl):
+            X.append(r.X)
+            N.append(r.N if _tangent(le, opts) else np.full_like(r.N, np.nan))
+            T.append(r.T)
+    a = fit_analytic(np.vstack(X), np.vstack(N), np.vstack(T), ANALYTIC_MARGIN * opts.tolerance,
+                     ANALYTIC_MARGIN * opts.angle_tolerance, _loops_size(loops))
+    if a is None:
+        return None
+    pcurves = {}
+    for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
+        ring = np.vstack([a.uv(r.X[:-1]) for r in rl])
+        area = signed_area(ring)
+        if (area <= 0) if li == 0 else (area >= 0):
+            return None
+        for le, r, kk in zip(lp.edges, rl, smp.kinks[li]):
+            m = (len(r.t) - 1) // 2
+            tt = r.t[0::2]
+            order = np.argsort(tt)
+            kk = [m - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+            spl = _pcurve_spline(le, tt[order], a.uv(r.X[0::2])[order], kk,
+                                 lambda td, le=le: a.uv(edge_points(le, td)))
+            pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
+    surface = analytic_surface(a)
+    face = make_face(surface, loops, pcurves)
+    cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
+    figs = measure_edges(face, loops, cont, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance),
+                         curvature_tol=CURVATURE_TOL)
+    if not all(f.gap_over <= 1.0 and (f.continuity == "G0" or f.angle_over <= 1.0)
+               and (f.continuity != "G2" or f.curvature_over <= 1.0) for f in figs):
+        drop_pcurves(surface, loops)
+        return None
+    settle_tolerances(loops, figs)
+    notes = notes + [_analytic_note(a), *_permit_notes(permits, figs, opts)]
+    gap = max(f.gap for f in figs)
+    ang = max((f.angle_deg for f in figs if f.continuity != "G0" and not math.isnan(f.angle_deg)), default=0.0)
+    return HoleFill(face, loops, figs, FitReport(gap, ang, (0, 0), 0), 0, "analytic", notes, [], permits)
+
+
+def _analytic_note(a: Analytic) -> str:
+    """The report's note on an analytic fill."""
+    o = ", ".join(f"{c:.6g}" for c in a.origin)
+    what = {"plane": f"the plane through ({o}) with normal ({', '.join(f'{c:.6g}' for c in a.z)})",
+            "sphere": f"the sphere of radius {a.radius:.6g} about ({o})",
+            "cylinder": f"the cylinder of radius {a.radius:.6g} about the axis through ({o}) along "
+                        f"({', '.join(f'{c:.6g}' for c in a.z)})"}[a.kind]
+    return (f"filled with {what}, on which its boundary lies (within {a.gap.max():.1e} and "
+            f"{np.nanmax(a.angle_deg):.1e} deg): exact, no mesh or fit")
+
+
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
     smp = _sample(loops, opts)
     opts, auto_notes = _auto_continuity(loops, smp, opts)
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
+    if not through:
+        exact = _analytic_fill(loops, smp, opts, permits, auto_notes)
+        if exact is not None:
+            return exact
     bloops = _boundary_loops(loops, smp, opts)
     core = Patch(bloops, opts.resolution, opts.domain, rectangle=True)
     notes = auto_notes + ([f"domain by {core.domain.method}"] if core.domain.method != "project" else [])

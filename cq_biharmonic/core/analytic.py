@@ -1,0 +1,241 @@
+"""Analytic surfaces a hole's boundary data lie on: a plane, a sphere, a circular cylinder.
+
+Why.  With the default reference (:mod:`cq_biharmonic.core.reference`) the patch is solved
+relative to the quadric that best fits the hole's boundary positions and normals; where
+the data lie on that quadric the biharmonic difference vanishes and the patch is the
+quadric itself.  The mesh, the solve and the B-spline fit then only approximate a surface
+known in closed form (the fit's polynomial B-spline stays 1e-8 to 1e-5 off a sphere and
+spreads its mean curvature by 1e-4 where the sphere's is constant).  A plane, a sphere or
+a circular cylinder is one of OCCT's own analytic surfaces: the fill is that surface,
+exact, trimmed by the hole's edges, at the cost of the edges' pcurves.
+
+The fits, by linear least squares on the samples X_j (#m,3) and the neighbours' unit
+normals N_j (rows with normals; positions-only rows are measured, not fitted):
+
+    plane     n = the normalised mean of N_j,  n . X_j = d
+    sphere    X_j - r N_j = c                  (unknowns c, r: the centre lies one signed
+                                                radius along every normal)
+    cylinder  a = the right singular vector of [N_j] of least singular value (every
+              normal is perpendicular to the axis); in the plane across a the sphere's
+              equations for the axis point and r.
+
+A positive r says the normals point away from the centre or axis (a convex fill), a
+negative one towards it.  Each fit's figures are the samples' distances to the surface
+and the angles between N_j and the surface's normal there; :func:`fit_analytic` returns
+the first of plane, sphere and cylinder that meets the limits it is given.
+
+The chart.  Each surface is parameterised as OCCT parameterises it in a frame (origin
+O, unit axes x, y, z; y = z x x for a direct frame, its opposite for an indirect one,
+which turns the normal D1U x D1V round):
+
+    plane     P(u, v) = O + u x + v y
+    sphere    P(u, v) = O + R cos v (cos u x + sin u y) + R sin v z
+    cylinder  P(u, v) = O + R (cos u x + sin u y) + v z
+
+The frame puts the hole where the chart is regular: x towards the hole's middle (the
+mean of the samples' directions from the centre or axis plus their inward cross-boundary
+directions, so that a loop on a great circle still knows its side), the sphere's poles
+along the direction across x in which the loop spreads least; u = 0 there, the seam at
+u = pi, the poles at v = +-pi/2 away from the loop.  The frame is direct where the
+normals point away from the centre (r > 0), so that the chart's normal agrees with the
+neighbours' and the outer loop runs counter-clockwise in (u, v).
+
+Pure numpy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Fewest samples with normals for a fit (below it the data do not decide a surface).
+MIN_SAMPLES = 10
+#: A sphere or cylinder this many times larger than the hole is no chart for it (the
+#: plane's test decides such nearly flat data).
+MAX_RADIUS_RATIO = 1e4
+#: The loop's chart coordinates must stay this far (radians) from the sphere's poles and
+#: from the seam at u = +-pi.
+CHART_MARGIN = 0.15
+
+
+@dataclass
+class Analytic:
+    """A plane, sphere or cylinder in OCCT's parameterisation (see the module docstring).
+
+    Attributes:
+        kind: "plane", "sphere" or "cylinder".
+        origin: (3,) the frame's origin (the centre, a point on the axis, or the
+            plane's point nearest the samples' centroid), model units.
+        x, y, z: (3,) the frame's unit axes (y = +-(z x x): ``direct`` says which);
+            z the plane's normal, the sphere's polar axis, the cylinder's axis.
+        radius: model units (0 for a plane).
+        direct: whether y = z x x (the normal D1U x D1V points away from the centre
+            or axis; for a plane it is z).
+        gap: (#j,) the samples' distances to the surface (model units).
+        angle_deg: (#j,) angles between the samples' normals and the surface's (degrees;
+            NaN where the sample has no normal).
+    """
+    kind: str
+    origin: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    radius: float
+    direct: bool
+    gap: np.ndarray
+    angle_deg: np.ndarray
+
+    def uv(self, P: np.ndarray) -> np.ndarray:
+        """(#p,2) chart coordinates of points P (#p,3) (their nearest points' on the
+        surface; u in (-pi, pi] for the sphere and cylinder)."""
+        D = np.asarray(P, float) - self.origin
+        a, b, c = D @ self.x, D @ self.y, D @ self.z
+        if self.kind == "plane":
+            return np.column_stack((a, b))
+        u = np.arctan2(b, a)
+        if self.kind == "cylinder":
+            return np.column_stack((u, c))
+        return np.column_stack((u, np.arctan2(c, np.hypot(a, b))))
+
+    def point(self, uv: np.ndarray) -> np.ndarray:
+        """(#p,3) the surface at chart coordinates uv (#p,2)."""
+        u, v = np.asarray(uv, float).T
+        if self.kind == "plane":
+            return self.origin + u[:, None] * self.x + v[:, None] * self.y
+        ring = np.cos(u)[:, None] * self.x + np.sin(u)[:, None] * self.y
+        if self.kind == "cylinder":
+            return self.origin + self.radius * ring + v[:, None] * self.z
+        return self.origin + self.radius * (np.cos(v)[:, None] * ring + np.sin(v)[:, None] * self.z)
+
+    def normal(self, uv: np.ndarray) -> np.ndarray:
+        """(#p,3) unit normals D1U x D1V / |.| at chart coordinates uv (#p,2)."""
+        u, v = np.asarray(uv, float).T
+        if self.kind == "plane":
+            return np.tile(self.z if self.direct else -self.z, (len(u), 1))
+        ring = np.cos(u)[:, None] * self.x + np.sin(u)[:, None] * self.y
+        out = ring if self.kind == "cylinder" else np.cos(v)[:, None] * ring + np.sin(v)[:, None] * self.z
+        return out if self.direct else -out
+
+
+def _angles(N: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """(#j,) degrees between unit rows of N and M (NaN where N is)."""
+    return np.degrees(np.arccos(np.clip((N * M).sum(1), -1.0, 1.0)))
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _across(x: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """A unit vector perpendicular to x along which the unit rows ``dirs`` spread least."""
+    Q = dirs - np.outer(dirs @ x, x)
+    e = np.eye(3)[int(np.argmin(np.abs(x)))]
+    p = _unit(e - (e @ x) * x)
+    q = np.cross(x, p)
+    B = np.column_stack((Q @ p, Q @ q))
+    _, vecs = np.linalg.eigh(B.T @ B)
+    w = vecs[:, 0]
+    return _unit(w[0] * p + w[1] * q)
+
+
+def _frame(z: np.ndarray, x: np.ndarray, direct: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x = _unit(x - (x @ z) * z)
+    y = np.cross(z, x)
+    return x, (y if direct else -y), z
+
+
+def _plane(X: np.ndarray, N: np.ndarray, has: np.ndarray) -> Analytic:
+    n = _unit(N[has].mean(0))
+    c = X.mean(0)
+    d = float(np.mean(X[has] @ n))
+    origin = c - (c @ n - d) * n
+    e = np.eye(3)[int(np.argmin(np.abs(n)))]
+    x, y, z = _frame(n, e, True)
+    ang = np.full(len(X), np.nan)
+    ang[has] = _angles(N[has], np.tile(n, (int(has.sum()), 1)))
+    return Analytic("plane", origin, x, y, z, 0.0, True, np.abs(X @ n - d), ang)
+
+
+def _round(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray, axis: np.ndarray | None) -> Analytic | None:
+    """The sphere (axis None) or the cylinder about ``axis`` through the data."""
+    if axis is not None:                      # work in the plane across the axis
+        Xp, Np = X - np.outer(X @ axis, axis), N - np.outer(N @ axis, axis)
+    else:
+        Xp, Np = X, N
+    m = int(has.sum())
+    # X_j - r N_j - c = 0 for c (3,) and r: rows (I, N_j) (c, r) = X_j
+    A = np.zeros((3 * m, 4))
+    A[:, :3] = np.tile(np.eye(3), (m, 1))
+    A[:, 3] = Np[has].ravel()
+    sol, *_ = np.linalg.lstsq(A, Xp[has].ravel(), rcond=None)
+    c, r = sol[:3], float(sol[3])
+    if axis is not None:
+        c = c - (c @ axis) * axis
+    D = Xp - c
+    dist = np.linalg.norm(D, axis=1)
+    if not np.isfinite(r) or abs(r) < 1e-300 or (dist < 1e-300).any():
+        return None
+    radial = D / dist[:, None]
+    sense = 1.0 if r > 0 else -1.0
+    ang = np.full(len(X), np.nan)
+    ang[has] = _angles(N[has], sense * radial[has])
+    gap = np.abs(dist - abs(r))
+    inward = np.where(np.isfinite(T).all(1)[:, None], T, 0.0)
+    if axis is not None:
+        inward = inward - np.outer(inward @ axis, axis)
+    mid = radial.mean(0) + inward.mean(0)
+    if np.linalg.norm(mid) < 1e-9:
+        return None
+    if axis is None:
+        x0 = _unit(mid)
+        z = _across(x0, radial)
+        kind = "sphere"
+    else:
+        z = axis
+        kind = "cylinder"
+    x, y, z = _frame(z, mid, r > 0)
+    origin = c
+    if axis is not None:                      # the axis point nearest the samples' middle
+        origin = c + float(np.mean(X @ axis)) * axis
+    return Analytic(kind, origin, x, y, z, abs(r), r > 0, gap, ang)
+
+
+def fit_analytic(X: np.ndarray, N: np.ndarray, T: np.ndarray, gap_tol: float, angle_tol_deg: float,
+                 size: float) -> Analytic | None:
+    """The plane, sphere or cylinder (tried in that order) on which every sample X_j
+    (#m,3) lies within ``gap_tol`` (model units) and whose normal is within
+    ``angle_tol_deg`` of N_j (#m,3, unit, NaN rows: positions only), with the loop in
+    its chart's regular part (see the module docstring); None if none is.  ``T``
+    (#m,3) are the samples' unit inward cross-boundary directions (NaN where unknown),
+    ``size`` the hole's size (model units)."""
+    X, N, T = np.asarray(X, float), np.asarray(N, float), np.asarray(T, float)
+    has = np.isfinite(N).all(1)
+    if has.sum() < MIN_SAMPLES or not np.isfinite(X).all():
+        return None
+    cands: list[Analytic | None] = [_plane(X, N, has), _round(X, N, has, T, None)]
+    _, s, vt = np.linalg.svd(N[has], full_matrices=False)
+    if s[1] > 1e-6 * s[0]:                    # normals not all parallel: a cylinder may fit
+        cands.append(_round(X, N, has, T, _unit(vt[-1])))
+    for a in cands:
+        if a is None or a.radius > MAX_RADIUS_RATIO * size:
+            continue
+        if a.gap.max() <= gap_tol and np.nanmax(a.angle_deg) <= angle_tol_deg and in_chart(a, X):
+            return a
+    return None
+
+
+def in_chart(a: Analytic, X: np.ndarray) -> bool:
+    """Whether the points X (#m,3) lie in the chart's regular part: away from the
+    sphere's poles and from the seam at u = +-pi by CHART_MARGIN."""
+    if a.kind == "plane":
+        return True
+    uv = a.uv(X)
+    if np.abs(uv[:, 0]).max() > np.pi - CHART_MARGIN:
+        return False
+    return a.kind == "cylinder" or bool(np.abs(uv[:, 1]).max() <= 0.5 * np.pi - CHART_MARGIN)
+
+
+def signed_area(uv: np.ndarray) -> float:
+    """The signed area of the closed polygon uv (#m,2) (positive: counter-clockwise)."""
+    u, v = np.asarray(uv, float).T
+    return 0.5 * float(np.dot(u, np.roll(v, -1)) - np.dot(np.roll(u, -1), v))
