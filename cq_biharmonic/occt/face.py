@@ -245,7 +245,7 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
 
     from .ribbons import sample_edge
     fs = BRepAdaptor_Surface(face)
-    size = _loops_size(loops)
+    size = loops_size(loops)
     out = []
     q = gp_Pnt()
     uv = gp_Pnt2d()
@@ -341,7 +341,7 @@ def _judge(index: int, GX: np.ndarray, gaps: np.ndarray, AX: np.ndarray, angs: n
     return gap_allowed, angle_allowed, gap_over, angle_over, why, beyond, max(0.0, float((gaps - ga).max()))
 
 
-def _loops_size(loops: list[Loop]) -> float:
+def loops_size(loops: list[Loop]) -> float:
     """The diagonal of the bounding box of the loops' edges (1 when it is zero)."""
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib

@@ -33,11 +33,11 @@ from ..errors import FillError
 from .face import (
     EdgeFigures,
     ThroughFigures,
-    _loops_size,
     analytic_surface,
     bspline_curve2d,
-    drop_pcurves,
     bspline_surface,
+    drop_pcurves,
+    loops_size,
     make_face,
     measure_edges,
     measure_points,
@@ -737,7 +737,7 @@ def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Per
             N.append(r.N if _tangent(le, opts) else np.full_like(r.N, np.nan))
             T.append(r.T)
     a = fit_analytic(np.vstack(X), np.vstack(N), np.vstack(T), ANALYTIC_MARGIN * opts.tolerance,
-                     ANALYTIC_MARGIN * opts.angle_tolerance, _loops_size(loops))
+                     ANALYTIC_MARGIN * opts.angle_tolerance, loops_size(loops))
     if a is None:
         return None
     pcurves = {}
