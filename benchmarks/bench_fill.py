@@ -167,6 +167,9 @@ def run_case(case, method, args) -> dict:
 def _size(sizes) -> tuple[str, str]:
     if not sizes:
         return "", ""
+    if all(len(x) == 1 for x in sizes):           # analytic faces: their kind, no poles
+        return " / ".join(sorted({x[0] for x in sizes})), "-"
+    sizes = [x if len(x) == 4 else (0, 0, 0, 0) for x in sizes]
     degs = sorted({f"{a},{b}" for a, b, _, _ in sizes})
     poles = " + ".join(f"{c}x{d}" for _, _, c, d in sizes)
     total = sum(c * d for _, _, c, d in sizes)

@@ -32,7 +32,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.BRepGProp import BRepGProp
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeSphere
 from OCP.BRepTools import BRepTools
-from OCP.GeomAbs import GeomAbs_BSplineSurface, GeomAbs_Plane
+from OCP.GeomAbs import GeomAbs_Plane
 from OCP.gp import gp_Pnt
 from OCP.GProp import GProp_GProps
 from OCP.IFSelect import IFSelect_RetDone
@@ -237,6 +237,21 @@ def test_batch_table(batch_run, parts):
                                            f"{sum(h for _, _, h in made.values())} holes filled")
 
 
+def _new_faces(shape, shell) -> list:
+    """The faces of ``shape`` that are none of ``shell``'s (no face of the shell has its
+    centre of mass and area within 1e-4 of theirs: a STEP file's round trip moves
+    them by less, and a fill differs from every face of the shell by far more)."""
+    import numpy as np
+
+    def key(f):
+        g = GProp_GProps()
+        static(BRepGProp, "SurfaceProperties")(f, g)
+        c = g.CentreOfMass()
+        return np.array([c.X(), c.Y(), c.Z(), g.Mass()])
+    old = [key(f) for f in shapes(shell, TopAbs_FACE)]
+    return [f for f in shapes(shape, TopAbs_FACE) if min(np.abs(key(f) - k).max() for k in old) > 1e-4]
+
+
 def test_batch_outputs_are_valid_closed_solids(batch_run, parts):
     """Each output re-read by OCCT: one valid closed solid, the intact volume, the hole's edges
     met by the new faces (measured here), in the input's format, nothing else in the folder."""
@@ -251,8 +266,8 @@ def test_batch_outputs_are_valid_closed_solids(batch_run, parts):
         assert len(solids) == 1, name
         assert BRepCheck_Analyzer(shape).IsValid(), name
         assert _free_edges(shape) == [], name
-        new = [f for f in shapes(shape, TopAbs_FACE) if BRepAdaptor_Surface(f).GetType() == GeomAbs_BSplineSurface]
-        assert len(new) == holes, name                       # the inputs have no B-spline faces of their own
+        new = _new_faces(shape, shell)
+        assert len(new) == holes, name
         assert _gap(_free_edges(shell), new) <= 2e-6, name
         # the ball's cap too: its circle lies on a sphere, which the fill then is (core.reference;
         # the paper's biharmonic dome alone is flatter than the cap)
@@ -282,7 +297,7 @@ def test_batch_report_json(batch_run, parts):
         for h in f["holes"]:          # the single-file report's per-hole figures
             assert set(h) >= {"hole", "label", "loops", "edges", "max_gap", "max_angle_deg", "ok",
                               "mesh_vertices", "domain", "seconds"}
-            assert h["ok"] is True and h["mesh_vertices"] > 100
+            assert h["ok"] is True and (h["mesh_vertices"] > 100) == (h["domain"] != "analytic")
             es = [e for e in f["edges"] if e["hole"] == h["hole"]]
             assert len(es) == h["edges"] and h["max_gap"] == max(e["gap"] for e in es)
         assert f["max_gap"] == max(e["gap"] for e in f["edges"]) <= f["tolerance"]
@@ -365,8 +380,9 @@ def test_batch_pictures(parts, tmp_path, capsys):
 def test_batch_missed_tolerance_and_strict(parts, tmp_path):
     """A missed tolerance is written and counted (exit 0, a warning); with --strict the file fails."""
     folder, _ = parts
-    args = ["fill", folder / "box_ppp.step", folder / "box_mmm.step", "--tolerance", "1e-9", "-q",   # gap ~8e-8
-            "--resolution", RESOLUTION]
+    # the paper's patch (gap ~8e-8): the blends' spheres themselves would meet 1e-9
+    args = ["fill", folder / "box_ppp.step", folder / "box_mmm.step", "--tolerance", "1e-9", "-q",
+            "--resolution", RESOLUTION, "--reference", "none"]
     rc, out, err = _main([*args, "-o", tmp_path / "a"])
     assert rc == 0
     assert "2 files: 0 ok, 2 missed tolerance" in out and "warning: 2 of 2 files miss the tolerances" in err

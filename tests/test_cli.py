@@ -190,7 +190,9 @@ def test_fill_report_json(filled):
         assert 0 <= e["gap"] <= doc["tolerance"]
         assert 0 <= e["angle_deg"] <= doc["angle_tolerance"]
     (hole,) = doc["holes"]
-    assert hole["loops"] == [0] and hole["edges"] == 3 and hole["mesh_vertices"] > 100
+    # the vertex blend lies on a sphere: filled with it, no mesh (core.analytic)
+    assert hole["loops"] == [0] and hole["edges"] == 3 and hole["mesh_vertices"] == 0
+    assert hole["domain"] == "analytic"
     assert doc["max_gap"] == max(e["gap"] for e in doc["edges"])
     assert doc["volume"] == pytest.approx(volume, rel=VOLUME_RTOL)
 
@@ -409,7 +411,11 @@ def test_fill_options_reach_the_fill(open_step, tmp_path, capsys):
     from cq_biharmonic.occt.compat import shapes as sub
     src, _ = open_step
     docs, angles = {}, {}
-    for name, extra in (("g1", []), ("g0", ["--continuity", "G0", "--resolution", "600", "--tolerance", "1e-5"])):
+    # the paper's patch (--reference none): with the quadric reference the blend is
+    # filled with its sphere, without a mesh
+    for name, extra in (("g1", ["--reference", "none"]),
+                        ("g0", ["--reference", "none", "--continuity", "G0", "--resolution", "600",
+                                "--tolerance", "1e-5"])):
         out, rep = tmp_path / f"{name}.brep", tmp_path / f"{name}.json"
         assert cli.main(["fill", str(src), "-o", str(out), "--report", str(rep), "-q", *extra]) == 0
         docs[name] = json.loads(rep.read_text())

@@ -317,17 +317,29 @@ def _rim_curvatures(face, edge, n: int = 12) -> np.ndarray:
 
 
 def test_make_surface_patch_c2_meets_the_curvature():
-    """A cap cut off a ball of radius 10: with ContinuityLevel.C2 the new face's principal
-    curvatures at the rim are the ball's 1/10 (within 1%); with C1 they are not."""
+    """A cap cut off an ellipsoid (the ball of radius 10 squashed to 7 in z, a B-spline
+    face): with ContinuityLevel.C2 the new face's principal curvatures at the rim are the
+    ellipsoid's there (within 1e-3, about 1%); with C1 they are not.  Off a ball, both are
+    the ball itself (its rim lies on it: core.analytic), curvature 1/10."""
+    ball = bd.scale(bd.Solid.make_sphere(10), (1, 1, 0.7))
+    low = ball.split(bd.Plane.XY.offset(4), keep=bd.Keep.BOTTOM)
+    face = low.faces().filter_by(bd.GeomType.BSPLINE)[0]
+    rim = max(face.edges(), key=lambda e: e.center().Z)
+    want = _rim_curvatures(face, rim)
+    assert want.min() < 0.09 < 0.12 < want.max()          # not a sphere's
+    g2 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C2)])
+    g1 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C1)])
+    assert valid(g2) and figures(g2, rim, face)[0] <= GAP and figures(g2, rim, face)[1] <= ANGLE
+    assert np.abs(_rim_curvatures(g2, rim) - want).max() <= 1e-3
+    assert np.abs(_rim_curvatures(g1, rim) - want).max() > 3e-3
     ball = bd.Solid.make_sphere(10)
     low = ball.split(bd.Plane.XY.offset(6), keep=bd.Keep.BOTTOM)
     face = low.faces().filter_by(bd.GeomType.SPHERE)[0]
     rim = face.edges().filter_by(bd.GeomType.CIRCLE).sort_by(bd.Axis.Z)[-1]
-    g2 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C2)])
-    g1 = cqb.make_surface_patch(edge_face_constraints=[(rim, face, bd.ContinuityLevel.C1)])
-    assert valid(g2) and figures(g2, rim, face)[0] <= GAP and figures(g2, rim, face)[1] <= ANGLE
-    assert np.abs(_rim_curvatures(g2, rim) - 0.1).max() <= 1e-3
-    assert np.abs(_rim_curvatures(g1, rim) - 0.1).max() > 3e-3
+    for level in (bd.ContinuityLevel.C2, bd.ContinuityLevel.C1):
+        cap = cqb.make_surface_patch(edge_face_constraints=[(rim, face, level)])
+        assert valid(cap) and cap.geom_type == bd.GeomType.SPHERE
+        assert np.abs(_rim_curvatures(cap, rim) - 0.1).max() <= 1e-9
 
 
 def _tilted(p, deg=30.0):

@@ -582,9 +582,9 @@ def _poles(face):
     s = static(BT, "Surface")(topods(face))
     from OCP.Geom import Geom_BSplineSurface
     bs = s if isinstance(s, Geom_BSplineSurface) else None
-    if bs is None:
-        from OCP.GeomAdaptor import GeomAdaptor_Surface
-        bs = GeomAdaptor_Surface(s).BSpline()
+    if bs is None:                      # an analytic fill (core.analytic): as a B-spline
+        from OCP.GeomConvert import GeomConvert
+        bs = static(GeomConvert, "SurfaceToBSplineSurface")(s)
     P = [(bs.Pole(i, j).X(), bs.Pole(i, j).Y(), bs.Pole(i, j).Z())
          for i in range(1, bs.NbUPoles() + 1) for j in range(1, bs.NbVPoles() + 1)]
     ku = [bs.UKnot(i) for i in range(1, bs.NbUKnots() + 1)]
@@ -592,9 +592,10 @@ def _poles(face):
     return np.array(P), ku, kv
 
 
-def test_same_input_same_poles(pentagon, annulus):
+@pytest.mark.parametrize("reference", ["quadric", "none"])      # the sphere itself, the paper's patch
+def test_same_input_same_poles(pentagon, annulus, reference):
     for shape, holes in ((pentagon, None), (annulus[0], [[annulus[1], annulus[2]]])):
-        a, b = cqb.fill_holes(shape, holes), cqb.fill_holes(shape, holes)
+        a, b = cqb.fill_holes(shape, holes, reference=reference), cqb.fill_holes(shape, holes, reference=reference)
         pa, pb = _poles(a.faces[0]), _poles(b.faces[0])
         assert pa[1] == pb[1] and pa[2] == pb[2]
         assert pa[0].shape == pb[0].shape and np.array_equal(pa[0], pb[0])
@@ -603,8 +604,8 @@ def test_same_input_same_poles(pentagon, annulus):
 def test_input_unchanged_after_a_failure_deep_in_the_pipeline(pentagon):
     """strict with an unreachable tolerance fails after the fill: the input is still untouched."""
     before = fingerprint(pentagon)
-    with pytest.raises(cqb.FillError, match="miss the tolerances"):
-        cqb.fill_holes(pentagon, tolerance=1e-13, strict=True)
+    with pytest.raises(cqb.FillError, match="miss the tolerances"):     # the paper's patch: 1e-8 off
+        cqb.fill_holes(pentagon, tolerance=1e-13, strict=True, reference="none")
     assert fingerprint(pentagon) == before
     # and a later fill of the same shape is the same as a first one
     res = cqb.fill_holes(pentagon)
@@ -621,8 +622,9 @@ def test_faceless_edges_named_in_g0_edges_pass_strict(split_hole):
 def test_a_missed_tolerance_is_a_warning_without_strict(pentagon):
     """A tolerance the fill cannot meet: the result comes back with a FillWarning naming
     the edges (a FillError with strict=True), never silently."""
+    # the paper's patch, about 1e-8 off the edges (the sphere itself would meet 1e-10)
     with pytest.warns(cqb.FillWarning, match=r"miss the tolerances \(gap 1e-10.*hole 0 loop 0 edge \d+"):
-        res = cqb.fill_holes(pentagon, tolerance=1e-10)
+        res = cqb.fill_holes(pentagon, tolerance=1e-10, reference="none")
     assert not res.report.ok and res.report.max_gap > 1e-10
     import warnings
     with warnings.catch_warnings():

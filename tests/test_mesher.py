@@ -25,8 +25,12 @@ def circle(n, r=1.0):
     return r * np.column_stack([np.cos(t), np.sin(t)])
 
 
-@pytest.mark.parametrize("name", ["sphere_pentagon", "box_corner", "sphere_annulus"])
-def test_fill_with_the_scipy_mesher_meets_the_bars(name, monkeypatch):
+# holes that take the mesh: one loop on a torus, a hole across three kinds of face, and
+# two loops on a sphere with the paper's patch (with the quadric reference a sphere's hole
+# is filled with the sphere, without a mesh: core.analytic)
+@pytest.mark.parametrize("name, opts", [("torus_hexagon", {}), ("box_many_faces", {}),
+                                        ("sphere_annulus", {"reference": "none"})])
+def test_fill_with_the_scipy_mesher_meets_the_bars(name, opts, monkeypatch):
     pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")
     from cq_biharmonic import fill_holes
     from cq_biharmonic.app import samples
@@ -41,7 +45,7 @@ def test_fill_with_the_scipy_mesher_meets_the_bars(name, monkeypatch):
     monkeypatch.setattr(mesh_module, "MESHER", "scipy")
     monkeypatch.setattr(refine_module, "refine", spy)
     s = getattr(samples, name)()
-    res = fill_holes(s.shell, s.holes)
+    res = fill_holes(s.shell, s.holes, **opts)
     assert calls, "the fill did not use the scipy mesher"
     rep = res.report
     assert rep.max_gap <= 1e-6, rep

@@ -161,12 +161,17 @@ def _rel_dev(s, res):
 @pytest.mark.parametrize("name, bound", [("sphere_pentagon", 1e-4), ("sphere_circle", 2e-4),
                                          ("sphere_annulus", 2e-4), ("box_corner", 6e-4)])
 def test_a_hole_cut_from_a_sphere_is_filled_with_the_sphere(name, bound):
-    """Against the removed faces (OCCT distances, over the hole's size): 2e-5 to 4e-4
-    with the reference, where the paper's patch (reference="none") lies 3e-4 to 7e-3 off
+    """Against the removed faces (OCCT distances, over the hole's size): by default the
+    sphere itself (core.analytic: OCCT's spherical face, trimmed), within 1e-9; the patch
+    solved relative to the reference (the domain named by the caller, which keeps the
+    patch) 2e-5 to 4e-4, where the paper's patch (reference="none") lies 3e-4 to 7e-3 off
     (a biharmonic dome is not a sphere).  The box's vertex blend is a sphere between
-    three cylindrical fillets; its fit is least exact at their corners."""
+    three cylindrical fillets; the patch's fit is least exact at their corners."""
     s = getattr(samples, name)()
-    with_ref, without = _fill(s), _fill(s, reference="none")
+    exact = _fill(s)
+    assert _rel_dev(s, exact) <= 1e-9 and [h.domain_method for h in exact.holes] == ["analytic"]
+    assert any("filled with the sphere" in n for n in exact.report.notes), exact.report.notes
+    with_ref, without = _fill(s, domain="project"), _fill(s, reference="none")
     d1, d0 = _rel_dev(s, with_ref), _rel_dev(s, without)
     assert d1 <= bound and d1 < 0.5 * d0, (d1, d0)
     assert any("filled as the quadric" in n for n in with_ref.report.notes), with_ref.report.notes
@@ -205,9 +210,10 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
 @needs_cadquery
 def test_a_long_fillet_filled_as_its_cylinder_meets_the_bars():
     """A box 120 by 20 by 20 with every edge filleted (radius 6), one long fillet removed:
-    the hole lies on a cylinder (its ends meet the corner blends tangentially), so it is
-    filled as that quadric (quintic), on a domain 8.5 by 108 whose short axis the normals
-    turn 90 degrees across.  The fit starts with the spans that turning needs there (as
+    the hole lies on a cylinder (its ends meet the corner blends tangentially), so by
+    default it is filled with that cylinder (core.analytic), and with the domain named
+    (the patch) as that quadric (quintic), on a domain 8.5 by 108 whose short axis the
+    normals turn 90 degrees across.  The fit starts with the spans that turning needs there (as
     every narrow fit does): within the bars, measured from the shapes (starting on three
     spans across, it was 4.6e-6 off)."""
     from types import SimpleNamespace
@@ -219,6 +225,8 @@ def test_a_long_fillet_filled_as_its_cylinder_meets_the_bars():
     shell = cq.Shell.makeShell([f for f in faces if not f.isSame(along[0])])
     s = SimpleNamespace(name="box_fillet", shell=shell, holes=cqb.find_holes(shell), volume=solid.Volume())
     res = _fill(s)
+    assert any("filled with the cylinder of radius 6" in n for n in res.report.notes), res.report.notes
+    res = _fill(s, domain="project")      # the patch relative to the cylinder: its fit meets the bars too
     assert any("filled as the quadric" in n for n in res.report.notes), res.report.notes
 
 

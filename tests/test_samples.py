@@ -73,9 +73,10 @@ def test_find_holes_returns_closed_wires_of_every_free_edge(name):
 
 
 def test_a_tolerance_tighter_than_reachable_does_not_spoil_the_fill():
-    """Asking for 1e-12 cannot be met by a bicubic fit; it must still give a fill as good
-    as the default's (the weights stop following the tolerance), and say it missed."""
-    s = samples.sphere_pentagon()
+    """Asking for 1e-12 cannot be met by the fit (on a torus: no analytic surface of the
+    package's fills it exactly); it must still give a fill as good as the default's (the
+    weights stop following the tolerance), and say it missed."""
+    s = samples.torus_hexagon()
     res = fill_holes(s.shell, s.holes, tolerance=1e-12)
     fig = boundary_figures(s.shell, res)
     assert fig.gap <= 1e-6 and fig.angle_deg <= 0.01, fig

@@ -160,8 +160,9 @@ class _HoleLog:
 
     def __call__(self, done: int, total: int, info) -> None:
         self.timings.append(info.seconds)
-        self._line(done - 1, f"done in {info.seconds:.2f} s ({info.mesh_vertices} mesh vertices, "
-                             f"domain by {info.domain})")
+        how = ("an analytic surface, no mesh" if info.domain == "analytic" else
+               f"{info.mesh_vertices} mesh vertices, domain by {info.domain}")
+        self._line(done - 1, f"done in {info.seconds:.2f} s ({how})")
         if done < total:
             self._filling(done)
 

@@ -92,7 +92,9 @@ class Options:
 
 @dataclass
 class HoleFill:
-    """One filled hole: the face and the figures of every stage."""
+    """One filled hole: the face and the figures of every stage (``mesh_vertices`` 0,
+    ``domain_method`` "analytic" and ``fit`` the face's own gap and angle for a hole
+    filled with an analytic surface)."""
     face: object
     loops: list[Loop]
     figures: list[EdgeFigures]
@@ -724,19 +726,19 @@ def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Per
     (:mod:`cq_biharmonic.core.analytic`): with the default reference, cross derivatives and
     domain, the patch relative to that quadric vanishes and the fill is the surface
     itself, here exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
-    (nothing changed) where the data lie on none of them, the loops do not run round
+    (nothing changed) where an edge is G0 (or borders no face), the data lie on none of
+    them, the loops do not run round
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
     inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
     neighbours' curvature (measured as every fill is, :func:`measure_edges`)."""
     if not (opts.reference == "quadric" and opts.tension == 1.0 and opts.cross == "auto" and opts.domain == "auto"):
         return None
-    X, N, T = [], [], []
-    for lp, rl in zip(loops, smp.ribs):
-        for le, r in zip(lp.edges, rl):
-            X.append(r.X)
-            N.append(r.N if _tangent(le, opts) else np.full_like(r.N, np.nan))
-            T.append(r.T)
-    a = fit_analytic(np.vstack(X), np.vstack(N), np.vstack(T), ANALYTIC_MARGIN * opts.tolerance,
+    if not all(_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)):
+        return None          # a G0 edge: the caller frees the fill there (the surface would be tangent anyway)
+    X = np.vstack([r.X for rl in smp.ribs for r in rl])
+    N = np.vstack([r.N for rl in smp.ribs for r in rl])
+    T = np.vstack([r.T for rl in smp.ribs for r in rl])
+    a = fit_analytic(X, N, T, ANALYTIC_MARGIN * opts.tolerance,
                      ANALYTIC_MARGIN * opts.angle_tolerance, loops_size(loops))
     if a is None:
         return None

@@ -1,0 +1,235 @@
+"""The analytic surfaces a hole's boundary data lie on (core.analytic), against the
+surfaces the samples were taken from; and holes filled with them, measured with OCCT."""
+import math
+
+import numpy as np
+import pytest
+
+from cq_biharmonic.core.analytic import fit_analytic, signed_area
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _sphere_loop(centre, radius, pole, cap_deg, n=200, outward=True, wobble=0.0):
+    """Samples of a closed loop about ``pole`` on a sphere, ``cap_deg`` from it (its
+    angular radius varying by ``wobble``): points, normals, inward directions (to the pole)."""
+    pole = _unit(np.asarray(pole, float))
+    e = np.eye(3)[int(np.argmin(np.abs(pole)))]
+    p = _unit(e - (e @ pole) * pole)
+    q = np.cross(pole, p)
+    s = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    a = np.radians(cap_deg) * (1 + wobble * np.sin(3 * s))
+    d = np.cos(a)[:, None] * pole + np.sin(a)[:, None] * (np.cos(s)[:, None] * p + np.sin(s)[:, None] * q)
+    X = centre + radius * d
+    T = _unit(pole - (d @ pole)[:, None] * d)
+    return X, (d if outward else -d), T
+
+
+def test_sphere_recovered_with_its_chart():
+    c = np.array([1.0, -2.0, 3.0])
+    X, N, T = _sphere_loop(c, 7.0, (1, 2, 2), 40, wobble=0.2)
+    a = fit_analytic(X, N, T, 1e-9, 1e-4, 10.0)
+    assert a is not None and a.kind == "sphere" and a.direct
+    assert abs(a.radius - 7.0) < 1e-12 and np.linalg.norm(a.origin - c) < 1e-12
+    assert a.gap.max() < 1e-12 and np.nanmax(a.angle_deg) < 1e-4
+    uv = a.uv(X)
+    assert np.abs(a.point(uv) - X).max() < 1e-12
+    assert np.abs(a.normal(uv) - N).max() < 1e-12
+    # the chart: the loop's middle at u = v = 0, away from the poles and the seam
+    assert np.abs(a.uv(c + 7.0 * _unit(np.array([1.0, 2, 2])))).max() < 0.05
+    assert np.abs(uv[:, 1]).max() < np.radians(60) and np.abs(uv[:, 0]).max() < np.radians(60)
+    # the frame is direct (y = z x x) where the normals point outward
+    assert np.allclose(np.cross(a.z, a.x), a.y)
+
+
+def test_concave_sphere_gets_an_indirect_frame():
+    X, N, T = _sphere_loop(np.zeros(3), 3.0, (0, 0, 1), 30, outward=False)
+    a = fit_analytic(X, N, T, 1e-9, 1e-4, 3.0)
+    assert a is not None and a.kind == "sphere" and not a.direct
+    assert np.allclose(np.cross(a.z, a.x), -a.y)
+    assert np.abs(a.normal(a.uv(X)) - N).max() < 1e-12
+
+
+def test_cylinder_recovered():
+    axis = _unit(np.array([0.0, 1.0, 1.0]))
+    o = np.array([2.0, 0.0, -1.0])
+    e1 = np.array([1.0, 0, 0])
+    e2 = np.cross(axis, e1)
+    s = np.linspace(0, 2 * np.pi, 240, endpoint=False)
+    u = 0.8 * np.cos(s) + 0.3            # a loop on the cylinder, round u = 0.3, v = 0
+    v = 2.0 * np.sin(s)
+    ring = np.cos(u)[:, None] * e1 + np.sin(u)[:, None] * e2
+    X = o + 4.0 * ring + v[:, None] * axis
+    T = np.full_like(X, np.nan)
+    a = fit_analytic(X, ring, T, 1e-9, 1e-4, 10.0)
+    assert a is not None and a.kind == "cylinder" and a.direct
+    assert abs(a.radius - 4.0) < 1e-10 and abs(abs(a.z @ axis) - 1) < 1e-12
+    off = a.origin - o                    # the frame's origin lies on the axis
+    assert np.linalg.norm(off - (off @ axis) * axis) < 1e-10
+    assert np.abs(a.point(a.uv(X)) - X).max() < 1e-10
+
+
+def test_plane_and_what_fits_none():
+    s = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+    X = np.column_stack((3 * np.cos(s), np.sin(s) + 0.2 * np.sin(3 * s), np.full_like(s, 5.0)))
+    N = np.tile([0.0, 0, -1], (100, 1))
+    a = fit_analytic(X, N, np.full_like(X, np.nan), 1e-9, 1e-4, 6.0)
+    assert a is not None and a.kind == "plane" and np.allclose(a.z, [0, 0, -1])
+    assert np.abs(a.uv(X) @ np.vstack((a.x, a.y)) + a.origin - X).max() < 1e-12
+    # a loop on a torus (R 5, r 2) round its inner, saddle-shaped side: none of the three
+    t = np.radians(180 + 25 * np.sin(s))
+    p = 0.4 * np.cos(s)
+    C = np.column_stack((np.cos(p), np.sin(p), np.zeros_like(p)))
+    d = np.cos(t)[:, None] * C + np.sin(t)[:, None] * np.array([0, 0, 1.0])
+    X = 5 * C + 2 * d
+    assert fit_analytic(X, d, np.full_like(X, np.nan), 1e-6, 0.01, 4.0) is None
+    # too few samples with normals
+    assert fit_analytic(X[:9], d[:9], np.full((9, 3), np.nan), 1.0, 90.0, 4.0) is None
+
+
+def test_tolerances_decide():
+    X, N, T = _sphere_loop(np.zeros(3), 10.0, (0, 0, 1), 20)
+    rng = np.random.default_rng(1)
+    Xn = X + 1e-7 * _unit(rng.normal(size=X.shape))
+    assert fit_analytic(Xn, N, T, 1e-8, 0.01, 7.0) is None
+    a = fit_analytic(Xn, N, T, 1e-6, 0.01, 7.0)
+    assert a is not None and a.kind == "sphere" and 1e-8 < a.gap.max() < 2e-7
+    Nn = _unit(N + 1e-3 * rng.normal(size=N.shape))     # normals 0.06 degrees off
+    assert fit_analytic(X, Nn, T, 1e-3, 0.01, 7.0) is None
+
+
+def test_loops_outside_the_regular_chart_are_none():
+    # a cap beyond a hemisphere reaches the chart's poles (its middle is the chart's
+    # u = v = 0, the poles a quarter turn away)
+    X, N, T = _sphere_loop(np.zeros(3), 1.0, (0, 0, 1), 100)
+    assert fit_analytic(X, N, T, 1e-9, 1e-4, 2.0) is None
+    X, N, T = _sphere_loop(np.zeros(3), 1.0, (0, 0, 1), 80)
+    assert fit_analytic(X, N, T, 1e-9, 1e-4, 2.0) is not None
+
+
+def test_signed_area():
+    s = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    ccw = np.column_stack((np.cos(s), np.sin(s)))
+    assert signed_area(ccw) == pytest.approx(math.pi, rel=1e-4)
+    assert signed_area(ccw[::-1]) == pytest.approx(-math.pi, rel=1e-4)
+
+
+# --- holes filled with them (OCCT) ------------------------------------------------------
+
+cq = pytest.importorskip("cadquery")
+
+
+def _fill_face(res):
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    (face,) = [f if hasattr(f, "wrapped") else cq.Shape.cast(f) for f in res.faces]
+    return face, BRepAdaptor_Surface(face.wrapped).GetType()
+
+
+def _face_points(face, n=30):
+    """Points of a face's tessellation (an independent look at where the fill lies)."""
+    vs, _ = face.tessellate(0.01)
+    return np.array([v.toTuple() for v in vs])
+
+
+def _edge_gap(res, sample):
+    """Largest distance from points along the hole's edges to the fill (BRepExtrema)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+    face, _ = _fill_face(res)
+    worst = 0.0
+    for w in sample.holes[0]:
+        for e in w.Edges():
+            for t in np.linspace(0, 1, 25):
+                p = e.positionAt(t)
+                d = BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(gp_Pnt(*p.toTuple())).Vertex(), face.wrapped)
+                worst = max(worst, d.Value())
+    return worst
+
+
+def _solid_ok(res, volume):
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    shape = res.shape if hasattr(res.shape, "wrapped") else cq.Shape.cast(res.shape)
+    assert BRepCheck_Analyzer(shape.wrapped).IsValid()
+    assert len(shape.Solids()) == 1 and shape.Solids()[0].Volume() == pytest.approx(volume, rel=1e-9)
+
+
+def test_sphere_hole_filled_with_the_sphere():
+    from OCP.GeomAbs import GeomAbs_Sphere
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    s = samples.sphere_pentagon()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Sphere and res.holes[0].domain_method == "analytic"
+    r = np.linalg.norm(_face_points(face), axis=1)          # the sample's sphere: radius 10 about 0
+    assert np.abs(r - 10.0).max() < 1e-9
+    assert _edge_gap(res, s) < 1e-9 and res.report.max_gap < 1e-9 and res.report.max_angle_deg < 1e-4
+    _solid_ok(res, s.volume)
+    assert any("filled with the sphere of radius 10" in n for n in res.report.notes)
+
+
+def test_vertex_blend_filled_with_its_sphere_and_g2_asked_is_not():
+    from OCP.GeomAbs import GeomAbs_Sphere
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    s = samples.box_corner()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Sphere
+    (truth,) = s.removed
+    assert truth.geomType() == "SPHERE"
+    centre = truth.wrapped and np.array(
+        cq.Shape.cast(truth.wrapped)._geomAdaptor().Sphere().Location().Coord())
+    assert np.abs(np.linalg.norm(_face_points(face) - centre, axis=1) - 2.5).max() < 1e-9
+    _solid_ok(res, s.volume)
+    # G2: the sphere's curvature is not its cylindrical neighbours', so not this way
+    res2 = cb.fill_holes(s.shell, s.holes, continuity="G2")
+    assert _fill_face(res2)[1] != GeomAbs_Sphere and res2.holes[0].domain_method != "analytic"
+
+
+def test_concave_sphere_cylinder_and_plane():
+    from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane, GeomAbs_Sphere
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    # a spherical pocket in a box: the fill's normal points to the sphere's centre
+    pocket = cq.Workplane().box(30, 30, 20).faces(">Z").workplane().sphere(8, combine="cut").val()
+    s = samples.cut("pocket", pocket, cq.Solid.makeBox(4, 4, 9, cq.Vector(-2, -2, 0)))
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Sphere and not face._geomAdaptor().Position().Direct()
+    assert np.abs(np.linalg.norm(_face_points(face) - [0, 0, 10], axis=1) - 8).max() < 1e-9
+    _solid_ok(res, s.volume)
+    # a window in a cylinder's side
+    cyl = cq.Solid.makeCylinder(5, 20)
+    s = samples.cut("window", cyl, cq.Solid.makeBox(6, 3, 6, cq.Vector(2, -1.5, 7)))
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Cylinder
+    P = _face_points(face)
+    assert np.abs(np.hypot(P[:, 0], P[:, 1]) - 5).max() < 1e-9
+    _solid_ok(res, s.volume)
+    # a round window in a box's top
+    box = cq.Solid.makeBox(10, 10, 10)
+    s = samples.cut("top", box, cq.Solid.makeCylinder(2, 4, cq.Vector(5, 5, 8)))
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Plane and np.abs(_face_points(face)[:, 2] - 10).max() < 1e-12
+    _solid_ok(res, s.volume)
+
+
+def test_options_that_ask_for_the_patch():
+    from OCP.GeomAbs import GeomAbs_BSplineSurface
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    s = samples.sphere_pentagon()
+    for opts in ({"reference": "none"}, {"tension": 1.2}, {"domain": "develop"}, {"cross": "perpendicular"},
+                 {"through": [(0.0, 0.0, 10.0)]}):
+        res = cb.fill_holes(s.shell, s.holes, **opts)
+        assert _fill_face(res)[1] == GeomAbs_BSplineSurface and res.holes[0].domain_method != "analytic", opts
