@@ -36,14 +36,13 @@ from .loops import Loop
 
 
 def _knots(t: np.ndarray):
-    """Full knot vector -> (distinct knots, multiplicities) as OCCT arrays."""
-    vals, mults = [], []
-    for x in t:
-        if vals and abs(x - vals[-1]) <= 1e-14 * max(1.0, abs(x)):
-            mults[-1] += 1
-        else:
-            vals.append(float(x))
-            mults.append(1)
+    """Full knot vector -> (distinct knots, multiplicities) as OCCT arrays (a knot within
+    1e-14, relative, of the one before it repeats it)."""
+    t = np.asarray(t, float)
+    new = np.ones(len(t), bool)
+    new[1:] = np.abs(np.diff(t)) > 1e-14 * np.maximum(1.0, np.abs(t[1:]))
+    starts = np.flatnonzero(new)
+    vals, mults = t[starts].tolist(), np.diff(np.append(starts, len(t))).tolist()
     K = array1_real(1, len(vals))
     M = array1_int(1, len(vals))
     for i, (v, m) in enumerate(zip(vals, mults), 1):
@@ -56,10 +55,9 @@ def bspline_surface(S: Surface) -> Geom_BSplineSurface:
     """The OCCT surface of a fitted :class:`~cq_biharmonic.core.fit.Surface` (same knots and poles)."""
     nu, nv, _ = S.P.shape
     poles = array2_pnt(1, nu, 1, nv)
-    for i in range(nu):
-        for j in range(nv):
-            x, y, z = S.P[i, j]
-            poles.SetValue(i + 1, j + 1, gp_Pnt(float(x), float(y), float(z)))
+    for i, row in enumerate(np.asarray(S.P, float).tolist(), 1):
+        for j, (x, y, z) in enumerate(row, 1):
+            poles.SetValue(i, j, gp_Pnt(x, y, z))
     uk, um = _knots(S.tu)
     vk, vm = _knots(S.tv)
     return Geom_BSplineSurface(poles, uk, vk, um, vm, S.k, S.k)
@@ -84,8 +82,8 @@ def analytic_surface(a: Analytic):
 def bspline_curve2d(t: np.ndarray, c: np.ndarray, k: int) -> Geom2d_BSplineCurve:
     """A ``Geom2d_BSplineCurve`` from a full knot vector t, coefficients c (#n,2), degree k."""
     poles = array1_pnt2d(1, len(c))
-    for i, (x, y) in enumerate(c, 1):
-        poles.SetValue(i, gp_Pnt2d(float(x), float(y)))
+    for i, (x, y) in enumerate(np.asarray(c, float).tolist(), 1):
+        poles.SetValue(i, gp_Pnt2d(x, y))
     K, M = _knots(t)
     return Geom2d_BSplineCurve(poles, K, M, k)
 
@@ -259,8 +257,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                 c3 = BRepAdaptor_Curve(le.edge)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
                 ts = np.concatenate(([t0], t0 + (t1 - t0) * (np.arange(n) + 0.5) / n, [t1]))
-                rib = sample_edge(le, ts)
-                X, N = rib.X, rib.N
+                rib = sample_edge(le, ts, second=cont == "G2")    # the face's curvature from the same evaluations
+                X, N, Wn = rib.X, rib.N, rib.W
             c2 = BRepAdaptor_Curve2d(le.edge, face)
             # the fill's points and first derivatives, and its second ones along G2 edges
             D = _surface_derivatives(fs, c2, np.asarray(ts, float), 2 if cont == "G2" else 1)

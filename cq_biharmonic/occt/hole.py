@@ -268,18 +268,22 @@ class _Samples:
     kinks: list[list[list[int]]]
 
 
-def _sample(loops: list[Loop], opts: Options) -> _Samples:
-    """Sample every edge: about 3.5 sqrt(resolution) mesh segments around the hole,
-    split among the edges by length (at least 2 per edge, 3 on a lone edge)."""
+def _segments(loops: list[Loop], opts: Options) -> list[list[int]]:
+    """Per loop, per edge its number of mesh segments: about 3.5 sqrt(resolution) around
+    the hole, split among the edges by length (at least 2 per edge, 3 on a lone edge)."""
     lengths = [[le.length() for le in lp.edges] for lp in loops]
     total = sum(map(sum, lengths))
     hb = total / max(24, int(3.5 * math.sqrt(opts.resolution)))
+    return [[max(2 if len(lp.edges) > 1 else 3, int(round(L / hb))) for L in ls] for lp, ls in zip(loops, lengths)]
+
+
+def _sample(loops: list[Loop], opts: Options) -> _Samples:
+    """Sample every edge: 2 fit_density samples per mesh segment (:func:`_segments`)."""
     sub = opts.fit_density
     out = _Samples([], [], [])
-    for lp, ls in zip(loops, lengths):
+    for lp, ms in zip(loops, _segments(loops, opts)):
         rl, fl, kl = [], [], []
-        for le, L in zip(lp.edges, ls):
-            m = max(2 if len(lp.edges) > 1 else 3, int(round(L / hb)))
+        for le, m in zip(lp.edges, ms):
             fl.append(m)
             t, on = edge_parameters(le, 2 * sub * m, snap_every=2)
             own = opts.cross == "own" or (opts.cross == "auto" and is_ribbon_edge(le))
@@ -720,8 +724,14 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
 ANALYTIC_MARGIN = 0.5
 
 
-def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Permits,
-                   notes: list[str]) -> HoleFill | None:
+#: The analytic surface is found from samples as a mesh of this resolution would have
+#: them, at one fit sample per segment (about 70 around the hole: the data decide a plane,
+#: sphere or cylinder long before, and the face is then measured at 200 points per edge);
+#: the pcurves are laid through the edge's points at the caller's resolution.
+ANALYTIC_RESOLUTION = 100
+
+
+def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     """The hole filled with the plane, sphere or cylinder its boundary data lie on
     (:mod:`cq_biharmonic.core.analytic`): with the default reference, cross derivatives and
     domain, the patch relative to that quadric vanishes and the fill is the surface
@@ -733,6 +743,8 @@ def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Per
     neighbours' curvature (measured as every fill is, :func:`measure_edges`)."""
     if not (opts.reference == "quadric" and opts.tension == 1.0 and opts.cross == "auto" and opts.domain == "auto"):
         return None
+    smp = _sample(loops, replace(opts, resolution=ANALYTIC_RESOLUTION, fit_density=1))
+    opts, notes = _auto_continuity(loops, smp, opts)
     if not all(_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)):
         return None          # a G0 edge: the caller frees the fill there (the surface would be tangent anyway)
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
@@ -742,18 +754,19 @@ def _analytic_fill(loops: list[Loop], smp: _Samples, opts: Options, permits: Per
                      ANALYTIC_MARGIN * opts.angle_tolerance, loops_size(loops))
     if a is None:
         return None
-    pcurves = {}
-    for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
-        ring = np.vstack([a.uv(r.X[:-1]) for r in rl])
-        area = signed_area(ring)
+    for li, rl in enumerate(smp.ribs):
+        area = signed_area(np.vstack([a.uv(r.X[:-1]) for r in rl]))
         if (area <= 0) if li == 0 else (area >= 0):
             return None
-        for le, r, kk in zip(lp.edges, rl, smp.kinks[li]):
-            m = (len(r.t) - 1) // 2
-            tt = r.t[0::2]
+    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
+    pcurves = {}
+    for lp, ms in zip(loops, _segments(loops, opts)):
+        for le, m in zip(lp.edges, ms):
+            t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
+            tt, kk = t[0::2], [j // 2 for j in on]
             order = np.argsort(tt)
-            kk = [m - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
-            spl = _pcurve_spline(le, tt[order], a.uv(r.X[0::2])[order], kk,
+            kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+            spl = _pcurve_spline(le, tt[order], a.uv(edge_points(le, tt[order])), kk,
                                  lambda td, le=le: a.uv(edge_points(le, td)))
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
     surface = analytic_surface(a)
@@ -784,14 +797,14 @@ def _analytic_note(a: Analytic) -> str:
 
 
 def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None) -> HoleFill:
+    if not through:
+        exact = _analytic_fill(loops, opts)
+        if exact is not None:
+            return exact
     smp = _sample(loops, opts)
     opts, auto_notes = _auto_continuity(loops, smp, opts)
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
-    if not through:
-        exact = _analytic_fill(loops, smp, opts, permits, auto_notes)
-        if exact is not None:
-            return exact
     bloops = _boundary_loops(loops, smp, opts)
     core = Patch(bloops, opts.resolution, opts.domain, rectangle=True)
     notes = auto_notes + ([f"domain by {core.domain.method}"] if core.domain.method != "project" else [])
