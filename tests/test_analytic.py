@@ -78,15 +78,40 @@ def test_plane_and_what_fits_none():
     a = fit_analytic(X, N, np.full_like(X, np.nan), 1e-9, 1e-4, 6.0)
     assert a is not None and a.kind == "plane" and np.allclose(a.z, [0, 0, -1])
     assert np.abs(a.uv(X) @ np.vstack((a.x, a.y)) + a.origin - X).max() < 1e-12
-    # a loop on a torus (R 5, r 2) round its inner, saddle-shaped side: none of the three
+    # a loop on an ellipsoid (semi-axes 6, 5, 4): none of the four
+    th, ph = 0.5 + 0.3 * np.cos(s), 0.4 * np.sin(s)
+    d = np.column_stack((np.cos(th) * np.cos(ph), np.cos(th) * np.sin(ph), np.sin(th)))
+    X = d * [6.0, 5.0, 4.0]
+    N = _unit(d / [6.0, 5.0, 4.0])
+    assert fit_analytic(X, N, np.full_like(X, np.nan), 1e-6, 0.01, 4.0) is None
+    # too few samples with normals
+    assert fit_analytic(X[:9], N[:9], np.full((9, 3), np.nan), 1.0, 90.0, 4.0) is None
+
+
+def test_torus_recovered_round_its_inner_side():
+    """A loop on a torus (R 5, r 2, axis (1, 1, 1) through (1, 2, 3)) round its inner,
+    saddle-shaped side, where the tube's angle v crosses pi: the chart's v runs round it."""
+    s = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    axis = _unit(np.array([1.0, 1, 1]))
+    o = np.array([1.0, 2, 3])
+    e1 = _unit(np.cross(axis, [1.0, 0, 0]))
+    e2 = np.cross(axis, e1)
     t = np.radians(180 + 25 * np.sin(s))
     p = 0.4 * np.cos(s)
-    C = np.column_stack((np.cos(p), np.sin(p), np.zeros_like(p)))
-    d = np.cos(t)[:, None] * C + np.sin(t)[:, None] * np.array([0, 0, 1.0])
-    X = 5 * C + 2 * d
-    assert fit_analytic(X, d, np.full_like(X, np.nan), 1e-6, 0.01, 4.0) is None
-    # too few samples with normals
-    assert fit_analytic(X[:9], d[:9], np.full((9, 3), np.nan), 1.0, 90.0, 4.0) is None
+    C = np.cos(p)[:, None] * e1 + np.sin(p)[:, None] * e2
+    d = np.cos(t)[:, None] * C + np.sin(t)[:, None] * axis
+    X = o + 5 * C + 2 * d
+    a = fit_analytic(X, d, np.full_like(X, np.nan), 1e-9, 1e-4, 4.0)
+    assert a is not None and a.kind == "torus" and a.direct
+    assert abs(a.major - 5) < 1e-9 and abs(a.radius - 2) < 1e-9 and abs(abs(a.z @ axis) - 1) < 1e-12
+    assert np.linalg.norm(a.origin - o) < 1e-9
+    uv = a.uv(X)
+    assert np.abs(a.point(uv) - X).max() < 1e-9 and np.abs(a.normal(uv) - d).max() < 1e-9
+    assert abs(abs(a.v0) - np.pi) < 0.05 and np.ptp(uv[:, 1]) < np.radians(60)     # no jump at v = pi
+    # the tube's inside (normals towards its centre circle): an indirect frame
+    b = fit_analytic(X, -d, np.full_like(X, np.nan), 1e-9, 1e-4, 4.0)
+    assert b is not None and b.kind == "torus" and not b.direct
+    assert np.abs(b.normal(b.uv(X)) + d).max() < 1e-9
 
 
 def test_tolerances_decide():
@@ -149,6 +174,21 @@ def _edge_gap(res, sample):
     return worst
 
 
+def _own_edge_gap(res):
+    """Largest distance, along the fill's own edges, between each edge's 3D curve and the
+    fill's surface at the edge's pcurve (101 parameters per edge, ends included)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    face, _ = _fill_face(res)
+    surf = BRepAdaptor_Surface(face.wrapped)
+    worst = 0.0
+    for e in face.Edges():
+        c3, c2 = BRepAdaptor_Curve(e.wrapped), BRepAdaptor_Curve2d(e.wrapped, face.wrapped)
+        for t in np.linspace(c3.FirstParameter(), c3.LastParameter(), 101):
+            uv = c2.Value(t)
+            worst = max(worst, c3.Value(t).Distance(surf.Value(uv.X(), uv.Y())))
+    return worst
+
+
 def _solid_ok(res, volume):
     from OCP.BRepCheck import BRepCheck_Analyzer
     shape = res.shape if hasattr(res.shape, "wrapped") else cq.Shape.cast(res.shape)
@@ -168,8 +208,19 @@ def test_sphere_hole_filled_with_the_sphere():
     r = np.linalg.norm(_face_points(face), axis=1)          # the sample's sphere: radius 10 about 0
     assert np.abs(r - 10.0).max() < 1e-9
     assert _edge_gap(res, s) < 1e-9 and res.report.max_gap < 1e-9 and res.report.max_angle_deg < 1e-4
+    assert _own_edge_gap(res) < 1e-9
     _solid_ok(res, s.volume)
     assert any("filled with the sphere of radius 10" in n for n in res.report.notes)
+    # two loops: the annulus between them on the sphere
+    s = samples.sphere_annulus()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Sphere and len(face.Wires()) == 2
+    # (the tessellation's points on the edges are the edges' own: these intersection
+    # curves lie up to 4.4e-9 off the sphere)
+    assert np.abs(np.linalg.norm(_face_points(face), axis=1) - 10.0).max() < 1e-8
+    assert _edge_gap(res, s) < 1e-8 and _own_edge_gap(res) < 1e-8
+    _solid_ok(res, s.volume)
 
 
 def test_vertex_blend_filled_with_its_sphere_and_g2_asked_is_not():
@@ -220,6 +271,33 @@ def test_concave_sphere_cylinder_and_plane():
     res = cb.fill_holes(s.shell, s.holes)
     face, kind = _fill_face(res)
     assert kind == GeomAbs_Plane and np.abs(_face_points(face)[:, 2] - 10).max() < 1e-12
+    _solid_ok(res, s.volume)
+
+
+def test_torus_hole_filled_with_the_torus():
+    """The hexagon on a torus' inner side: filled with the torus (the patch came within
+    1.3e-5 of the hole's size of it), measured against the removed face's torus."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Torus
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    s = samples.torus_hexagon()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Torus
+    (truth,) = s.removed
+    tor = BRepAdaptor_Surface(truth.wrapped).Torus()
+    ax = tor.Axis()
+    o, a = np.array(ax.Location().Coord()), np.array(ax.Direction().Coord())
+    # the fill's torus is the removed face's, as near as the edges' data say (the hole's
+    # edges, intersection curves, lie up to 5e-8 off that torus)
+    got = BRepAdaptor_Surface(face.wrapped).Torus()
+    assert abs(got.MajorRadius() - tor.MajorRadius()) < 1e-7 and abs(got.MinorRadius() - tor.MinorRadius()) < 1e-7
+    go = np.array(got.Axis().Location().Coord()) - o
+    assert np.linalg.norm(go - (go @ a) * a) < 1e-7 and abs(go @ a) < 1e-7
+    assert abs(abs(np.dot(got.Axis().Direction().Coord(), a)) - 1) < 1e-12
+    assert _edge_gap(res, s) < 1e-7 and _own_edge_gap(res) < 1e-7
     _solid_ok(res, s.volume)
 
 

@@ -2,7 +2,7 @@
 
 * :func:`bspline_surface` / :func:`bspline_curve2d` turn the numeric core's
   B-splines into ``Geom_BSplineSurface`` / ``Geom2d_BSplineCurve``;
-  :func:`analytic_surface` its planes, spheres and cylinders
+  :func:`analytic_surface` its planes, spheres, cylinders and tori
   (:mod:`cq_biharmonic.core.analytic`) into OCCT's own.
 * :func:`make_face` trims the surface by the hole's *own* edges: every edge gets
   a pcurve on the new surface (the domain boundary, in the edge's own
@@ -64,10 +64,11 @@ def bspline_surface(S: Surface) -> Geom_BSplineSurface:
 
 
 def analytic_surface(a: Analytic):
-    """The ``Geom_Plane``, ``Geom_SphericalSurface`` or ``Geom_CylindricalSurface`` of
+    """The ``Geom_Plane``, ``Geom_SphericalSurface``, ``Geom_CylindricalSurface`` or
+    ``Geom_ToroidalSurface`` of
     ``a`` in its own frame (an indirect one where ``a.direct`` is False), so that its
     parameters are ``a``'s chart coordinates."""
-    from OCP.Geom import Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface
+    from OCP.Geom import Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface, Geom_ToroidalSurface
     from OCP.gp import gp_Ax3, gp_Dir
     ax = gp_Ax3(gp_Pnt(*map(float, a.origin)), gp_Dir(*map(float, a.z)), gp_Dir(*map(float, a.x)))
     if not a.direct:
@@ -76,6 +77,8 @@ def analytic_surface(a: Analytic):
         return Geom_Plane(ax)
     if a.kind == "sphere":
         return Geom_SphericalSurface(ax, float(a.radius))
+    if a.kind == "torus":
+        return Geom_ToroidalSurface(ax, float(a.major), float(a.radius))
     return Geom_CylindricalSurface(ax, float(a.radius))
 
 

@@ -732,10 +732,11 @@ ANALYTIC_RESOLUTION = 100
 
 
 def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
-    """The hole filled with the plane, sphere or cylinder its boundary data lie on
+    """The hole filled with the plane, sphere, cylinder or torus its boundary data lie on
     (:mod:`cq_biharmonic.core.analytic`): with the default reference, cross derivatives and
-    domain, the patch relative to that quadric vanishes and the fill is the surface
-    itself, here exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
+    domain, the patch relative to a quadric vanishes and the fill is the surface
+    itself (a torus: the surface the data came from, which the patch comes near), here
+    exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
     (nothing changed) where an edge is G0 (or borders no face), the data lie on none of
     them, the loops do not run round
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
@@ -791,7 +792,9 @@ def _analytic_note(a: Analytic) -> str:
     what = {"plane": f"the plane through ({o}) with normal ({', '.join(f'{c:.6g}' for c in a.z)})",
             "sphere": f"the sphere of radius {a.radius:.6g} about ({o})",
             "cylinder": f"the cylinder of radius {a.radius:.6g} about the axis through ({o}) along "
-                        f"({', '.join(f'{c:.6g}' for c in a.z)})"}[a.kind]
+                        f"({', '.join(f'{c:.6g}' for c in a.z)})",
+            "torus": f"the torus of radii {a.major:.6g} and {a.radius:.6g} about ({o}), its axis along "
+                     f"({', '.join(f'{c:.6g}' for c in a.z)})"}[a.kind]
     return (f"filled with {what}, on which its boundary lies (within {a.gap.max():.1e} and "
             f"{np.nanmax(a.angle_deg):.1e} deg): exact, no mesh or fit")
 
