@@ -73,8 +73,11 @@ def _diagonal(faces) -> float:
     return ((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2) ** 0.5
 
 
-@pytest.mark.parametrize("name, bar, before", [("torus_hexagon", 1e-4, 3e-4), ("bspline_patchwork", 3e-4, 4e-4)])
-def test_a_g2_fill_is_triharmonic_and_lies_on_the_removed_face(name, bar, before, monkeypatch):
+# the torus hexagon's patch: cross="perpendicular" (what "auto" is along a torus' edges)
+# keeps it a patch; by default the hole is filled with its torus (core.analytic)
+@pytest.mark.parametrize("name, bar, before, opts", [("torus_hexagon", 1e-4, 3e-4, {"cross": "perpendicular"}),
+                                                     ("bspline_patchwork", 3e-4, 4e-4, {})])
+def test_a_g2_fill_is_triharmonic_and_lies_on_the_removed_face(name, bar, before, opts, monkeypatch):
     """With the neighbours' curvature along every edge the fit is faired by the
     triharmonic energy (``core.fit.TRI_SHARE``), whose minimiser reproduces what the
     biharmonic interior cannot: the torus saddle's G2 fill lies 1.7e-5 of the removed
@@ -82,11 +85,11 @@ def test_a_g2_fill_is_triharmonic_and_lies_on_the_removed_face(name, bar, before
     thin-plate fit of the biharmonic solution lay 6.5e-4 off (the B-spline patchwork:
     1.1e-4 against 5.8e-4), with the same bars."""
     s = getattr(samples, name)()
-    res = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    res = cqb.fill_holes(s.shell, s.holes, continuity="G2", **opts)
     dev = ms.deviation(res.faces, s.removed) / _diagonal(s.removed)
     assert dev <= bar, (name, dev)
     assert max_jump(s.shell, res) <= 1e-2, name
     assert_g1(boundary_figures(s.shell, res), name)
     monkeypatch.setattr(fit, "TRI_SHARE", 2.0)        # never: the thin-plate fit as before
-    old = cqb.fill_holes(s.shell, s.holes, continuity="G2")
+    old = cqb.fill_holes(s.shell, s.holes, continuity="G2", **opts)
     assert ms.deviation(old.faces, s.removed) / _diagonal(s.removed) > before, name

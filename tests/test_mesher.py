@@ -25,10 +25,11 @@ def circle(n, r=1.0):
     return r * np.column_stack([np.cos(t), np.sin(t)])
 
 
-# holes that take the mesh: one loop on a torus, a hole across three kinds of face, and
-# two loops on a sphere with the paper's patch (with the quadric reference a sphere's hole
-# is filled with the sphere, without a mesh: core.analytic)
-@pytest.mark.parametrize("name, opts", [("torus_hexagon", {}), ("box_many_faces", {}),
+# holes that take the mesh: one loop on a torus (its patch: cross="perpendicular", what
+# "auto" is there), a hole across three kinds of face, and two loops on a sphere with the
+# paper's patch (by default a sphere's or torus' hole is filled with that surface, without
+# a mesh: core.analytic)
+@pytest.mark.parametrize("name, opts", [("torus_hexagon", {"cross": "perpendicular"}), ("box_many_faces", {}),
                                         ("sphere_annulus", {"reference": "none"})])
 def test_fill_with_the_scipy_mesher_meets_the_bars(name, opts, monkeypatch):
     pytest.importorskip("cadquery", reason="the samples are built with CadQuery (not installed here)")

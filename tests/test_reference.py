@@ -194,9 +194,12 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     before) the fit misses them (gap 4e-6, angle 0.02 degrees) and ripples.  The
     rectangle is also closer to the removed fillet and fairer than the development
     (deviation 5.7e-3 against 7.5e-3 of the size, mean curvature spread 0.021
-    against 0.042)."""
+    against 0.042).  (The patch: cross="perpendicular", what "auto" is along a torus'
+    edges; by default the strip is filled with its torus, core.analytic.)"""
     s = samples.fillet_strip()
-    res = _fill(s)
+    exact = _fill(s)
+    assert _rel_dev(s, exact) < 1e-9 and [h.domain_method for h in exact.holes] == ["analytic"]
+    res = _fill(s, cross="perpendicular")
     assert any("domain by rectangle" in n for n in res.report.notes), res.report.notes
     projected = cqb.fill_holes(s.shell, s.holes, domain="project")
     fig = boundary_figures(s.shell, projected)
@@ -255,7 +258,9 @@ def test_a_torus_hole_is_fairer_against_its_nearest_quadric():
     against it; the spread of mean curvature is lower than the paper's patch's and the
     bars hold."""
     s = samples.torus_hexagon()
-    with_ref, without = _fill(s), _fill(s, reference="none")
+    # the patch (cross="perpendicular" is what "auto" is along a torus' edges; by default
+    # the hole is filled with its torus itself, core.analytic)
+    with_ref, without = _fill(s, cross="perpendicular"), _fill(s, reference="none")
     f1 = ms.fairness_figures(with_ref.faces, s.shell, s.holes)["h_std"]
     f0 = ms.fairness_figures(without.faces, s.shell, s.holes)["h_std"]
     assert f1 < 0.95 * f0, (f1, f0)

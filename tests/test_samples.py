@@ -73,9 +73,9 @@ def test_find_holes_returns_closed_wires_of_every_free_edge(name):
 
 
 def test_a_tolerance_tighter_than_reachable_does_not_spoil_the_fill():
-    """Asking for 1e-12 cannot be met by the fit (on a torus: no analytic surface of the
-    package's fills it exactly); it must still give a fill as good as the default's (the
-    weights stop following the tolerance), and say it missed."""
+    """Asking for 1e-12 cannot be met by the fit (on the torus hexagon, whose edges lie 5e-8
+    off their torus, neither by the torus itself); it must still give a fill as good as
+    the default's (the weights stop following the tolerance), and say it missed."""
     s = samples.torus_hexagon()
     res = fill_holes(s.shell, s.holes, tolerance=1e-12)
     fig = boundary_figures(s.shell, res)

@@ -425,11 +425,11 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
             fitting the hole's boundary (positions and normals): its fairness energy is of
             the difference, and a hole whose boundary lies on a quadric (a plane, sphere,
             cylinder, cone, a box's vertex blend) is filled with that quadric: a plane,
-            sphere or circular cylinder on which the boundary lies within half the
-            tolerances (with the default tension, cross and domain, and no ``through``)
-            exactly, as OCCT's own analytic surface trimmed by the hole's edges, without a
-            mesh or fit (:mod:`cq_biharmonic.core.analytic`; kept where it meets the
-            tolerances, and along G2 edges the neighbours' curvature); "none": against
+            sphere, circular cylinder or torus on which the boundary lies within half the
+            tolerances (every edge G1 or G2, the default tension, cross and domain, no
+            ``through``) exactly, as OCCT's own analytic surface trimmed by the hole's
+            edges, without a mesh or fit (:mod:`cq_biharmonic.core.analytic`; kept where it
+            meets the tolerances, and along G2 edges the neighbours' curvature); "none": against
             the domain's plane, the paper's patch (:mod:`cq_biharmonic.core.reference`).
         g0_edges: edges of the shape (a list, or a wire) along which the fill is only G0;
             an edge may be given by the number the package's messages name it by (its
@@ -526,7 +526,7 @@ class HoleProgress:
         seconds: time taken by this hole's fill.
         mesh_vertices: vertices of its domain mesh (0 for an analytic fill).
         domain: how its loops were mapped to the plane ("project", "develop", "rectangle" or
-            "polygon"), or "analytic": filled with the plane, sphere or cylinder its
+            "polygon"), or "analytic": filled with the plane, sphere, cylinder or torus its
             boundary lies on, without a mesh (:mod:`cq_biharmonic.core.analytic`).
     """
     hole: int

@@ -704,7 +704,8 @@ def _add_fill_options(f: argparse.ArgumentParser) -> None:
     f.add_argument("--reference", choices=["quadric", "none"], default="quadric",
                    help="what the patch's fairness is measured against: the quadric best fitting the "
                         "hole's boundary (a hole whose boundary lies on a plane, sphere, cylinder or cone is "
-                        "filled with it), or the domain's plane, the paper's patch (default: %(default)s)")
+                        "filled with it; on a plane, sphere, cylinder or torus exactly, as that analytic "
+                        "surface), or the domain's plane, the paper's patch (default: %(default)s)")
 
 
 def _add_demo_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:

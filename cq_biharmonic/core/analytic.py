@@ -63,7 +63,7 @@ import numpy as np
 
 #: Fewest samples with normals for a fit (below it the data do not decide a surface).
 MIN_SAMPLES = 10
-#: A sphere or cylinder this many times larger than the hole is no chart for it (the
+#: A sphere, cylinder or torus this many times larger than the hole is no chart for it (the
 #: plane's test decides such nearly flat data).
 MAX_RADIUS_RATIO = 1e4
 #: The loop's chart coordinates must stay this far (radians) from the sphere's poles and
@@ -73,7 +73,7 @@ CHART_MARGIN = 0.15
 
 @dataclass
 class Analytic:
-    """A plane, sphere or cylinder in OCCT's parameterisation (see the module docstring).
+    """A plane, sphere, cylinder or torus in OCCT's parameterisation (see the module docstring).
 
     Attributes:
         kind: "plane", "sphere", "cylinder" or "torus".

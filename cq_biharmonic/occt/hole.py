@@ -726,7 +726,7 @@ ANALYTIC_MARGIN = 0.5
 
 #: The analytic surface is found from samples as a mesh of this resolution would have
 #: them, at one fit sample per segment (about 70 around the hole: the data decide a plane,
-#: sphere or cylinder long before, and the face is then measured at 200 points per edge);
+#: sphere, cylinder or torus long before, and the face is then measured at 200 points per edge);
 #: the pcurves are laid through the edge's points at the caller's resolution.
 ANALYTIC_RESOLUTION = 100
 
