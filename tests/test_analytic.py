@@ -311,3 +311,26 @@ def test_options_that_ask_for_the_patch():
                  {"through": [(0.0, 0.0, 10.0)]}):
         res = cb.fill_holes(s.shell, s.holes, **opts)
         assert _fill_face(res)[1] == GeomAbs_BSplineSurface and res.holes[0].domain_method != "analytic", opts
+
+
+def test_loose_tolerances_do_not_make_a_nearly_round_hole_a_sphere():
+    """A ball squashed by 1e-4 in x (a B-spline face): with tolerance 1e-2 and 1 degree the
+    data round a hole in its top lie within both of a sphere, but not on one
+    (ANALYTIC_GAP): the patch follows the edges instead, far closer than the tolerance.
+    (Squashed in z, the loop and its normals would be round, and on a sphere.)"""
+    from OCP.GeomAbs import GeomAbs_BSplineSurface
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.core.analytic import fit_analytic as fit
+    squashed = cq.Solid.makeSphere(10).transformGeometry(cq.Matrix([[0.9999, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]))
+    s = samples.cut("squashed", squashed, cq.Solid.makeCylinder(4, 5, cq.Vector(0, 0, 7)))
+    res = cb.fill_holes(s.shell, s.holes, tolerance=1e-2, angle_tolerance=1.0)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_BSplineSurface and res.holes[0].domain_method != "analytic"
+    assert _edge_gap(res, s) < 1e-5
+    # while a sphere meets the samples within the loose tolerances
+    pts = np.array([e.positionAt(t).toTuple() for e in s.holes[0][0].Edges() for t in np.linspace(0, 1, 40)])
+    nrm = np.array([s.shell.Faces()[0].normalAt(cq.Vector(*p)).toTuple() for p in pts])
+    a = fit(pts, nrm, np.full_like(pts, np.nan), 5e-3, 0.5, 10.0)
+    assert a is not None and a.kind in ("sphere", "plane") and a.gap.max() > 5e-7

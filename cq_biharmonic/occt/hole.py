@@ -720,8 +720,12 @@ def _solve(core: Patch, loops: list[Loop], smp: _Samples, curves: _EdgeCurves, o
 
 #: The analytic surface must meet the boundary samples within these fractions of the
 #: tolerances (gap, angle) to be tried as the fill (the face is then measured as every
-#: fill is, and kept only within the tolerances).
+#: fill is, and kept only within the tolerances) ...
 ANALYTIC_MARGIN = 0.5
+#: ... and within these, whatever the tolerances (model units, degrees): the data must lie
+#: on the surface, not near it (with tolerance=1e-2 a B-spline hole 5e-3 off a sphere is
+#: no sphere's; the patch follows its edges).
+ANALYTIC_GAP, ANALYTIC_ANGLE_DEG = 5e-7, 0.005
 
 
 #: The analytic surface is found from samples as a mesh of this resolution would have
@@ -738,7 +742,7 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     itself (a torus: the surface the data came from, which the patch comes near), here
     exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
     (nothing changed) where an edge is G0 (or borders no face), the data lie on none of
-    them, the loops do not run round
+    them (ANALYTIC_MARGIN, ANALYTIC_GAP), the loops do not run round
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
     inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
     neighbours' curvature (measured as every fill is, :func:`measure_edges`)."""
@@ -751,8 +755,8 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
     N = np.vstack([r.N for rl in smp.ribs for r in rl])
     T = np.vstack([r.T for rl in smp.ribs for r in rl])
-    a = fit_analytic(X, N, T, ANALYTIC_MARGIN * opts.tolerance,
-                     ANALYTIC_MARGIN * opts.angle_tolerance, loops_size(loops))
+    a = fit_analytic(X, N, T, min(ANALYTIC_GAP, ANALYTIC_MARGIN * opts.tolerance),
+                     min(ANALYTIC_ANGLE_DEG, ANALYTIC_MARGIN * opts.angle_tolerance), loops_size(loops))
     if a is None:
         return None
     for li, rl in enumerate(smp.ribs):
