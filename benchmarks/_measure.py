@@ -735,14 +735,21 @@ def solid_figures(shape, volume) -> dict:
 def surface_sizes(fill_faces) -> list[tuple]:
     """(u degree, v degree, #u poles, #v poles) of each fill face's B-spline surface
     (converted with GeomConvert when the surface is of another kind), or (kind,) for a
-    plane, sphere or cylinder (an analytic face has no poles of its own)."""
+    plane, sphere, cylinder or torus (an analytic face has no poles of its own)."""
     from OCP.BRep import BRep_Tool
-    from OCP.Geom import Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface
+    from OCP.Geom import (
+        Geom_BSplineSurface,
+        Geom_CylindricalSurface,
+        Geom_Plane,
+        Geom_SphericalSurface,
+        Geom_ToroidalSurface,
+    )
     from OCP.GeomConvert import GeomConvert
     out: list[tuple] = []
     for f in fill_faces:
         s = static(BRep_Tool, "Surface")(topods(f))
-        kind = {Geom_Plane: "plane", Geom_SphericalSurface: "sphere", Geom_CylindricalSurface: "cylinder"}.get(type(s))
+        kind = {Geom_Plane: "plane", Geom_SphericalSurface: "sphere", Geom_CylindricalSurface: "cylinder",
+                Geom_ToroidalSurface: "torus"}.get(type(s))
         if kind is not None:
             out.append((kind,))
             continue
