@@ -462,7 +462,8 @@ def plot_result(result, path, *, kind: str = "curvature", title: str | None = No
         result: a :class:`~cq_biharmonic.FillResult`.
         path: the PNG to write.
         kind: "curvature" or "zebra".
-        title: the figure's title (default: "biharmonic fill").
+        title: the figure's title (default: "biharmonic fill", or "fill: the analytic
+            surface the boundary lies on" where every hole was filled so).
         dpi, size: resolution and size in inches of the picture (default size: 13 x 5.6
             for the curvature, 8 x 7.4 for the zebra).
         cmap: matplotlib colour map for the mean curvature (the curvature only).
@@ -506,7 +507,7 @@ def plot_result(result, path, *, kind: str = "curvature", title: str | None = No
                           (elev, azim), (lo_b, hi_b))
     _draw_colour_bar(fig, gs[0, 1], cm, norm)
     _draw_angle_panel(fig.add_subplot(gs[0, 3]), result)
-    fig.suptitle(_figure_title(result.report, title), fontsize=11)
+    fig.suptitle(_figure_title(result.report, title or _head(result)), fontsize=11)
     return _save_png(fig, path, dpi)
 
 
@@ -755,7 +756,8 @@ def plot_zebra(result, path, *, title: str | None = None, dpi: int = 110,
     Args:
         result: a :class:`~cq_biharmonic.FillResult`.
         path: the PNG to write.
-        title: the figure's title (default: "biharmonic fill").
+        title: the figure's title (default: "biharmonic fill", or "fill: the analytic
+            surface the boundary lies on" where every hole was filled so).
         dpi, size: resolution and size in inches of the picture.
         max_triangles: coarser meshes above this many triangles.
         stripes: about how many dark stripes cross the fill (each with a light one).
@@ -811,7 +813,7 @@ def plot_zebra(result, path, *, title: str | None = None, dpi: int = 110,
     ax.set_axis_off()
     ax.set_title("reflection of parallel light lines; hole edges in red\n"
                  "across an edge, stripes that break: G0, kink: G1, run on smoothly: G2", fontsize=9)
-    fig.suptitle(_figure_title(result.report, f"{title or 'biharmonic fill'}: zebra", sep="\n"),
+    fig.suptitle(_figure_title(result.report, f"{title or _head(result)}: zebra", sep="\n"),
                  fontsize=10.5)
     return _save_png(fig, path, dpi)
 
@@ -871,6 +873,15 @@ def _split_soup(T: np.ndarray, N: np.ndarray, P: np.ndarray, G: np.ndarray, peri
             parts.append(np.concatenate([X[~big], sub]))
         T, N, P, G = parts
     return T, N, P, G
+
+
+def _head(result) -> str:
+    """The default title: "biharmonic fill", or what the holes were filled with where every
+    one was filled with the analytic surface its boundary lies on (core.analytic)."""
+    holes = getattr(result, "holes", None) or []
+    if holes and all(getattr(h, "domain_method", "") == "analytic" for h in holes):
+        return "fill: the analytic surface" + ("s" if len(holes) > 1 else "") + " the boundary lies on"
+    return "biharmonic fill"
 
 
 def _figure_title(rep, title: str | None, sep: str = " — ") -> str:
