@@ -296,7 +296,8 @@ def write_readme_table(rows, started) -> None:
     body = (f"Measured {started} by `python benchmarks/bench_fill.py` (all figures measured by the "
             "benchmark itself, full table and method in benchmarks/RESULTS.md; bars: a valid closed "
             "solid with gap <= 1e-6 and angle <= 0.01 deg; degree: 3,3 for the project (5,5 for a quadric "
-            "hole), 8,8 (default) and 10,10 (tuned) for OCCT; n/a: OCCT's filler takes one boundary loop).\n\n"
+            "hole; sphere, torus: the analytic surface the boundary lies on, no poles), 8,8 (default) and "
+            "10,10 (tuned) for OCCT; n/a: OCCT's filler takes one boundary loop).\n\n"
             + ms.markdown_table(hdr, lines) + _ratios(rows))
     readme = Path(__file__).resolve().parents[1] / "README.md"
     start, end = "<!-- bench_fill:start -->", "<!-- bench_fill:end -->"
