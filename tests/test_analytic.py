@@ -334,3 +334,25 @@ def test_loose_tolerances_do_not_make_a_nearly_round_hole_a_sphere():
     nrm = np.array([s.shell.Faces()[0].normalAt(cq.Vector(*p)).toTuple() for p in pts])
     a = fit(pts, nrm, np.full_like(pts, np.nan), 5e-3, 0.5, 10.0)
     assert a is not None and a.kind in ("sphere", "plane") and a.gap.max() > 5e-7
+
+
+def test_a_face_brepcheck_refuses_falls_back_to_the_patch(monkeypatch):
+    """Where BRepCheck finds the analytic face invalid, the hole gets the patch, and its
+    edges keep no pcurve on the unused surface (one pcurve per face using them)."""
+    from OCP.GeomAbs import GeomAbs_BSplineSurface
+    from OCP.TopAbs import TopAbs_EDGE
+
+    import cq_biharmonic as cb
+    import cq_biharmonic.occt.hole as hole
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.occt.compat import shapes
+    monkeypatch.setattr(hole, "valid_shape", lambda shape: False)
+    s = samples.sphere_pentagon()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_BSplineSurface and res.holes[0].domain_method != "analytic"
+    for e in shapes(face.wrapped, TopAbs_EDGE):
+        curves = e.TShape().Curves()
+        pcurves = [c for c in curves if c.IsCurveOnSurface()]
+        assert len(pcurves) == 2, len(pcurves)          # the neighbour's and the fill's
+    assert res.report.ok and res.report.valid and res.report.closed

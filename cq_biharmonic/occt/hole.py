@@ -42,6 +42,7 @@ from .face import (
     measure_edges,
     measure_points,
     settle_tolerances,
+    valid_shape,
 )
 from .loops import Loop
 from .permits import Permits
@@ -745,7 +746,8 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     them (ANALYTIC_MARGIN, ANALYTIC_GAP), the loops do not run round
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
     inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
-    neighbours' curvature (measured as every fill is, :func:`measure_edges`)."""
+    neighbours' curvature (measured as every fill is, :func:`measure_edges`), or BRepCheck
+    finds the face invalid."""
     if not (opts.reference == "quadric" and opts.tension == 1.0 and opts.cross == "auto" and opts.domain == "auto"):
         return None
     smp = _sample(loops, replace(opts, resolution=ANALYTIC_RESOLUTION, fit_density=1))
@@ -784,6 +786,9 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         drop_pcurves(surface, loops)
         return None
     settle_tolerances(loops, figs)
+    if not valid_shape(face):        # BRepCheck on the face alone (its wires, their pcurves)
+        drop_pcurves(surface, loops)
+        return None
     notes = notes + [_analytic_note(a), *_permit_notes(permits, figs, opts)]
     gap = max(f.gap for f in figs)
     ang = max((f.angle_deg for f in figs if f.continuity != "G0" and not math.isnan(f.angle_deg)), default=0.0)
