@@ -356,3 +356,33 @@ def test_a_face_brepcheck_refuses_falls_back_to_the_patch(monkeypatch):
         pcurves = [c for c in curves if c.IsCurveOnSurface()]
         assert len(pcurves) == 2, len(pcurves)          # the neighbour's and the fill's
     assert res.report.ok and res.report.valid and res.report.closed
+
+
+def test_bands_round_an_axis_are_filled_with_a_seam():
+    """Two loops once round a cylinder's or torus' axis: the face between them on that
+    surface, one wire with a seam edge of its own (a line along the axis, a meridian
+    arc), measured from the shapes: the capped cylinder's band (samples.cylinder_band)
+    and the filleted cylinder whose top fillet was removed (the real-parts issue's
+    case: two loops on two pieces of the shell, the intact volume back)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Torus
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    s = samples.cylinder_band()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Cylinder and res.holes[0].domain_method == "analytic"
+    assert len(face.Wires()) == 1 and sum(BRep_Tool.IsClosed_s(e.wrapped, face.wrapped) for e in face.Edges()) == 1
+    P = _face_points(face)
+    assert np.abs(np.hypot(P[:, 0], P[:, 1]) - 3).max() < 1e-12
+    assert _edge_gap(res, s) < 1e-9 and _own_edge_gap(res) < 1e-9
+    _solid_ok(res, s.volume)
+    cyl = cq.Workplane().circle(10).extrude(20).edges(">Z").fillet(3).val()
+    (tor,) = [f for f in cyl.Faces() if f.geomType() == "TORUS"]
+    shell = cq.Shell.makeShell([f for f in cyl.Faces() if not f.isSame(tor)])
+    res = cb.fill_holes(shell)
+    face, kind = _fill_face(res)
+    assert kind == GeomAbs_Torus and res.report.max_gap < 1e-9 and res.report.max_angle_deg < 1e-4
+    assert _own_edge_gap(res) < 1e-9
+    _solid_ok(res, cyl.Volume())

@@ -208,7 +208,9 @@ def _round(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray, axis: n
         inward = inward - np.outer(inward @ axis, axis)
     mid = radial.mean(0) + inward.mean(0)
     if np.linalg.norm(mid) < 1e-9:
-        return None
+        if axis is None:
+            return None
+        mid = radial[0]                          # a band round the axis: any side will do
     if axis is None:
         x0 = _unit(mid)
         z = _across(x0, radial)
@@ -266,7 +268,7 @@ def _torus(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray) -> Anal
     inward = np.where(np.isfinite(T).all(1)[:, None], T, 0.0)
     mid = e.mean(0) + (inward - np.outer(inward @ a, a)).mean(0)
     if np.linalg.norm(mid - (mid @ a) * a) < 1e-9:
-        return None
+        mid = e[0]                               # a band round the axis: any side will do
     x, y, zz = _frame(a, mid, r > 0)
     v = np.arctan2(dz, dr)
     v0 = float(np.angle(np.exp(1j * v).mean()))
@@ -274,13 +276,15 @@ def _torus(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray) -> Anal
 
 
 def fit_analytic(X: np.ndarray, N: np.ndarray, T: np.ndarray, gap_tol: float, angle_tol_deg: float,
-                 size: float) -> Analytic | None:
+                 size: float, chart: bool = True) -> Analytic | None:
     """The plane, sphere, cylinder or torus (tried in that order) on which every sample X_j
     (#m,3) lies within ``gap_tol`` (model units) and whose normal is within
     ``angle_tol_deg`` of N_j (#m,3, unit, NaN rows: positions only), with the loop in
     its chart's regular part (see the module docstring); None if none is.  ``T``
     (#m,3) are the samples' unit inward cross-boundary directions (NaN where unknown),
-    ``size`` the hole's size (model units)."""
+    ``size`` the hole's size (model units).  With ``chart`` False the loop need not lie
+    in the chart's regular part (a band round a cylinder's or torus' axis, see
+    :func:`around_axis`)."""
     X, N, T = np.asarray(X, float), np.asarray(N, float), np.asarray(T, float)
     has = np.isfinite(N).all(1)
     if has.sum() < MIN_SAMPLES or not np.isfinite(X).all():
@@ -290,19 +294,45 @@ def fit_analytic(X: np.ndarray, N: np.ndarray, T: np.ndarray, gap_tol: float, an
     if s[1] > 1e-6 * s[0]:                    # normals not all parallel: a cylinder may fit
         cands.append(_round(X, N, has, T, _unit(vt[-1])))
     for a in cands:
-        if _meets(a, X, gap_tol, angle_tol_deg, size):
+        if _meets(a, X, gap_tol, angle_tol_deg, size, chart):
             return a
     if s[2] > 1e-6 * s[0]:                    # normals spanning space: a torus may fit
         a = _torus(X, N, has, T)
-        if _meets(a, X, gap_tol, angle_tol_deg, size):
+        if _meets(a, X, gap_tol, angle_tol_deg, size, chart):
             return a
     return None
 
 
-def _meets(a: Analytic | None, X: np.ndarray, gap_tol: float, angle_tol_deg: float, size: float) -> bool:
+def _meets(a: Analytic | None, X: np.ndarray, gap_tol: float, angle_tol_deg: float, size: float,
+           chart: bool = True) -> bool:
     if a is None or a.radius > MAX_RADIUS_RATIO * size or a.major > MAX_RADIUS_RATIO * size:
         return False
-    return bool(a.gap.max() <= gap_tol and np.nanmax(a.angle_deg) <= angle_tol_deg and in_chart(a, X))
+    return bool(a.gap.max() <= gap_tol and np.nanmax(a.angle_deg) <= angle_tol_deg and (not chart or in_chart(a, X)))
+
+
+def around_axis(a: Analytic, loops: list[np.ndarray]) -> list[int] | None:
+    """For a band on a cylinder or torus: per loop (its points in traversal order,
+    (#m,3) each) +1 or -1 as it runs once round the axis with u rising or falling, where
+    every loop does and away from the torus' v seam; else None."""
+    if a.kind not in ("cylinder", "torus"):
+        return None
+    out = []
+    for P in loops:
+        uv = a.uv(np.vstack((P, P[:1])))
+        turn = float(np.sum(np.angle(np.exp(1j * np.diff(uv[:, 0])))))
+        if abs(abs(turn) - 2 * np.pi) > 0.1:
+            return None
+        if a.kind == "torus" and np.abs(uv[:, 1] - a.v0).max() > np.pi - CHART_MARGIN:
+            return None
+        out.append(1 if turn > 0 else -1)
+    return out
+
+
+def turned(a: Analytic, x: np.ndarray) -> Analytic:
+    """``a`` with its frame turned about its axis so that x (3,) points to u = 0."""
+    from dataclasses import replace
+    xx, yy, zz = _frame(a.z, np.asarray(x, float), a.direct)
+    return replace(a, x=xx, y=yy, z=zz)
 
 
 def in_chart(a: Analytic, X: np.ndarray) -> bool:

@@ -757,10 +757,12 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
     N = np.vstack([r.N for rl in smp.ribs for r in rl])
     T = np.vstack([r.T for rl in smp.ribs for r in rl])
-    a = fit_analytic(X, N, T, min(ANALYTIC_GAP, ANALYTIC_MARGIN * opts.tolerance),
-                     min(ANALYTIC_ANGLE_DEG, ANALYTIC_MARGIN * opts.angle_tolerance), loops_size(loops))
+    lims = (min(ANALYTIC_GAP, ANALYTIC_MARGIN * opts.tolerance),
+            min(ANALYTIC_ANGLE_DEG, ANALYTIC_MARGIN * opts.angle_tolerance), loops_size(loops))
+    a = fit_analytic(X, N, T, *lims)
     if a is None:
-        return None
+        band = fit_analytic(X, N, T, *lims, chart=False) if len(loops) == 2 else None
+        return None if band is None else _band_fill(loops, smp, band, opts, notes)
     for li, rl in enumerate(smp.ribs):
         area = signed_area(np.vstack([a.uv(r.X[:-1]) for r in rl]))
         if (area <= 0) if li == 0 else (area >= 0):
@@ -778,6 +780,17 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
     surface = analytic_surface(a)
     face = make_face(surface, loops, pcurves)
+    return _kept(face, surface, loops, a, smp, opts, notes, permits)
+
+
+def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Options, notes: list[str],
+          permits: Permits | None = None) -> HoleFill | None:
+    """The analytic fill ``face`` as a HoleFill where it meets the tolerances (and along G2
+    edges the neighbours' curvature) and BRepCheck finds it valid; else None, its
+    pcurves taken off the loops' edges."""
+    if permits is None:
+        permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
+                                  opts.angle_tolerance)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     figs = measure_edges(face, loops, cont, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance),
                          curvature_tol=CURVATURE_TOL)
@@ -793,6 +806,114 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     gap = max(f.gap for f in figs)
     ang = max((f.angle_deg for f in figs if f.continuity != "G0" and not math.isnan(f.angle_deg)), default=0.0)
     return HoleFill(face, loops, figs, FitReport(gap, ang, (0, 0), 0), 0, "analytic", notes, [], permits)
+
+
+def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, notes: list[str]) -> HoleFill | None:
+    """Two loops each once round the axis of the cylinder or torus ``a`` their data lie on
+    (a band: a groove, a fillet round a shaft): the face between them, its one wire the
+    loop that u rises along, a seam edge at u = 0 (a line along the axis, or the
+    meridian arc through the band) from its vertex there to the other loop's, that
+    loop, and the seam back; in (u, v) the loops run from 0 to 2 pi and back, the seam
+    at 2 pi up and at 0 down (OCCT's way with a periodic face).  None (nothing kept)
+    where the loops do not wind so, the rising one is not below the other (the face
+    would lie outside the band), no vertex of the other lies on the first's seam, or the
+    face misses what :func:`_analytic_fill` asks."""
+    from OCP.BRep import BRep_Builder, BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.GC import GC_MakeArcOfCircle
+    from OCP.gp import gp_Pnt
+    from OCP.TopExp import TopExp
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS_Face, TopoDS_Wire
+
+    from ..core.analytic import around_axis, turned
+    from .compat import static
+
+    def traversal_start(le):
+        return static(TopExp, "LastVertex" if le.reversed else "FirstVertex")(le.edge, True)
+
+    def vertex_point(v) -> np.ndarray:
+        return np.array(static(BRep_Tool, "Pnt")(v).Coord())
+    sense = around_axis(a, [np.vstack([r.X[:-1] for r in rl]) for rl in smp.ribs])
+    if sense is None or sorted(sense) != [-1, 1]:
+        return None
+    up, down = sense.index(1), sense.index(-1)
+    v_up = float(np.mean(a.uv(np.vstack([r.X for r in smp.ribs[up]]))[:, 1]))
+    v_down = float(np.mean(a.uv(np.vstack([r.X for r in smp.ribs[down]]))[:, 1]))
+    if not v_up < v_down:
+        return None
+    # the seam through the first vertex of the rising loop, and the falling loop's vertex on it
+    start_up = traversal_start(loops[up].edges[0])
+    a = turned(a, vertex_point(start_up) - a.origin)
+    k_down = None
+    for k, le in enumerate(loops[down].edges):
+        if abs(a.uv(vertex_point(traversal_start(le))[None])[0, 0]) * max(a.radius, a.major) < 1e-7:
+            k_down = k
+    if k_down is None:
+        return None
+    down_edges = loops[down].edges[k_down:] + loops[down].edges[:k_down]
+    start_down = traversal_start(down_edges[0])
+    pcurves = {}
+    for edges, u0 in ((loops[up].edges, 0.0), (down_edges, 2 * np.pi)):
+        ms = {le.index: m for lp, mm in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, mm)}
+        for le in edges:
+            def uv_of(td: np.ndarray, le=le, u0=u0) -> np.ndarray:
+                uv = a.uv(edge_points(le, td))
+                order = np.argsort(td)
+                uv[order, 0] = np.unwrap(uv[order, 0])
+                at = int(order[-1] if le.reversed else order[0])      # the traversal's start
+                uv[:, 0] += 2 * np.pi * round((u0 - uv[at, 0]) / (2 * np.pi))
+                return uv
+            m = ms[le.index]
+            t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
+            tt, kk = t[0::2], [j // 2 for j in on]
+            order = np.argsort(tt)
+            kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk
+            spl = _pcurve_spline(le, tt[order], uv_of(tt[order]), kk, uv_of)
+            pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
+            end = uv_of(np.array([le.range[0] if le.reversed else le.range[1]]))
+            u0 = float(end[0, 0])
+    # the seam edge, from the rising loop's vertex up to the falling loop's
+    p0, p1 = vertex_point(start_up), vertex_point(start_down)
+    if a.kind == "cylinder":
+        seam = BRepBuilderAPI_MakeEdge(start_up, start_down).Edge()
+    else:
+        vm = 0.5 * (a.uv(p0[None])[0, 1] + a.uv(p1[None])[0, 1])
+        pm = a.point(np.array([[0.0, vm]]))[0]
+        arc = GC_MakeArcOfCircle(gp_Pnt(*p0), gp_Pnt(*pm), gp_Pnt(*p1)).Value()
+        seam = BRepBuilderAPI_MakeEdge(arc, start_up, start_down).Edge()
+    c3 = BRepAdaptor_Curve(seam)
+    ts = np.linspace(c3.FirstParameter(), c3.LastParameter(), 33)
+    P = np.array([c3.Value(float(t)).Coord() for t in ts])
+    V = a.uv(P)[:, 1]
+    surface = analytic_surface(a)
+    b = BRep_Builder()
+    loc = TopLoc_Location()
+    tol = 1e-7
+    at = {u: bspline_curve2d(*_line_pcurve(ts, u, V)) for u in (0.0, 2 * np.pi)}
+    b.UpdateEdge(seam, at[2 * np.pi], at[0.0], surface, loc, tol)
+    face = TopoDS_Face()
+    b.MakeFace(face, surface, tol)
+    wire = TopoDS_Wire()
+    b.MakeWire(wire)
+    for le in loops[up].edges:
+        b.UpdateEdge(le.edge, pcurves[le.index], surface, loc, static(BRep_Tool, "Tolerance")(le.edge))
+        b.Add(wire, le.edge.Reversed() if le.reversed else le.edge)
+    b.Add(wire, seam)
+    for le in down_edges:
+        b.UpdateEdge(le.edge, pcurves[le.index], surface, loc, static(BRep_Tool, "Tolerance")(le.edge))
+        b.Add(wire, le.edge.Reversed() if le.reversed else le.edge)
+    b.Add(wire, seam.Reversed())
+    wire.Closed(True)
+    b.Add(face, wire)
+    return _kept(face, surface, loops, a, smp, opts, notes)
+
+
+def _line_pcurve(ts: np.ndarray, u: float, V: np.ndarray):
+    """(knots, coefficients, degree) of the seam's pcurve: u constant, v through V at ts."""
+    spl = interpolate_curve(ts, np.column_stack((np.full(len(ts), u), V)), k=5)
+    return spl.t, spl.c, spl.k
 
 
 def _analytic_note(a: Analytic) -> str:
