@@ -190,6 +190,11 @@ def unique_edges(face) -> list:
     return out
 
 
+def is_seam(edge, face) -> bool:
+    """Whether ``edge`` is a seam of ``face`` (closed on it: two pcurves)."""
+    return bool(getattr(BRep_Tool, "IsClosed_s", getattr(BRep_Tool, "IsClosed", None))(edge, face))
+
+
 def boundary_figures(shell, res) -> Figures:
     """Gap and normal angle along every hole edge, measured independently.
 
@@ -214,6 +219,19 @@ def boundary_figures(shell, res) -> Figures:
         fs = BRepAdaptor_Surface(f)
         for e in unique_edges(f):
             others = [a for a in ancestor_list(efm, e) if not a.IsSame(f)]
+            if not others and is_seam(e, f):
+                # the fill's own seam (a band on a cylinder or torus): no neighbour there;
+                # both its pcurves against its 3D curve
+                c3 = BRepAdaptor_Curve(e)
+                t0, t1 = c3.FirstParameter(), c3.LastParameter()
+                as_edge = getattr(TopoDS, "Edge_s", getattr(TopoDS, "Edge", None))
+                for side in (e, as_edge(e.Reversed())):
+                    c2 = BRepAdaptor_Curve2d(side, f)
+                    for k in range(N_SAMPLES + 1):
+                        t = t0 + (t1 - t0) * k / N_SAMPLES
+                        uv = c2.Value(t)
+                        pc_gap = max(pc_gap, c3.Value(t).Distance(fs.Value(uv.X(), uv.Y())))
+                continue
             assert len(others) == 1, "a fill edge does not border exactly one other face"
             nb = faces_in(res.shape, others)[0]       # the neighbour with its orientation in the solid
             c3, c2n, c2f = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, nb), BRepAdaptor_Curve2d(e, f)

@@ -28,6 +28,7 @@ from test_fill import (
     check_closed_valid_solid,
     faces_in,
     free_edges,
+    is_seam,
     project,
     unique_edges,
 )
@@ -83,7 +84,10 @@ def curvature_jumps(shell, res, n: int = 40, points: list | None = None) -> list
     out = []
     for f in fills:
         for e in unique_edges(f):
-            nb = faces_in(res.shape, [a for a in ancestor_list(efm, e) if not a.IsSame(f)])[0]
+            others = [a for a in ancestor_list(efm, e) if not a.IsSame(f)]
+            if not others and is_seam(e, f):        # the fill's own seam: no neighbour there
+                continue
+            nb = faces_in(res.shape, others)[0]
             c3, c2n = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, nb)
             t0, t1 = c3.FirstParameter(), c3.LastParameter()
             jumps, where = [], []
