@@ -114,8 +114,28 @@ class _FillFace:
             d = p.Distance(sas.Value(uv))
         # ON within a tolerance generous enough for a point on the face's own boundary
         tol = 1e-4 * max(u1 - u0, v1 - v0, 1e-9)
+        u, v = self.wrapped(u, v)
         state = BRepClass_FaceClassifier(self.face, gp_Pnt2d(u, v), tol).State()
         return d, u, v, state != TopAbs_OUT
+
+    def wrapped(self, u: float, v: float) -> tuple[float, float]:
+        """(u, v) moved by whole periods of a periodic surface into the face's UV box where
+        that brings it there: a face round a cylinder's or torus' axis spans a whole period,
+        and a point found just beyond its seam (u = -0.001) is the same surface point as
+        the one just inside (2 pi - 0.001), which the classifier would call OUT."""
+        import math
+        u0, u1, v0, v1 = self.box
+        su = self.surface
+        for per, lo, hi, get in ((su.IsUPeriodic(), u0, u1, "U"), (su.IsVPeriodic(), v0, v1, "V")):
+            if not per:
+                continue
+            T = su.UPeriod() if get == "U" else su.VPeriod()
+            x = u if get == "U" else v
+            if x < lo or x > hi:
+                y = lo + math.fmod(x - lo, T) + (T if x < lo else 0.0)
+                if lo - 1e-12 <= y <= hi + 1e-12:
+                    u, v = (y, v) if get == "U" else (u, y)
+        return u, v
 
 
 class _RobustFillFace(_FillFace):
@@ -127,12 +147,13 @@ class _RobustFillFace(_FillFace):
 
     Newton's method on the squared distance (second derivatives of the surface, steps
     kept in the UV box +2%) from each of the 8 nearest points of a 41 x 41 lattice over
-    the face's UV box (+2%); of the points reached, the nearest inside the trimmed face
-    is taken.  Where the surface comes nearer outside the trimmed face (it may fold
-    beyond the face's boundary, or Newton may stop in a local minimum there), the nearest
-    point of the trimmed surface may be on its boundary: the surface along the face's
-    pcurves (400 points per edge: the surface's own boundary, not the edges' 3D curves)
-    is searched too, and taken when nearer.
+    the face's UV box (+2%), and Extrema's point; of the points reached, the nearest
+    inside the trimmed face is taken (parameters beyond a periodic surface's seam
+    moved by its period into the face's box first).  Where the surface comes nearer
+    outside the trimmed face (it may fold beyond the face's boundary, or Newton may stop
+    in a local minimum there), the nearest point of the trimmed surface may be on its
+    boundary: the surface along the face's pcurves (400 points per edge: the surface's
+    own boundary, not the edges' 3D curves) is searched too, and taken when nearer.
     """
 
     N, SEEDS = 41, 8
@@ -184,10 +205,12 @@ class _RobustFillFace(_FillFace):
         d2 = np.sum((self.xyz - (p.X(), p.Y(), p.Z())) ** 2, axis=1)
         for k in np.argsort(d2)[:self.SEEDS]:
             cands.append(self.newton(p, float(self.uv[k, 0]), float(self.uv[k, 1])))
+        cands.append(super().project(p)[:3])      # and Extrema's (Newton stalls on a torus' top circle)
         u0, u1, v0, v1 = self.box
         tol = 1e-4 * max(u1 - u0, v1 - v0, 1e-9)
         best = None
         for d, u, v in sorted(cands):
+            u, v = self.wrapped(u, v)
             inside = BRepClass_FaceClassifier(self.face, gp_Pnt2d(u, v), tol).State() != TopAbs_OUT
             if best is None or (inside and not best[3]):
                 best = (d, u, v, inside)
