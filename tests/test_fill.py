@@ -192,7 +192,7 @@ def unique_edges(face) -> list:
 
 def is_seam(edge, face) -> bool:
     """Whether ``edge`` is a seam of ``face`` (closed on it: two pcurves)."""
-    return bool(getattr(BRep_Tool, "IsClosed_s", getattr(BRep_Tool, "IsClosed", None))(edge, face))
+    return bool(static(BRep_Tool, "IsClosed")(edge, face))
 
 
 def boundary_figures(shell, res) -> Figures:
@@ -224,8 +224,7 @@ def boundary_figures(shell, res) -> Figures:
                 # both its pcurves against its 3D curve
                 c3 = BRepAdaptor_Curve(e)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
-                as_edge = getattr(TopoDS, "Edge_s", getattr(TopoDS, "Edge", None))
-                for side in (e, as_edge(e.Reversed())):
+                for side in (e, static(TopoDS, "Edge")(e.Reversed())):
                     c2 = BRepAdaptor_Curve2d(side, f)
                     for k in range(N_SAMPLES + 1):
                         t = t0 + (t1 - t0) * k / N_SAMPLES

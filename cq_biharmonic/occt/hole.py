@@ -768,19 +768,23 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         if (area <= 0) if li == 0 else (area >= 0):
             return None
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
-    pcurves = {}
-    for lp, ms in zip(loops, _segments(loops, opts)):
-        for le, m in zip(lp.edges, ms):
-            t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
-            tt, kk = t[0::2], [j // 2 for j in on]
-            order = np.argsort(tt)
-            kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
-            spl = _pcurve_spline(le, tt[order], a.uv(edge_points(le, tt[order])), kk,
-                                 lambda td, le=le: a.uv(edge_points(le, td)))
-            pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
+    pcurves = {le.index: _chart_pcurve(le, m, opts, lambda td, le=le: a.uv(edge_points(le, td)))
+               for lp, ms in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, ms)}
     surface = analytic_surface(a)
     face = make_face(surface, loops, pcurves)
     return _kept(face, surface, loops, a, smp, opts, notes, permits)
+
+
+def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.ndarray]):
+    """The pcurve of edge ``le`` on an analytic surface: :func:`_pcurve_spline` through the
+    chart images ``uv_of`` (edge parameters (#d,) -> (#d,2)) of the edge's points at the
+    density a mesh of the caller's resolution has there (``m`` segments)."""
+    t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
+    tt, kk = t[0::2], [j // 2 for j in on]
+    order = np.argsort(tt)
+    kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+    spl = _pcurve_spline(le, tt[order], uv_of(tt[order]), kk, uv_of)
+    return bspline_curve2d(spl.t, spl.c, spl.k)
 
 
 def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Options, notes: list[str],
@@ -823,15 +827,15 @@ def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, not
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
     from OCP.GC import GC_MakeArcOfCircle
     from OCP.gp import gp_Pnt
-    from OCP.TopExp import TopExp
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS_Face, TopoDS_Wire
 
     from ..core.analytic import around_axis, turned
     from .compat import static
+    from .loops import vertices
 
     def traversal_start(le):
-        return static(TopExp, "LastVertex" if le.reversed else "FirstVertex")(le.edge, True)
+        return vertices(le)[0]
 
     def vertex_point(v) -> np.ndarray:
         return np.array(static(BRep_Tool, "Pnt")(v).Coord())
@@ -855,8 +859,8 @@ def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, not
     down_edges = loops[down].edges[k_down:] + loops[down].edges[:k_down]
     start_down = traversal_start(down_edges[0])
     pcurves = {}
+    ms = {le.index: m for lp, mm in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, mm)}
     for edges, u0 in ((loops[up].edges, 0.0), (down_edges, 2 * np.pi)):
-        ms = {le.index: m for lp, mm in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, mm)}
         for le in edges:
             def uv_of(td: np.ndarray, le=le, u0=u0) -> np.ndarray:
                 uv = a.uv(edge_points(le, td))
@@ -865,13 +869,7 @@ def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, not
                 at = int(order[-1] if le.reversed else order[0])      # the traversal's start
                 uv[:, 0] += 2 * np.pi * round((u0 - uv[at, 0]) / (2 * np.pi))
                 return uv
-            m = ms[le.index]
-            t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
-            tt, kk = t[0::2], [j // 2 for j in on]
-            order = np.argsort(tt)
-            kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk
-            spl = _pcurve_spline(le, tt[order], uv_of(tt[order]), kk, uv_of)
-            pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
+            pcurves[le.index] = _chart_pcurve(le, ms[le.index], opts, uv_of)
             end = uv_of(np.array([le.range[0] if le.reversed else le.range[1]]))
             u0 = float(end[0, 0])
     # the seam edge, from the rising loop's vertex up to the falling loop's

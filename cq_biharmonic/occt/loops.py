@@ -96,7 +96,7 @@ def _ends(le: LoopEdge):
     return out
 
 
-def _vertices(le: LoopEdge):
+def vertices(le: LoopEdge):
     """(start vertex, end vertex) in traversal order."""
     first = static(TopExp, "FirstVertex")(le.edge, True)
     last = static(TopExp, "LastVertex")(le.edge, True)
@@ -185,11 +185,11 @@ def chain(topo: Topology, idx: Sequence[int], what: str = "edges") -> list[Loop]
         # start with an edge that has a face: its direction is fixed, a face-less one's is not
         first = next((k for k, le in enumerate(pending) if le.face is not None), 0)
         cur = [pending.pop(first)]
-        start_v, end_v = _vertices(cur[0])
+        start_v, end_v = vertices(cur[0])
         while not end_v.IsSame(start_v):
             nxt = None
             for k, le in enumerate(pending):
-                a, b = _vertices(le)
+                a, b = vertices(le)
                 if a.IsSame(end_v):
                     nxt = k
                     break
@@ -203,14 +203,14 @@ def chain(topo: Topology, idx: Sequence[int], what: str = "edges") -> list[Loop]
                 # the nearest unused start, to say how far the chain is from closing
                 gap = p.Distance(q)
                 for le in pending:
-                    gap = min(gap, p.Distance(static(BRep_Tool, "Pnt")(_vertices(le)[0])))
+                    gap = min(gap, p.Distance(static(BRep_Tool, "Pnt")(vertices(le)[0])))
                 raise FillError(
                     f"the {what} do not form a closed loop: the chain through edge {cur[-1].index} "
                     f"ends at ({p.X():.6g}, {p.Y():.6g}, {p.Z():.6g}) with no edge starting there "
                     f"(nearest free start {gap:.3g} away); pass every edge of the hole's boundary, "
                     f"or sew the shape first so that its edges are shared")
             cur.append(pending.pop(nxt))
-            end_v = _vertices(cur[-1])[1]
+            end_v = vertices(cur[-1])[1]
         loops.append(Loop(cur, _corners(cur)))
     return loops
 
