@@ -386,3 +386,60 @@ def test_bands_round_an_axis_are_filled_with_a_seam():
     assert kind == GeomAbs_Torus and res.report.max_gap < 1e-9 and res.report.max_angle_deg < 1e-4
     assert _own_edge_gap(res) < 1e-9
     _solid_ok(res, cyl.Volume())
+
+
+def test_pcurves_take_as_few_poles_as_their_gap_needs():
+    """An analytic fill's pcurve is laid at as few points as keep it within PCURVE_GAP times
+    the tolerance of the chart's exact images (not at the mesh's density: 676 poles for
+    one circle): the fill's own edge measured by OCCT at 2001 parameters lies within that
+    (and a looser tolerance takes fewer poles, still within it)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.occt.compat import shapes, static
+    from cq_biharmonic.occt.hole import PCURVE_GAP
+    s = samples.sphere_circle()
+    poles = []
+    for tol in (1e-6, 1e-4):
+        res = cb.fill_holes(s.shell, s.holes, tolerance=tol)
+        face, _ = _fill_face(res)
+        assert res.holes[0].domain_method == "analytic"
+        (edge,) = shapes(face.wrapped, TopAbs_EDGE)
+        poles.append(static(BRep_Tool, "CurveOnSurface")(edge, face.wrapped, 0.0, 0.0).NbPoles())
+        from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+        c3, c2 = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face.wrapped)
+        surf = BRepAdaptor_Surface(face.wrapped)
+        worst = 0.0
+        for t in np.linspace(c3.FirstParameter(), c3.LastParameter(), 2001):
+            uv = c2.Value(t)
+            worst = max(worst, c3.Value(t).Distance(surf.Value(uv.X(), uv.Y())))
+        assert worst < PCURVE_GAP * tol, (tol, worst)
+        _solid_ok(res, s.volume)
+    assert poles[0] < 676 / 2 and poles[1] < poles[0], poles
+
+
+def test_a_checked_face_is_not_checked_again():
+    """valid_shape(shape, checked): the shape's topology whole, the geometry of its faces
+    but the checked ones: an invalid face (its circle 0.1 off its plane) fails the shape
+    unless it is among them; a valid solid stays valid either way."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.gp import gp_Ax2, gp_Circ, gp_Dir, gp_Pln, gp_Pnt
+    from OCP.TopoDS import TopoDS_Compound
+
+    from cq_biharmonic.occt.face import valid_shape
+    e = BRepBuilderAPI_MakeEdge(gp_Circ(gp_Ax2(gp_Pnt(0, 0, 0.1), gp_Dir(0, 0, 1)), 1.0)).Edge()
+    bad = BRepBuilderAPI_MakeFace(gp_Pln(), BRepBuilderAPI_MakeWire(e).Wire()).Face()
+    assert not BRepCheck_Analyzer(bad).IsValid()
+    box = cq.Workplane().box(1, 1, 1).val()
+    b = BRep_Builder()
+    both = TopoDS_Compound()
+    b.MakeCompound(both)
+    b.Add(both, box.wrapped)
+    b.Add(both, bad)
+    assert not valid_shape(both) and not valid_shape(both, [box.Faces()[0].wrapped])
+    assert valid_shape(both, [bad])
+    assert valid_shape(box.wrapped) and valid_shape(box.wrapped, [f.wrapped for f in box.Faces()])

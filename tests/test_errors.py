@@ -685,15 +685,15 @@ def test_an_invalid_result_is_refused_whatever_strict_says(pentagon, monkeypatch
     from cq_biharmonic.occt import face
     real = face.valid_shape
     before = fingerprint(pentagon)
-    monkeypatch.setattr(face, "valid_shape", lambda s: s.ShapeType() != TopAbs_SOLID and real(s))
+    monkeypatch.setattr(face, "valid_shape", lambda s, *_: s.ShapeType() != TopAbs_SOLID and real(s))
     for strict in (False, True):
         with pytest.raises(cqb.FillError, match="the filled shape is not valid .* though the input and every fill "
                                                 "face are"):
             cqb.fill_holes(pentagon, strict=strict)
-    monkeypatch.setattr(face, "valid_shape", lambda s: s.ShapeType() not in (TopAbs_SOLID, TopAbs_FACE) and real(s))
+    monkeypatch.setattr(face, "valid_shape", lambda s, *_: s.ShapeType() not in (TopAbs_SOLID, TopAbs_FACE) and real(s))
     with pytest.raises(cqb.FillError, match=r"hole 0 \(edge \d+, through \(.*\)\): its fill face is not valid"):
         cqb.fill_holes(pentagon)
-    monkeypatch.setattr(face, "valid_shape", lambda s: False)
+    monkeypatch.setattr(face, "valid_shape", lambda s, *_: False)
     with pytest.warns(cqb.FillWarning, match="the filled shape is not valid"):
         res = cqb.fill_holes(pentagon)
     assert not res.report.valid and any("the input shape is not valid" in n for n in res.report.notes)

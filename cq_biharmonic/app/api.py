@@ -475,7 +475,7 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
     per_hole = _through(through, len(groups))
     pre_notes = grouping + _faceless_notes(groups, opts, strict)
     fills = _fill_groups(groups, per_hole, opts, progress)
-    solid, closed, valid = assemble(work, [h.face for h in fills])
+    solid, closed, valid = assemble(work, [h.face for h in fills], [h.face for h in fills if h.checked])
     if not valid:
         pre_notes.append(_refuse_invalid(ts, fills))
     report = _report(fills, opts, closed, valid, pre_notes, strict)

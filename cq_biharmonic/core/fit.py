@@ -271,7 +271,11 @@ class Curve:
     k: int
 
     def __call__(self, x: np.ndarray, nu: int = 0) -> np.ndarray:
-        return basis(np.asarray(x, float), self.t, self.k, nu) @ self.c
+        """The curve's points (or nu-th derivatives) at x (#x,): (#x, d); x clamped to
+        the curve's range (as :func:`basis`)."""
+        from scipy.interpolate import BSpline
+        x = np.clip(np.asarray(x, float), self.t[self.k], self.t[-self.k - 1])
+        return BSpline(self.t, self.c, self.k)(x, nu)
 
 
 def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3, breaks: list[int] | None = None) -> Curve:
@@ -302,15 +306,11 @@ def interpolate_curve(x: np.ndarray, P: np.ndarray, k: int = 3, breaks: list[int
             for pc in pieces[1:]:
                 cp.append(pc.c[1:])          # the shared end point once
             return Curve(np.concatenate(tp), np.vstack(cp), k)
-    if k > 1:
-        h = (k + 1) // 2
-        t = np.concatenate((np.full(k + 1, x[0]), x[h:-h], np.full(k + 1, x[-1])))
-    else:
-        t = np.concatenate(([x[0]], x, [x[-1]]))
-    from scipy.sparse.linalg import spsolve
-    B = basis(x, t, k).tocsc()
-    c = spsolve(B, P)
-    return Curve(t, np.asarray(c).reshape(len(x), -1), k)
+    # scipy's banded solve of the same collocation system (knots x[h:-h] inside, h =
+    # (k + 1) / 2: not-a-knot)
+    from scipy.interpolate import make_interp_spline
+    b = make_interp_spline(x, P, k=k)
+    return Curve(np.asarray(b.t, float), np.asarray(b.c, float).reshape(len(x), -1), k)
 
 
 def tensor(Bu: sp.spmatrix, Bv: sp.spmatrix) -> sp.csr_matrix:

@@ -409,7 +409,7 @@ def settle_tolerances(loops: list[Loop], figures: list[EdgeFigures]) -> None:
                     b.UpdateVertex(v, need)
 
 
-def _close(faces: list) -> tuple[object, bool, bool]:
+def _close(faces: list, checked: list) -> tuple[object, bool, bool]:
     """(shape, closed, valid) of one connected set of faces: a solid if their shell closes."""
     from OCP.BRepLib import BRepLib
     from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
@@ -423,25 +423,48 @@ def _close(faces: list) -> tuple[object, bool, bool]:
                      for w in (fb.GetClosedWires(), fb.GetOpenWires()))
     shell.Closed(closed)
     if not closed:
-        return shell, False, valid_shape(shell)
+        return shell, False, valid_shape(shell, checked)
     solid = TopoDS_Solid()
     b.MakeSolid(solid)
     b.Add(solid, shell)
     static(BRepLib, "OrientClosedSolid")(solid)
-    return solid, True, valid_shape(solid)
+    return solid, True, valid_shape(solid, checked)
 
 
-def valid_shape(shape) -> bool:
+def valid_shape(shape, checked: list | tuple = ()) -> bool:
     """BRepCheck's verdict on a shape, its faces checked in parallel (OCCT's own
     threads: a 250-face part in 0.07 s instead of 0.10-0.15 s on two cores; the same
-    verdict)."""
-    return bool(BRepCheck_Analyzer(shape, True, True).IsValid())
+    verdict).
+
+    checked: faces of the shape BRepCheck already found valid on their own, with
+        nothing changed since (an analytic fill, checked before it was kept): the
+        shape's topology is then checked whole (wires, shells, their closure and
+        orientation) and the geometry of its other faces only (each face's check
+        covers its wires', edges' and vertices' geometry, in that face; the same
+        verdict, without checking the fill's pcurves twice: half the check of a
+        one-edge fill on a sphere)."""
+    if not checked:
+        return bool(BRepCheck_Analyzer(shape, True, True).IsValid())
+    if not BRepCheck_Analyzer(shape, False, True).IsValid():
+        return False
+    from OCP.TopoDS import TopoDS_Compound
+    b = BRep_Builder()
+    rest = TopoDS_Compound()
+    b.MakeCompound(rest)
+    n = 0
+    for f in shapes(shape, TopAbs_FACE):
+        if not any(f.IsSame(c) for c in checked):
+            b.Add(rest, f)
+            n += 1
+    return n == 0 or bool(BRepCheck_Analyzer(rest, True, True).IsValid())
 
 
-def assemble(context, fills: list[TopoDS_Face]):
+def assemble(context, fills: list[TopoDS_Face], checked: list | tuple = ()):
     """One shell of the context's faces and the fills; a solid if it closes.  Faces that
     fall into several connected pieces (separate parts) make one solid (or shell) per
     piece, in a compound: one shell of disconnected pieces is not a valid solid.
+
+    checked: fills BRepCheck already found valid on their own (:func:`valid_shape`).
 
     Returns:
         (shape, closed, valid): the solid (or shell, or compound of them), whether every
@@ -461,8 +484,8 @@ def assemble(context, fills: list[TopoDS_Face]):
     for f in faces:
         groups.setdefault(piece_of[fmap.FindIndex(f)], []).append(f)
     if len(groups) == 1:
-        return _close(faces)
-    parts = [_close(g) for g in groups.values()]
+        return _close(faces, list(checked))
+    parts = [_close(g, list(checked)) for g in groups.values()]
     out = TopoDS_Compound()
     b.MakeCompound(out)
     for shape, _, _ in parts:

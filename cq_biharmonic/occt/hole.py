@@ -51,6 +51,7 @@ from .ribbons import (
     EdgeRibbon,
     arc_lengths,
     curvature_breaks,
+    curve_breaks,
     edge_parameters,
     edge_points,
     is_ribbon_edge,
@@ -106,6 +107,9 @@ class HoleFill:
     through: list[ThroughFigures] = field(default_factory=list)
     permits: Permits | None = None
     inner_fold: tuple[float, np.ndarray] = (0.0, np.zeros(3))
+    #: BRepCheck found the face valid on its own, its geometry as it is assembled (an
+    #: analytic fill, checked before it was kept): the solid's check skips it.
+    checked: bool = False
 
 
 def _continuity(le, opts: Options) -> str:
@@ -768,22 +772,50 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         if (area <= 0) if li == 0 else (area >= 0):
             return None
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
-    pcurves = {le.index: _chart_pcurve(le, m, opts, lambda td, le=le: a.uv(edge_points(le, td)))
+    pcurves = {le.index: _chart_pcurve(le, m, opts, lambda td, le=le: a.uv(edge_points(le, td)), a.point)
                for lp, ms in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, ms)}
     surface = analytic_surface(a)
     face = make_face(surface, loops, pcurves)
     return _kept(face, surface, loops, a, smp, opts, notes, permits)
 
 
-def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.ndarray]):
+#: An analytic fill's pcurves lie within this times ``tolerance`` of the chart's exact
+#: images of their edge's points, on the surface (:func:`_chart_pcurve`).
+PCURVE_GAP = 1e-3
+#: ... and start from this many intervals per edge (at least two per break of its curve).
+PCURVE_START = 16
+
+
+def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.ndarray],
+                  point: Callable[[np.ndarray], np.ndarray]):
     """The pcurve of edge ``le`` on an analytic surface: :func:`_pcurve_spline` through the
-    chart images ``uv_of`` (edge parameters (#d,) -> (#d,2)) of the edge's points at the
-    density a mesh of the caller's resolution has there (``m`` segments)."""
-    t, on = edge_parameters(le, 2 * opts.fit_density * m, snap_every=2)
-    tt, kk = t[0::2], [j // 2 for j in on]
-    order = np.argsort(tt)
-    kk = [m * opts.fit_density - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
-    spl = _pcurve_spline(le, tt[order], uv_of(tt[order]), kk, uv_of)
+    chart images ``uv_of`` (edge parameters (#d,) -> (#d,2)) of the edge's points, at as
+    few points as keep it within PCURVE_GAP times the tolerance of those images on the
+    surface (``point``: chart points (#d,2) -> (#d,3)), checked between the nodes and
+    refined from the error's order (h^6 for the quintic, h^4 for the cubic) at most
+    twice, and never denser than a mesh of the caller's resolution (``m`` segments)
+    samples it.  A pcurve at the mesh's density has hundreds of poles (676 for one
+    circle), which BRepCheck and every later evaluation pay for; 30 to 60 keep it within
+    1e-9."""
+    cap = opts.fit_density * m
+    n = min(cap, max(PCURVE_START, 2 * len(curve_breaks(le)) + 4))
+    target = PCURVE_GAP * opts.tolerance
+    order_of_error = 6 if smooth_speed(le) else 4
+    for _ in range(3):
+        t, on = edge_parameters(le, 2 * n, snap_every=2)
+        tt, kk = t[0::2], [j // 2 for j in on]
+        order = np.argsort(tt)
+        kk = [n - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+        ts = tt[order]
+        spl = _pcurve_spline(le, ts, uv_of(ts), kk, uv_of)
+        if n >= cap:
+            break
+        # between the nodes (and between the cubic's denser ones, at the quarters)
+        tc = np.concatenate([ts[:-1] + f * np.diff(ts) for f in (0.125, 0.5)])
+        err = float(np.linalg.norm(point(spl(tc)) - point(uv_of(tc)), axis=1).max())
+        if err <= target:
+            break
+        n = min(cap, int(np.ceil(n * 1.25 * (err / target) ** (1.0 / order_of_error))))
     return bspline_curve2d(spl.t, spl.c, spl.k)
 
 
@@ -809,7 +841,8 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
     notes = notes + [_analytic_note(a), *_permit_notes(permits, figs, opts)]
     gap = max(f.gap for f in figs)
     ang = max((f.angle_deg for f in figs if f.continuity != "G0" and not math.isnan(f.angle_deg)), default=0.0)
-    return HoleFill(face, loops, figs, FitReport(gap, ang, (0, 0), 0), 0, "analytic", notes, [], permits)
+    return HoleFill(face, loops, figs, FitReport(gap, ang, (0, 0), 0), 0, "analytic", notes, [], permits,
+                    checked=True)
 
 
 def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, notes: list[str]) -> HoleFill | None:
@@ -869,7 +902,7 @@ def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, not
                 at = int(order[-1] if le.reversed else order[0])      # the traversal's start
                 uv[:, 0] += 2 * np.pi * round((u0 - uv[at, 0]) / (2 * np.pi))
                 return uv
-            pcurves[le.index] = _chart_pcurve(le, ms[le.index], opts, uv_of)
+            pcurves[le.index] = _chart_pcurve(le, ms[le.index], opts, uv_of, a.point)
             end = uv_of(np.array([le.range[0] if le.reversed else le.range[1]]))
             u0 = float(end[0, 0])
     # the seam edge, from the rising loop's vertex up to the falling loop's
