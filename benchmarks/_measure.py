@@ -458,13 +458,24 @@ class DataPermits:
     tangent in its tangent plane, so where the curve leaves the face's tangent plane a
     tangent-continuous fill turns from the face by at least the tilt.
 
+    An edge whose face lies more than ``crease`` degrees (45) off that one tangent plane
+    at one of its corners where the loop turns by more than as much is a crease of the
+    data: no tangent-continuous fill exists at
+    that corner, and one tangent to the face beyond it would have to curl over within the
+    corner's reach to meet the face (a platform's top between its vertical sides, a
+    blend's end against the face it ran into at a right angle: the part had a sharp edge
+    there).  Along such an edge the fill may meet the face at up to the corner's angle on
+    that edge's side, all along it (a fill restoring the sharp edge), not more.
+
     :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
     max(gap bar, the edge's offset) and the angle bar plus the nearest sample's tilt,
     raised within ``reach`` times the shorter of a corner's two edges of it (a ball about
     the corner, on those two edges) to the corner's gap and to the bar plus the corner's
-    angle on that edge's side."""
+    angle on that edge's side, and along a crease to the bar plus its corners' largest
+    angle on its side."""
 
-    def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50):
+    def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50,
+                 crease: float = 45.0):
         from OCP.BRep import BRep_Tool
         from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
         from OCP.GCPnts import GCPnts_AbscissaPoint
@@ -477,6 +488,7 @@ class DataPermits:
         self.offsets: list = []
         self.tilts: list = []
         self.corners: list = []
+        turns: list[float] = []            # the loop's turn at each corner (degrees)
         for hole in holes:
             for wire in hole:
                 edges = wire_edges(wire)
@@ -515,6 +527,7 @@ class DataPermits:
                         ub = BRepAdaptor_Curve2d(b, fb).Value(tb)
                         na, nb = _normal(fa, ua.X(), ua.Y()), _normal(fb, ub.X(), ub.Y())
                         ang, sides = 0.0, (0.0, 0.0)
+                        turns.append(math.degrees(_tangent(a, ta).Angle(_tangent(b, tb))))
                         if na is not None and nb is not None:
                             ang = math.degrees(na.Angle(nb))
                             nc = _corner_normal(_tangent(a, ta), _tangent(b, tb), na, nb)
@@ -523,6 +536,12 @@ class DataPermits:
                         mid = tuple(0.5 * (x + y) for x, y in zip(pa.Coord(), pb.Coord()))
                         self.corners.append((mid, pa.Distance(pb), ang, reach * min(lengths[ia], lengths[ib]),
                                              (first + ia, first + ib), sides))
+        #: per crease edge (index into samples) the largest angle on its side at its corners
+        self.creases: dict[int, float] = {}
+        for (_, _, _, _, pair, sides), turn in zip(self.corners, turns):
+            for edge, side in zip(pair, sides):
+                if side > crease and turn > crease:
+                    self.creases[edge] = max(self.creases.get(edge, 0.0), side)
 
     def allow(self, p) -> tuple[float, float]:
         """(gap, angle in degrees) a fill may have at point p (3,) of a hole edge, the edge
@@ -534,6 +553,7 @@ class DataPermits:
         ga, aa = 0.0, 0.0
         for edge in (k for k, d in enumerate(dist) if d <= best * (1 + 1e-6) + 1e-12):
             g0, a0 = max(self.gap_bar, self.offsets[edge]), self.angle_bar + self.tilts[edge][near[edge]]
+            a0 = max(a0, self.angle_bar + self.creases.get(edge, 0.0))
             for c, g, _, r, pair, sides in self.corners:
                 if edge in pair and math.dist(p, c) <= r:
                     side = sides[0] if edge == pair[0] else sides[1]

@@ -48,7 +48,11 @@ package's report:
   tangent and its face's tangent plane: a fill containing the curve turns from the face
   by at least that), plus, within such a corner's reach where its faces meet at an
   angle, the angle between that edge's face and the one normal a tangent-continuous
-  fill can have at the corner (``_measure.DataPermits``, from the cut shell alone);
+  fill can have at the corner, and along a crease (an edge whose face lies more than
+  45 deg off that plane at one of its corners where the loop turns by more than 45 deg:
+  a sharp edge of the part, where a fill
+  tangent to the face would have to curl over to meet it) that largest corner angle all
+  along the edge (``_measure.DataPermits``, from the cut shell alone);
 * wrong: ok (a valid-looking closed result) but beyond what the data permit by more
   than 0.5 deg or 1e-4: folded or off;
 * corner: the largest angle between the two faces around a hole corner (where it is not
@@ -379,7 +383,10 @@ LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a va
           "hole edge's offset from its face, a corner's gap between its edges' ends within 0.2 times its shorter "
           "edge) and angle within 0.01 deg plus the nearest edge's tilt off its face's tangent plane there "
           "and, near a corner whose faces meet at an angle, the angle a "
-          "tangent-continuous fill must turn from that face there (`_measure.DataPermits`); "
+          "tangent-continuous fill must turn from that face there, and along a crease (an edge whose face "
+          "lies more than 45 deg off the one tangent plane a tangent-continuous fill can have at one of its "
+          "corners where the loop turns by more than 45 deg: a sharp edge of the part) up to that angle all "
+          "along it (`_measure.DataPermits`); "
           "**tol** = closed and valid, "
           "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "
           "tolerance, every angle within the intact model's own angle across the edge); **ok** = closed and "

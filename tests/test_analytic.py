@@ -1,6 +1,7 @@
 """The analytic surfaces a hole's boundary data lie on (core.analytic), against the
 surfaces the samples were taken from; and holes filled with them, measured with OCCT."""
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -443,3 +444,57 @@ def test_a_checked_face_is_not_checked_again():
     assert not valid_shape(both) and not valid_shape(both, [box.Faces()[0].wrapped])
     assert valid_shape(both, [bad])
     assert valid_shape(box.wrapped) and valid_shape(box.wrapped, [f.wrapped for f in box.Faces()])
+
+
+def _shell_without(solid, removed):
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Shell
+    b = BRep_Builder()
+    shell = TopoDS_Shell()
+    b.MakeShell(shell)
+    for f in solid.Faces():
+        if not removed(f):
+            b.Add(shell, f.wrapped)
+    return shell
+
+
+def test_creases_are_g0_under_auto_and_sharp_cut_faces_come_back():
+    """continuity="auto" leaves G0 the edges whose face lies more than CREASE_DEG off the
+    one tangent plane a tangent-continuous fill can have at one of their corners: a box's
+    top between its vertical sides comes back as its plane, a fillet strip between its
+    end faces as its cylinder (G1 along its long edges), each the intact solid's volume
+    and on its edges (BRepExtrema); G1 asked keeps every edge G1; a vertex blend between
+    smooth corners has no crease."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    box = cq.Workplane().box(4, 3, 2).val()
+    strip = cq.Workplane().box(4, 3, 2).edges("|X and >Z and >Y").fillet(0.5).val()
+    for solid, removed, kind, g1_edges in (
+            (box, lambda f: f.Center().z > 0.99, GeomAbs_Plane, 0),
+            (strip, lambda f: f.geomType() == "CYLINDER", GeomAbs_Cylinder, 2)):
+        shell = _shell_without(solid, removed)
+        res = cb.fill_holes(shell)
+        face = res.holes[0].face
+        assert BRepAdaptor_Surface(face).GetType() == kind and res.report.ok
+        conts = [e.continuity for e in res.report.edges]
+        assert conts.count("G0") == 4 - g1_edges and conts.count("G1") == g1_edges, conts
+        assert any("continuity auto: G0 along" in n for n in res.report.notes)
+        out = cq.Shape.cast(res.shape.wrapped if hasattr(res.shape, "wrapped") else res.shape)
+        assert out.isValid() and out.Volume() == pytest.approx(solid.Volume(), rel=1e-9)
+        for e in solid.Faces()[[removed(f) for f in solid.Faces()].index(True)].Edges():
+            for t in np.linspace(0, 1, 11):
+                from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+                from OCP.gp import gp_Pnt
+                v = BRepBuilderAPI_MakeVertex(gp_Pnt(*e.positionAt(t).toTuple())).Vertex()
+                assert BRepExtrema_DistShapeShape(v, face).Value() < 1e-9
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", cb.FillWarning)     # the strip's G1 fill curls at its ends
+            g1 = cb.fill_holes(shell, continuity="G1")
+        assert all(e.continuity == "G1" for e in g1.report.edges)
+        assert not any("continuity auto" in n for n in g1.report.notes)
+    s = samples.box_corner()
+    assert not any("G0 along" in n for n in cb.fill_holes(s.shell, s.holes).report.notes)

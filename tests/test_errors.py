@@ -653,10 +653,13 @@ def test_a_fold_is_refused_whatever_strict_says():
 def test_a_fold_at_faces_meeting_at_a_right_angle_names_the_corner_and_g0():
     """The modelled blade's platform (benchmarks/parts.py): a plane whose outer edges
     meet its vertical sides at 90 degrees, so no surface is tangent to both there; the G1
-    fill folds over inside at every resolution tried.  The FillError names the corner
-    where the faces meet at 90 degrees and says to fill those edges G0; filled G0 the hole
-    closes (one valid solid, measured independently within 1e-4 of its edges)."""
+    fill folds over inside at every resolution tried.  Asked G1, the FillError names the
+    corner where the faces meet at 90 degrees and says to fill those edges G0; by default
+    (auto) those four edges are creases, filled G0 (the report says so), and the hole
+    closes (one valid solid, measured independently within 1e-4 of its edges), as it does
+    with continuity="G0"."""
     import sys
+    import warnings
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import _measure as ms
@@ -665,14 +668,16 @@ def test_a_fold_at_faces_meeting_at_a_right_angle_names_the_corner_and_g0():
     with pytest.raises(cqb.FillError, match=r"hole 0 .*the fill folds over inside the hole near .*no fill is "
                                             r"returned\.  The faces meet at 90 degrees at \(.*\), where edges \d+ and "
                                             r"\d+ meet: no surface is tangent to both there\.  Fill those edges G0"):
-        cqb.fill_holes(c.shell, c.holes)
-    import warnings
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        res = cqb.fill_holes(c.shell, c.holes, continuity="G0")
-    assert res.report.closed and res.report.valid
-    fig = ms.boundary_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=50)
-    assert fig["max_gap"] < 1e-4, fig
+        cqb.fill_holes(c.shell, c.holes, continuity="G1")
+    for continuity in ("auto", "G0"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = cqb.fill_holes(c.shell, c.holes, continuity=continuity)
+        assert res.report.closed and res.report.valid
+        fig = ms.boundary_figures(ms.faces_in(res.shape, res.faces), c.shell, c.holes, n=50)
+        assert fig["max_gap"] < 1e-4, fig
+    conts = [e.continuity for e in cqb.fill_holes(c.shell, c.holes).report.edges]
+    assert conts.count("G0") == 4 and len(conts) - 4 == conts.count("G1"), conts
 
 
 def test_an_invalid_result_is_refused_whatever_strict_says(pentagon, monkeypatch):

@@ -724,12 +724,16 @@ def test_cross_auto_follows_real_b_spline_ribbons(cq):
 
 
 def test_g0_edges_drop_the_tangent_condition_there_only(cq):
-    """g0_edges: the named edge is G0 in the report and measured off tangent (the fill
-    meets it at an angle), the others stay G1; an edge not on the hole is refused."""
+    """g0_edges: the named edge is G0 in the report and measured off tangent (the patch
+    meets it at an angle), the others stay G1; an edge not on the hole is refused.  With
+    the default reference the G0 edge's points lie on the sphere the others' data lie
+    on, so the fill is that sphere, tangent there too."""
     case = case_sphere5(cq)
     wire = free_wires(case.shell)[0]
     e0 = sub(wire, TopAbs_EDGE)[0]
-    res = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)], continuity="G1")
+    exact = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)], continuity="G1")
+    assert exact.holes[0].domain_method == "analytic" and boundary_figures(case.shell, exact).angle_deg < 1e-4
+    res = cqb.fill_holes(case.shell, g0_edges=[cq.Edge(e0)], continuity="G1", reference="none")
     conts = [e.continuity for e in res.report.edges]
     assert conts.count("G0") == 1 and conts.count("G1") == len(conts) - 1
     assert res.report.max_gap <= GAP_TOL

@@ -164,8 +164,9 @@ def test_report_curvature_agrees_with_the_independent_measure(pentagon, pentagon
 
 def test_edge_continuity_mixes_levels_on_one_hole(pentagon):
     edges = pentagon.holes[0].Edges() if hasattr(pentagon.holes[0], "Edges") else pentagon.holes[0][0].Edges()
+    # the patch (reference="none"): with the default the pentagon's sphere fills it, G2 everywhere
     res = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity={edges[1]: "G2", edges[3]: "g2"},
-                         g0_edges=[edges[0]], continuity="G1")
+                         g0_edges=[edges[0]], continuity="G1", reference="none")
     got = {e.edge: e.continuity for e in res.report.edges}
     assert sorted(got.values()) == ["G0", "G1", "G1", "G2", "G2"]
     assert res.report.ok
@@ -176,7 +177,7 @@ def test_edge_continuity_mixes_levels_on_one_hole(pentagon):
     assert min(float(j.max()) for j in jumps) <= 1e-2 < max(float(j.max()) for j in jumps)
     # a list of pairs does the same
     res2 = cqb.fill_holes(pentagon.shell, pentagon.holes, edge_continuity=[(edges[1], "G2"), (edges[3], "G2")],
-                          g0_edges=[edges[0]], continuity="G1")
+                          g0_edges=[edges[0]], continuity="G1", reference="none")
     assert sorted(e.continuity for e in res2.report.edges) == sorted(got.values())
 
 

@@ -214,7 +214,8 @@ def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain
         raise FillError(f"option continuity={continuity!r} must be 'G0', 'G1', 'G2' or 'auto'")
     if cont not in ("G0", "G1", "G2", "AUTO"):
         raise FillError(f"option continuity={continuity!r} must be 'G0' (position), 'G1' (tangent plane), "
-                        "'G2' (curvature) or 'auto' (G2 where the neighbours' curvatures agree, else G1)")
+                        "'G2' (curvature) or 'auto' (G0 along creases, G2 where the neighbours' curvatures agree, "
+                        "else G1)")
     return Options(continuity=cont, per_edge=per_edge,
                    tension=number("tension", tension, 0.0, 100.0),
                    tolerance=number("tolerance", tolerance, 0.0, 1.0),
@@ -398,9 +399,12 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
             whose faces leave one or more holes.
         holes: None (the holes of :func:`find_holes`), or one item per hole: a
             wire, or a list of wires (outer loop first) for a multiply connected hole.
-        continuity: "auto" (the default: per hole G2 where the faces' curvatures agree at
+        continuity: "auto" (the default: G0 along the hole's creases, edges whose face
+            lies more than 45 degrees off the one tangent plane a tangent-continuous fill
+            can have at a corner of the edge (the part's sharp edges: a box's top between
+            its vertical sides); elsewhere per hole G2 where the faces' curvatures agree at
             every vertex of its loops and bend gently over it, else G1, and G1 where the
-            G2 fill misses a tolerance that the G1 fill meets; the report's note says
+            G2 fill misses a tolerance that the G1 fill meets; the report's notes say
             which and why), "G1" (tangent to the faces around the hole), "G2" (their
             curvature too: curvature continuity; at corners where the faces' own
             curvatures disagree, as near as they permit, the report says how near), or
@@ -595,8 +599,13 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
     auto = opts.continuity == "AUTO" or "AUTO" in opts.per_edge.values()
     if not auto or not any(f.continuity == "G2" for f in h.figures) or all(_edge_ok(f, opts) for f in h.figures):
         return h
+    # the creases auto left G0 (hole._creases) stay G0
+    creases = {h.loops[f.loop].edges[f.edge].index: "G0" for f in h.figures
+               if f.continuity == "G0" and opts.per_edge.get(h.loops[f.loop].edges[f.edge].index,
+                                                             opts.continuity) == "AUTO"}
     g1 = dataclasses.replace(opts, continuity="G1" if opts.continuity == "AUTO" else opts.continuity,
-                             per_edge={k: ("G1" if v == "AUTO" else v) for k, v in opts.per_edge.items()})
+                             per_edge={**{k: ("G1" if v == "AUTO" else v) for k, v in opts.per_edge.items()},
+                                       **creases})
     try:
         h1 = _checked_fill(hi, loops, g1, through)
     except FillError:
@@ -610,6 +619,7 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
     missed = [f for f in h.figures if not _edge_ok(f, opts)]
     w = max(missed, key=lambda f: max(f.gap_over, f.angle_over, f.curvature_over if f.continuity == "G2" else 0.0))
     h1.notes = [n for n in h1.notes if not n.startswith("continuity auto")] + [
+        n for n in h.notes if n.startswith("continuity auto: G0 along")] + [
         f"continuity auto: G1: the G2 fill missed the tolerances (edge {loops[w.loop].edges[w.edge].index}: "
         f"gap {w.gap:.2e}, angle {w.angle_deg:.4f} deg, curvature jump {w.curvature:.3g}); the G1 fill is "
         + ("within them" if score(h1) <= 1.0 else "nearer them")]

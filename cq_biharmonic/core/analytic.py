@@ -167,8 +167,11 @@ def _frame(z: np.ndarray, x: np.ndarray, direct: bool) -> tuple[np.ndarray, np.n
     return x, (y if direct else -y), z
 
 
-def _plane(X: np.ndarray, N: np.ndarray, has: np.ndarray) -> Analytic:
-    n = _unit(N[has].mean(0))
+def _plane(X: np.ndarray, N: np.ndarray, has: np.ndarray) -> Analytic | None:
+    m = N[has].mean(0)
+    if not np.linalg.norm(m) > 1e-9:          # normals that cancel out: no plane's
+        return None
+    n = _unit(m)
     c = X.mean(0)
     d = float(np.mean(X[has] @ n))
     origin = c - (c @ n - d) * n
@@ -276,7 +279,7 @@ def _torus(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray) -> Anal
 
 
 def fit_analytic(X: np.ndarray, N: np.ndarray, T: np.ndarray, gap_tol: float, angle_tol_deg: float,
-                 size: float, chart: bool = True) -> Analytic | None:
+                 size: float, chart: bool = True, plane_only: bool = False) -> Analytic | None:
     """The plane, sphere, cylinder or torus (tried in that order) on which every sample X_j
     (#m,3) lies within ``gap_tol`` (model units) and whose normal is within
     ``angle_tol_deg`` of N_j (#m,3, unit, NaN rows: positions only), with the loop in
@@ -284,11 +287,15 @@ def fit_analytic(X: np.ndarray, N: np.ndarray, T: np.ndarray, gap_tol: float, an
     (#m,3) are the samples' unit inward cross-boundary directions (NaN where unknown),
     ``size`` the hole's size (model units).  With ``chart`` False the loop need not lie
     in the chart's regular part (a band round a cylinder's or torus' axis, see
-    :func:`around_axis`)."""
+    :func:`around_axis`).  With ``plane_only`` only the plane is tried (normals that
+    say which way it faces, not the data's: a loop along sharp edges only)."""
     X, N, T = np.asarray(X, float), np.asarray(N, float), np.asarray(T, float)
     has = np.isfinite(N).all(1)
     if has.sum() < MIN_SAMPLES or not np.isfinite(X).all():
         return None
+    if plane_only:
+        p = _plane(X, N, has)
+        return p if _meets(p, X, gap_tol, angle_tol_deg, size, chart) else None
     cands: list[Analytic | None] = [_plane(X, N, has), _round(X, N, has, T, None)]
     _, s, vt = np.linalg.svd(N[has], full_matrices=False)
     if s[1] > 1e-6 * s[0]:                    # normals not all parallel: a cylinder may fit

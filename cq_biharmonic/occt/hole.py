@@ -538,12 +538,67 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
     return worst, at, bend
 
 
+#: continuity="auto" fills an edge G0 where, at a corner of it where the loop turns by
+#: more than this (degrees), its face lies more than this off the one tangent plane a
+#: tangent-continuous fill can have: a crease of the part's, along which the removed face
+#: met its neighbour at an angle (see :func:`_creases`).
+CREASE_DEG = 45.0
+
+
+def _creases(loops: list[Loop], smp: _Samples, opts: Options) -> dict[int, float]:
+    """The edges continuity="auto" leaves G0, by shape index with the angle at their
+    worse end: edges whose face, at a corner of the edge where the loop turns by more
+    than CREASE_DEG, lies more than CREASE_DEG off the one tangent plane a
+    tangent-continuous fill can have there (the plane of the two edges' tangents,
+    :class:`~cq_biharmonic.occt.permits.Corner`; where the loop turns less, that plane
+    is no feature of the part's: a round hole across a 20-degree crease turns by 20
+    degrees where it crosses it, and stays G1, as asked of it):
+    a tangent fill would have to turn by that angle within a short reach of the corner
+    and lie along the face beyond it (a platform's top between its vertical sides, a
+    blade's side along its sharp trailing edge: a fill curling over to meet them),
+    where the part had a sharp edge."""
+    permits = measure_permits(loops, smp.ribs, lambda le: True)
+    turn: dict[tuple[int, int], float] = {}            # the loop's turn at each corner
+    for lp, rl in zip(loops, smp.ribs):
+        for k in range(len(lp.edges) if len(lp.edges) > 1 else 0):
+            a, b = rl[k - 1].D[-1], rl[k].D[0]
+            c = float(a @ b / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-300))
+            turn[(lp.edges[k - 1].index, lp.edges[k].index)] = math.degrees(math.acos(min(1.0, max(-1.0, c))))
+    worst: dict[int, float] = {}
+    for c in permits.corners:
+        if c.normal is None or turn.get(c.edges, 0.0) <= CREASE_DEG:
+            continue
+        for index in c.edges:
+            worst[index] = max(worst.get(index, 0.0), c.side_deg(index))
+    return {le.index: worst[le.index] for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)
+            if opts.per_edge.get(le.index, opts.continuity) == "AUTO" and r.has_face
+            and worst.get(le.index, 0.0) > CREASE_DEG}
+
+
 def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
-    """The options for one hole with continuity="auto" decided (see AUTO_G2_AGREE and
-    AUTO_G2_BEND), and the report's note saying which and why; ``opts`` unchanged
-    where nothing is "auto"."""
+    """The options for one hole with continuity="auto" decided, and the report's notes
+    saying which and why: G0 along its creases (:func:`_creases`), then G2 or G1 for the
+    rest (see AUTO_G2_AGREE and AUTO_G2_BEND); ``opts`` unchanged where nothing is
+    "auto"."""
     if opts.continuity != "AUTO" and "AUTO" not in opts.per_edge.values():
         return opts, []
+    creases = _creases(loops, smp, opts)
+    crease_notes = []
+    if creases:
+        opts = replace(opts, per_edge={**opts.per_edge, **{i: "G0" for i in creases}})
+        crease_notes = [f"continuity auto: G0 along edge{'s' if len(creases) > 1 else ''} "
+                        f"{', '.join(map(str, creases))}: at a corner of each its face lies "
+                        f"{', '.join(f'{a:.3g}' for a in creases.values())} deg off the one tangent plane a "
+                        "tangent-continuous fill can have there (a crease of the part's: a fill tangent to the "
+                        "face would have to curl over within the corner's reach to meet it)"]
+    if not any(opts.per_edge.get(le.index, opts.continuity) == "AUTO" for lp in loops for le in lp.edges):
+        return opts, crease_notes
+    opts, notes = _auto_decided(loops, smp, opts)
+    return opts, crease_notes + notes
+
+
+def _auto_decided(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
+    """G2 or G1 for the edges still "auto" (see AUTO_G2_AGREE and AUTO_G2_BEND)."""
     rel, at, bend = _vertex_mismatch(loops, smp)
 
     def decided(level: str) -> Options:
@@ -756,15 +811,29 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         return None
     smp = _sample(loops, replace(opts, resolution=ANALYTIC_RESOLUTION, fit_density=1))
     opts, notes = _auto_continuity(loops, smp, opts)
-    if not all(_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)):
-        return None          # a G0 edge: the caller frees the fill there (the surface would be tangent anyway)
+    tangent = [_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)]
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
-    N = np.vstack([r.N for rl in smp.ribs for r in rl])
+    if any(tangent):
+        # a G0 edge's samples count by their positions only
+        N = np.vstack([r.N if g else np.full_like(r.N, np.nan)
+                       for g, r in zip(tangent, (r for rl in smp.ribs for r in rl))])
+    else:
+        # nothing to be tangent to (every edge G0: a face cut out along sharp edges): the
+        # plane through the positions where they lie on one, facing so that the outer
+        # loop runs counter-clockwise (along its vector area)
+        X0 = np.vstack([r.X[:-1] for r in smp.ribs[0]])
+        c = X0.mean(0)
+        A = 0.5 * np.cross(X0 - c, np.roll(X0, -1, axis=0) - c).sum(0)
+        if not np.linalg.norm(A) > 0:
+            return None
+        N = np.tile(A / np.linalg.norm(A), (len(X), 1))
     T = np.vstack([r.T for rl in smp.ribs for r in rl])
     lims = (min(ANALYTIC_GAP, ANALYTIC_MARGIN * opts.tolerance),
             min(ANALYTIC_ANGLE_DEG, ANALYTIC_MARGIN * opts.angle_tolerance), loops_size(loops))
-    a = fit_analytic(X, N, T, *lims)
+    a = fit_analytic(X, N, T, *lims, plane_only=not any(tangent))
     if a is None:
+        if not any(tangent):
+            return None
         band = fit_analytic(X, N, T, *lims, chart=False) if len(loops) == 2 else None
         return None if band is None else _band_fill(loops, smp, band, opts, notes)
     for li, rl in enumerate(smp.ribs):

@@ -380,6 +380,11 @@ def curve_breaks(le: LoopEdge) -> np.ndarray:
 ARC_TABLE_INTERVALS = 64
 
 
+#: Arc-length table nodes closer than this fraction of the edge's length are one node
+#: (:func:`_uniform_abscissa`).
+ARC_NODE_GAP = 1e-9
+
+
 def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     """m+1 increasing parameters of the edge's 3D curve, uniform in arc length.
 
@@ -408,6 +413,16 @@ def _uniform_abscissa(le: LoopEdge, crv, m: int) -> np.ndarray:
     sk = arc_lengths(le, tk)
     if not (np.all(np.diff(sk) > 0) and sk[-1] > 0):
         return np.linspace(t0, t1, m + 1)
+    # nodes where the curve barely moves (a parameterisation that stalls at an end: arc
+    # lengths 1e-15 apart) make t(s) ill-posed: keep one node per ARC_NODE_GAP of the length
+    eps = ARC_NODE_GAP * sk[-1]
+    keep = [0]
+    for j in range(1, len(sk)):
+        if sk[j] - sk[keep[-1]] > eps:
+            keep.append(j)
+    if keep[-1] != len(sk) - 1:
+        keep[-1 if len(keep) > 1 else len(keep):] = [len(sk) - 1]
+    sk, tk = sk[keep], tk[keep]
     t = interpolate_curve(sk, tk[:, None], k=3)(np.linspace(0.0, sk[-1], m + 1))[:, 0]
     t[0], t[-1] = t0, t1
     return np.maximum.accumulate(np.clip(t, t0, t1))
