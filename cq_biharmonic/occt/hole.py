@@ -800,9 +800,10 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     (:mod:`cq_biharmonic.core.analytic`): with the default reference, cross derivatives and
     domain, the patch relative to a quadric vanishes and the fill is the surface
     itself (a torus: the surface the data came from, which the patch comes near), here
-    exactly, as OCCT's analytic surface trimmed by the hole's edges.  None
-    (nothing changed) where an edge is G0 (or borders no face), the data lie on none of
-    them (ANALYTIC_MARGIN, ANALYTIC_GAP), the loops do not run round
+    exactly, as OCCT's analytic surface trimmed by the hole's edges.  G0 edges (and
+    edges without a face) count by their positions only; where every edge is G0 only
+    the plane through the positions is tried.  None (nothing changed) where the data lie
+    on none of them (ANALYTIC_MARGIN, ANALYTIC_GAP), the loops do not run round
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
     inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
     neighbours' curvature (measured as every fill is, :func:`measure_edges`), or BRepCheck
