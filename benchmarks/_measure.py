@@ -465,7 +465,12 @@ class DataPermits:
     corner's reach to meet the face (a platform's top between its vertical sides, a
     blend's end against the face it ran into at a right angle: the part had a sharp edge
     there).  Along such an edge the fill may meet the face at up to the corner's angle on
-    that edge's side, all along it (a fill restoring the sharp edge), not more.
+    that edge's side, all along it (a fill restoring the sharp edge), not more.  So also
+    where a hole's edges lie on one plane (within ``plane_gap``) that one of its edges'
+    faces is tangent to all along (within the angle bar): an edge whose face leaves that
+    plane by more than ``plane_crease`` degrees (10) all along is a crease, and the fill
+    may meet its face at up to its largest angle to the plane (a nut's face between its
+    flats and its chamfer, whose edges run on into each other at the corners).
 
     :meth:`allow` gives the gap and angle a fill may have at a point of a hole edge:
     max(gap bar, the edge's offset) and the angle bar plus the nearest sample's tilt,
@@ -475,7 +480,7 @@ class DataPermits:
     angle on its side."""
 
     def __init__(self, shell, holes, gap_bar: float, angle_bar: float, reach: float = 0.2, n: int = 50,
-                 crease: float = 45.0):
+                 crease: float = 45.0, plane_crease: float = 10.0, plane_gap: float = 5e-7):
         from OCP.BRep import BRep_Tool
         from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
         from OCP.GCPnts import GCPnts_AbscissaPoint
@@ -489,7 +494,9 @@ class DataPermits:
         self.tilts: list = []
         self.corners: list = []
         turns: list[float] = []            # the loop's turn at each corner (degrees)
-        for hole in holes:
+        normals: list = []                 # per edge its face's normals at the samples (None: none)
+        hole_of: list[int] = []            # per edge its hole
+        for hi, hole in enumerate(holes):
             for wire in hole:
                 edges = wire_edges(wire)
                 lengths, first = [], len(self.samples)
@@ -497,17 +504,20 @@ class DataPermits:
                     fa = adjacent_face(amap, e)
                     c3, c2, sf = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, fa), BRepAdaptor_Surface(fa)
                     t0, t1 = c3.FirstParameter(), c3.LastParameter()
-                    pts, off, tilts = [], 0.0, []
+                    pts, off, tilts, ns = [], 0.0, [], []
                     for k in range(n + 1):
                         t = t0 + (t1 - t0) * k / n
                         p, uv = c3.Value(t), c2.Value(t)
                         off = max(off, p.Distance(sf.Value(uv.X(), uv.Y())))
                         pts.append(p.Coord())
                         nf = _normal(fa, uv.X(), uv.Y())
+                        ns.append(None if nf is None else nf.Coord())
                         tilts.append(0.0 if nf is None
                                      else abs(90.0 - math.degrees(_tangent(e, t).Angle(gp_Vec(nf.XYZ())))))
                     self.samples.append(pts)
                     self.offsets.append(off)
+                    normals.append(ns)
+                    hole_of.append(hi)
                     self.tilts.append(tilts)
                     lengths.append(static(GCPnts_AbscissaPoint, "Length")(c3))
                 for ia in range(len(edges)):
@@ -542,6 +552,24 @@ class DataPermits:
             for edge, side in zip(pair, sides):
                 if side > crease and turn > crease:
                     self.creases[edge] = max(self.creases.get(edge, 0.0), side)
+        # a hole on a plane that one of its faces is tangent to all along: the edges whose
+        # faces leave that plane by more than plane_crease all along are creases too
+        import numpy as np
+        for hi in range(len(holes)):
+            mine = [k for k, h in enumerate(hole_of) if h == hi]
+            X = np.array([p for k in mine for p in self.samples[k]], float)
+            c0 = X.mean(0)
+            nrm = np.linalg.svd(X - c0, full_matrices=False)[2][-1]
+            if np.abs((X - c0) @ nrm).max() > plane_gap:
+                continue
+            off = {}
+            for k in mine:
+                if all(v is not None for v in normals[k]):
+                    off[k] = np.degrees(np.arccos(np.clip(np.abs(np.array(normals[k]) @ nrm), 0.0, 1.0)))
+            if any(a.max() <= angle_bar for a in off.values()):
+                for k, a in off.items():
+                    if a.min() > plane_crease:
+                        self.creases[k] = max(self.creases.get(k, 0.0), float(a.max()))
 
     def allow(self, p) -> tuple[float, float]:
         """(gap, angle in degrees) a fill may have at point p (3,) of a hole edge, the edge

@@ -49,8 +49,9 @@ package's report:
   by at least that), plus, within such a corner's reach where its faces meet at an
   angle, the angle between that edge's face and the one normal a tangent-continuous
   fill can have at the corner, and along a crease (an edge whose face lies more than
-  45 deg off that plane at one of its corners where the loop turns by more than 45 deg:
-  a sharp edge of the part, where a fill
+  45 deg off that plane at one of its corners where the loop turns by more than 45 deg,
+  or whose face leaves by more than 10 deg all along it the plane the hole lies on that
+  another of its faces is tangent to: a sharp edge of the part, where a fill
   tangent to the face would have to curl over to meet it) that largest corner angle all
   along the edge (``_measure.DataPermits``, from the cut shell alone);
 * wrong: ok (a valid-looking closed result) but beyond what the data permit by more
@@ -385,8 +386,9 @@ LEGEND = ("verdict: **bars** = one closed valid solid (for the open models: a va
           "and, near a corner whose faces meet at an angle, the angle a "
           "tangent-continuous fill must turn from that face there, and along a crease (an edge whose face "
           "lies more than 45 deg off the one tangent plane a tangent-continuous fill can have at one of its "
-          "corners where the loop turns by more than 45 deg: a sharp edge of the part) up to that angle all "
-          "along it (`_measure.DataPermits`); "
+          "corners where the loop turns by more than 45 deg, or whose face leaves by more than 10 deg all along "
+          "it the plane a hole lies on that another of its faces is tangent to: a sharp edge of the part) up to "
+          "that angle all along it (`_measure.DataPermits`); "
           "**tol** = closed and valid, "
           "misses the bars but is within the input's own tolerance (every edge's gap within that edge's "
           "tolerance, every angle within the intact model's own angle across the edge); **ok** = closed and "

@@ -460,9 +460,12 @@ def _shell_without(solid, removed):
 
 def test_creases_are_g0_under_auto_and_sharp_cut_faces_come_back():
     """continuity="auto" leaves G0 the edges whose face lies more than CREASE_DEG off the
-    one tangent plane a tangent-continuous fill can have at one of their corners: a box's
-    top between its vertical sides comes back as its plane, a fillet strip between its
-    end faces as its cylinder (G1 along its long edges), each the intact solid's volume
+    one tangent plane a tangent-continuous fill can have at one of their corners (or that
+    leave the plane the hole lies on, which another edge's face is tangent to, by more
+    than PLANE_CREASE_DEG all along): a box's top between its vertical sides comes back
+    as its plane, a fillet strip between its end faces as its cylinder (G1 along its long
+    edges), a top between two fillets and two chamfers as its plane (G1 along the
+    fillets), each the intact solid's volume
     and on its edges (BRepExtrema); G1 asked keeps every edge G1; a vertex blend between
     smooth corners has no crease."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
@@ -473,9 +476,13 @@ def test_creases_are_g0_under_auto_and_sharp_cut_faces_come_back():
     from cq_biharmonic.app import samples
     box = cq.Workplane().box(4, 3, 2).val()
     strip = cq.Workplane().box(4, 3, 2).edges("|X and >Z and >Y").fillet(0.5).val()
+    # a top between two fillets and two chamfers (45 deg): its loop lies on the plane the
+    # fillets are tangent to, and the chamfers leave it all along
+    mixed = cq.Workplane().box(4, 3, 2).edges(">Z and |X").fillet(0.3).edges(">Z and |Y").chamfer(0.3).val()
     for solid, removed, kind, g1_edges in (
             (box, lambda f: f.Center().z > 0.99, GeomAbs_Plane, 0),
-            (strip, lambda f: f.geomType() == "CYLINDER", GeomAbs_Cylinder, 2)):
+            (strip, lambda f: f.geomType() == "CYLINDER", GeomAbs_Cylinder, 2),
+            (mixed, lambda f: f.geomType() == "PLANE" and f.normalAt().z > 0.999, GeomAbs_Plane, 2)):
         shell = _shell_without(solid, removed)
         res = cb.fill_holes(shell)
         face = res.holes[0].face

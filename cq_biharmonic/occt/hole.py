@@ -543,6 +543,9 @@ def _vertex_mismatch(loops: list[Loop], smp: _Samples) -> tuple[float, np.ndarra
 #: tangent-continuous fill can have: a crease of the part's, along which the removed face
 #: met its neighbour at an angle (see :func:`_creases`).
 CREASE_DEG = 45.0
+#: ... and, where the loops lie on a plane some edge's face is tangent to, an edge whose
+#: face makes more than this with that plane all along it (see :func:`_creases`).
+PLANE_CREASE_DEG = 10.0
 
 
 def _creases(loops: list[Loop], smp: _Samples, opts: Options) -> dict[int, float]:
@@ -556,7 +559,13 @@ def _creases(loops: list[Loop], smp: _Samples, opts: Options) -> dict[int, float
     a tangent fill would have to turn by that angle within a short reach of the corner
     and lie along the face beyond it (a platform's top between its vertical sides, a
     blade's side along its sharp trailing edge: a fill curling over to meet them),
-    where the part had a sharp edge."""
+    where the part had a sharp edge.
+
+    Also, where the loops lie on one plane (within the analytic fills' margin, as their
+    positions say) and some edge's face is tangent to it all along (within the angle
+    tolerance: the plane is the data's), the edges whose face makes more than
+    PLANE_CREASE_DEG with it all along: a nut's face between its flats (90 degrees) and
+    its chamfer (30), whose edges run on into each other at corners that say nothing."""
     permits = measure_permits(loops, smp.ribs, lambda le: True)
     turn: dict[tuple[int, int], float] = {}            # the loop's turn at each corner
     for lp, rl in zip(loops, smp.ribs):
@@ -569,10 +578,21 @@ def _creases(loops: list[Loop], smp: _Samples, opts: Options) -> dict[int, float
         if c.normal is None or turn.get(c.edges, 0.0) <= CREASE_DEG:
             continue
         for index in c.edges:
-            worst[index] = max(worst.get(index, 0.0), c.side_deg(index))
+            if c.side_deg(index) > CREASE_DEG:
+                worst[index] = max(worst.get(index, 0.0), c.side_deg(index))
+    # the plane of the loops, where the data say it is one
+    X = np.vstack([r.X for rl in smp.ribs for r in rl])
+    c0 = X.mean(0)
+    n = np.linalg.svd(X - c0, full_matrices=False)[2][-1]
+    if np.abs((X - c0) @ n).max() <= min(ANALYTIC_GAP, ANALYTIC_MARGIN * opts.tolerance):
+        off = {le.index: np.degrees(np.arccos(np.clip(np.abs(r.N @ n), 0.0, 1.0)))
+               for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl) if r.has_face}
+        if any(a.max() <= opts.angle_tolerance for a in off.values()):
+            for index, a in off.items():
+                if a.min() > PLANE_CREASE_DEG:
+                    worst[index] = max(worst.get(index, 0.0), float(a.min()))
     return {le.index: worst[le.index] for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)
-            if opts.per_edge.get(le.index, opts.continuity) == "AUTO" and r.has_face
-            and worst.get(le.index, 0.0) > CREASE_DEG}
+            if opts.per_edge.get(le.index, opts.continuity) == "AUTO" and r.has_face and le.index in worst}
 
 
 def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
@@ -586,11 +606,13 @@ def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[O
     crease_notes = []
     if creases:
         opts = replace(opts, per_edge={**opts.per_edge, **{i: "G0" for i in creases}})
-        crease_notes = [f"continuity auto: G0 along edge{'s' if len(creases) > 1 else ''} "
-                        f"{', '.join(map(str, creases))}: at a corner of each its face lies "
-                        f"{', '.join(f'{a:.3g}' for a in creases.values())} deg off the one tangent plane a "
-                        "tangent-continuous fill can have there (a crease of the part's: a fill tangent to the "
-                        "face would have to curl over within the corner's reach to meet it)"]
+        many = len(creases) > 1
+        crease_notes = [f"continuity auto: G0 along edge{'s' if many else ''} {', '.join(map(str, creases))}: "
+                        f"{'their faces turn' if many else 'its face turns'} "
+                        f"{', '.join(f'{a:.3g}' for a in creases.values())} deg from the one tangent plane a "
+                        "tangent-continuous fill can have at a corner, or from the plane the hole's other edges "
+                        f"are tangent to (crease{'s' if many else ''} of the part's: a fill tangent to "
+                        f"{'those faces' if many else 'that face'} would have to curl over to meet it)"]
     if not any(opts.per_edge.get(le.index, opts.continuity) == "AUTO" for lp in loops for le in lp.edges):
         return opts, crease_notes
     opts, notes = _auto_decided(loops, smp, opts)
