@@ -401,11 +401,13 @@ def fill_holes(shape, holes=None, *, continuity: str = "auto", tension: float = 
             wire, or a list of wires (outer loop first) for a multiply connected hole.
         continuity: "auto" (the default: G0 along the hole's creases, edges whose face
             lies more than 45 degrees off the one tangent plane a tangent-continuous fill
-            can have at a corner of the edge (the part's sharp edges: a box's top between
-            its vertical sides); elsewhere per hole G2 where the faces' curvatures agree at
-            every vertex of its loops and bend gently over it, else G1, and G1 where the
-            G2 fill misses a tolerance that the G1 fill meets; the report's notes say
-            which and why), "G1" (tangent to the faces around the hole), "G2" (their
+            can have at a corner of the edge, or that leave by more than 10 degrees all
+            along the plane the hole lies on which another edge's face is tangent to (the
+            part's sharp edges: a box's top between its vertical sides, a nut's face
+            between its flats and chamfer); elsewhere per hole G2 where the faces'
+            curvatures agree at every vertex of its loops and bend gently over it, else
+            G1, and G1 where the G2 fill misses a tolerance that the G1 fill meets; the
+            report's notes say which and why), "G1" (tangent to the faces around the hole), "G2" (their
             curvature too: curvature continuity; at corners where the faces' own
             curvatures disagree, as near as they permit, the report says how near), or
             "G0".

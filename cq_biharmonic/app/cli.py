@@ -673,8 +673,9 @@ def _add_fill_options(f: argparse.ArgumentParser) -> None:
     """The fill's tuning options (continuity to cross), as for :func:`cq_biharmonic.fill_holes`."""
     f.add_argument("--continuity", type=str.upper, choices=["G0", "G1", "G2", "AUTO"], default="AUTO",
                    help="G1: tangent to the faces around the hole; G2: their curvature too (curvature "
-                        "continuity); G0: position only; auto: G2 where the neighbours' curvatures agree "
-                        "at the hole's vertices, else G1 (default: %(default)s)")
+                        "continuity); G0: position only; auto: G0 along creases (sharp edges of the part), "
+                        "G2 where the neighbours' curvatures agree at the hole's vertices, else G1 "
+                        "(default: %(default)s)")
     f.add_argument("--edge-continuity", metavar="LOOP.EDGE=LEVEL", action="append",
                    help="one edge's own continuity (G0, G1 or G2), mixed on one hole: EDGE is the "
                         "edge's position along hole LOOP of 'holes FILE' (0 first), e.g. 0.2=G2; "
