@@ -601,13 +601,7 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
     auto = opts.continuity == "AUTO" or "AUTO" in opts.per_edge.values()
     if not auto or not any(f.continuity == "G2" for f in h.figures) or all(_edge_ok(f, opts) for f in h.figures):
         return h
-    # the creases auto left G0 (hole._creases) stay G0
-    creases = {h.loops[f.loop].edges[f.edge].index: "G0" for f in h.figures
-               if f.continuity == "G0" and opts.per_edge.get(h.loops[f.loop].edges[f.edge].index,
-                                                             opts.continuity) == "AUTO"}
-    g1 = dataclasses.replace(opts, continuity="G1" if opts.continuity == "AUTO" else opts.continuity,
-                             per_edge={**{k: ("G1" if v == "AUTO" else v) for k, v in opts.per_edge.items()},
-                                       **creases})
+    g1 = dataclasses.replace(opts, auto_g2=False)       # still auto: its creases G0, the rest G1
     try:
         h1 = _checked_fill(hi, loops, g1, through)
     except FillError:
@@ -620,8 +614,7 @@ def _auto_fallback(hi: int, loops: list[Loop], h: HoleFill, opts: Options, throu
         return h
     missed = [f for f in h.figures if not _edge_ok(f, opts)]
     w = max(missed, key=lambda f: max(f.gap_over, f.angle_over, f.curvature_over if f.continuity == "G2" else 0.0))
-    h1.notes = [n for n in h1.notes if not n.startswith("continuity auto")] + [
-        n for n in h.notes if n.startswith("continuity auto: G0 along")] + [
+    h1.notes = h1.notes + [
         f"continuity auto: G1: the G2 fill missed the tolerances (edge {loops[w.loop].edges[w.edge].index}: "
         f"gap {w.gap:.2e}, angle {w.angle_deg:.4f} deg, curvature jump {w.curvature:.3g}); the G1 fill is "
         + ("within them" if score(h1) <= 1.0 else "nearer them")]

@@ -78,6 +78,8 @@ class Options:
         reference: "quadric": the patch and its fit work relative to the quadric best
             fitting the boundary data (see :mod:`cq_biharmonic.core.reference`); "none":
             relative to the domain's plane, as the paper's patch.
+        auto_g2: whether continuity "auto" may choose G2 (False: its creases G0 and the
+            rest G1; the retry of a G2 fill that missed, ``app.api._auto_fallback``).
     """
     continuity: str = "G1"
     per_edge: dict = field(default_factory=dict)
@@ -90,6 +92,7 @@ class Options:
     max_refinements: int = 2
     fit_density: int = 5
     reference: str = "quadric"
+    auto_g2: bool = True
 
 
 @dataclass
@@ -621,11 +624,12 @@ def _auto_continuity(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[O
 
 def _auto_decided(loops: list[Loop], smp: _Samples, opts: Options) -> tuple[Options, list[str]]:
     """G2 or G1 for the edges still "auto" (see AUTO_G2_AGREE and AUTO_G2_BEND)."""
-    rel, at, bend = _vertex_mismatch(loops, smp)
-
     def decided(level: str) -> Options:
         per_edge = {k: (level if v == "AUTO" else v) for k, v in opts.per_edge.items()}
         return replace(opts, continuity=level if opts.continuity == "AUTO" else opts.continuity, per_edge=per_edge)
+    if not opts.auto_g2:
+        return decided("G1"), []          # the caller says why
+    rel, at, bend = _vertex_mismatch(loops, smp)
     if rel <= AUTO_G2_AGREE and bend <= AUTO_G2_BEND:
         why = ("the neighbours' curvatures agree at its vertices" if rel <= CURVATURE_TOL else
                f"the neighbours' curvatures agree at its vertices within {rel:.2g}, relative")
