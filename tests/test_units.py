@@ -608,6 +608,58 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     assert ms.own_edge_gap(faces) < 1e-5
 
 
+def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
+    """The modelled mouse's back wall with its two rim blends removed (benchmarks/parts.py,
+    ``mouse_back_group``): its loop turns by 6 degrees where the bottom blend's edge meets
+    the back wall's, and the neighbours' curvatures differ along nearly the same direction
+    there (a blend of radius 8 against a flat wall), which a C2 fit cannot follow within
+    the corner's reach.  Such a shallow corner is a break of the fit (a C1 knot line
+    through it), a 90-degree corner is not; with it the hole fills within the model's own
+    edge tolerance (4.8e-5), measured independently, and without it the fit misses by
+    7e-4 and the hole is refused."""
+    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
+    import sys
+    import warnings
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt import hole as _hole
+
+    import _measure as ms
+    import real_corpus as rc
+    seen = []
+    orig = _hole._edge_curves
+
+    def spy(loops, smp, dom, opts, permits=None):
+        out = orig(loops, smp, dom, opts, permits)
+        seen.append((loops, dom, out.rows))
+        return out
+    monkeypatch.setattr(_hole, "_edge_curves", spy)
+    c = rc.cut(rc.by_name("mouse_back_group"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # it misses the 1e-6 asked, within the edges' own tolerance
+        res = cqb.fill_holes(c.shell, c.holes)
+    loops, dom, rows = seen[0]
+    P = dom.loops[0]
+    brk = np.asarray(rows.breaks_uv).reshape(-1, 2)
+    turns = sorted(_hole._turn_deg(P, i) for i in range(len(P)))
+    shallow = [i for i in range(len(P)) if 5.0 < _hole._turn_deg(P, i) < _hole.SHALLOW_CORNER_DEG]
+    sharp = [i for i in range(len(P)) if _hole._turn_deg(P, i) > 60.0]
+    assert len(shallow) == 2 and len(sharp) == 4, turns[-8:]
+    for i in shallow:                           # both shallow corners change face: breaks
+        assert np.linalg.norm(brk - P[i], axis=1).min() < 1e-12
+    for i in sharp:
+        assert np.linalg.norm(brk - P[i], axis=1).min() > 1.0
+    assert res.report.closed and res.report.valid
+    faces = ms.faces_in(res.shape, res.faces)
+    fig = ms.boundary_figures(faces, c.shell, c.holes)
+    assert fig["max_gap"] < 4.8e-5 and ms.own_edge_gap(faces) < 4.8e-5, fig
+    assert fig["max_angle_deg"] < 0.1, fig
+    monkeypatch.setattr(_hole, "SHALLOW_CORNER_DEG", 0.0)
+    with pytest.raises(cqb.FillError, match="the fill misses edge"):
+        cqb.fill_holes(c.shell, c.holes)
+
+
 def test_designs_at_no_points_are_empty():
     """A hole whose mesh has no interior vertex gives the fit no interior points: the
     designs there are (0, #poles), not an error."""

@@ -718,15 +718,34 @@ def _permit_notes(permits: Permits, figs: list[EdgeFigures], opts: Options) -> l
     return out
 
 
+#: Corners where the loop turns by less than this (degrees) are breaks too where the
+#: neighbouring face changes (see :func:`_breaks`).
+SHALLOW_CORNER_DEG = 30.0
+
+
+def _turn_deg(P: np.ndarray, i: int) -> float:
+    """How far (degrees) the closed polyline P (#m,2) turns at its point i."""
+    a, b = P[i] - P[i - 1], P[(i + 1) % len(P)] - P[i]
+    c = float(a @ b) / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-300)
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
 def _breaks(loops: list[Loop], smp: _Samples, dom: Domain) -> list[np.ndarray]:
-    """Smooth junctions where the neighbouring face changes (a plane meeting a fillet):
-    the data's curvature jumps there, and the fit must be free to follow."""
+    """Junctions where the neighbouring face changes, smoothly (a plane meeting a fillet)
+    or at a shallow corner (turning by less than SHALLOW_CORNER_DEG): the data's
+    curvature jumps there, and the fit must be free to follow (a C1 knot line through
+    the point).  At a shallow corner two faces whose curvatures differ along nearly the
+    same direction ask for a curvature across the boundary of about that difference over
+    the sine of the turn, which a C2 fit cannot give within the corner's reach (the
+    mouse's back wall meets its bottom blend at a 6-degree corner of its hole: 7e-4 off
+    without the break, 1.8e-5 with it); at a sharp one the two directions are independent."""
     breaks = []
     for li, lp in enumerate(loops):
         P = dom.loops[li]
         off, n = 0, len(lp.edges)
         for e, (le, r) in enumerate(zip(lp.edges, smp.ribs[li])):
-            if n > 1 and e not in lp.corners and not _same_face(lp.edges[e - 1].face, le.face):
+            if (n > 1 and not _same_face(lp.edges[e - 1].face, le.face)
+                    and (e not in lp.corners or _turn_deg(P, off % len(P)) < SHALLOW_CORNER_DEG)):
                 breaks.append(P[off % len(P)])
             off += (len(r.t) - 1) // 2
     return breaks
