@@ -738,7 +738,7 @@ def _breaks(loops: list[Loop], smp: _Samples, dom: Domain) -> list[np.ndarray]:
     same direction ask for a curvature across the boundary of about that difference over
     the sine of the turn, which a C2 fit cannot give within the corner's reach (the
     mouse's back wall meets its bottom blend at a 6-degree corner of its hole: 7e-4 off
-    without the break, 1.8e-5 with it); at a sharp one the two directions are independent."""
+    without the break, 1.3e-5 with it); at a sharp one the two directions are independent."""
     breaks = []
     for li, lp in enumerate(loops):
         P = dom.loops[li]
