@@ -191,10 +191,11 @@ def test_a_sphere_hole_has_the_sphere_s_curvature():
 def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     """The 150-degree piece of a rim fillet (samples.fillet_strip): auto lays it on a
     rectangle and meets the bars, measured from the shapes; projected (what auto did
-    before) the fit misses them (gap 4e-6, angle 0.02 degrees) and ripples.  The
-    rectangle is also closer to the removed fillet and fairer than the development
-    (deviation 5.7e-3 against 7.5e-3 of the size, mean curvature spread 0.021
-    against 0.042).  (The patch: cross="perpendicular", what "auto" is along a torus'
+    before) the fit misses them on its own edges (1.3e-6; 4e-6 and 0.02 degrees before
+    its corners were breaks of the fit) and ripples.  The rectangle is also closer to
+    the removed fillet and fairer than the projection and the development (deviation
+    5.7e-3 against 1.0e-2 and 8.9e-3 of the size, mean curvature spread 0.021 against
+    0.089 and 0.048).  (The patch: cross="perpendicular", what "auto" is along a torus'
     edges; by default the strip is filled with its torus, core.analytic.)"""
     s = samples.fillet_strip()
     exact = _fill(s)
@@ -203,11 +204,12 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     assert any("domain by rectangle" in n for n in res.report.notes), res.report.notes
     projected = cqb.fill_holes(s.shell, s.holes, domain="project")
     fig = boundary_figures(s.shell, projected)
-    assert fig.gap > 1e-6 or fig.angle_deg > 0.01, fig
+    assert max(fig.gap, fig.pcurve_gap) > 1e-6 or fig.angle_deg > 0.01, fig
     developed = _fill(s, domain="develop")
+    assert _rel_dev(s, res) < 0.7 * _rel_dev(s, projected)
     assert _rel_dev(s, res) < 0.9 * _rel_dev(s, developed)
-    h = [ms.fairness_figures(r.faces, s.shell, s.holes)["h_std"] for r in (res, developed)]
-    assert h[0] < 0.7 * h[1], h
+    h = [ms.fairness_figures(r.faces, s.shell, s.holes)["h_std"] for r in (res, projected, developed)]
+    assert h[0] < 0.5 * h[1] and h[0] < 0.7 * h[2], h
 
 
 @needs_cadquery

@@ -660,6 +660,83 @@ def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
         cqb.fill_holes(c.shell, c.holes)
 
 
+def test_pcurve_points_keep_a_curvature_jump_near_an_edge_end():
+    """Points along two tangent circular arcs (radius 10, then radius 2 for the last two
+    samples, 0.2 apart: a curve's C1 knot one sample from its end), placed between the
+    samples by ``_piecewise`` (a quintic per piece, the short one a polynomial with the
+    long one's slope where they meet), lie on the arcs within 1e-5 (the exact arcs as
+    reference); one quintic across the knot misses them by 3e-4."""
+    from cq_biharmonic.core.fit import interpolate_curve
+    from cq_biharmonic.occt.hole import _piecewise
+    r1, r2, h = 10.0, 2.0, 0.2
+    a = np.arange(21) * h / r1
+    P1 = np.column_stack((r1 * np.sin(a), r1 * (1 - np.cos(a))))
+    t = np.array([np.cos(a[-1]), np.sin(a[-1])])           # the tangent at the join
+    n = np.array([-t[1], t[0]])                            # towards both centres
+    c2 = P1[-1] + r2 * n
+
+    def arc2(d):                                           # the small arc, d past the join
+        return c2 - r2 * np.cos(d / r2)[:, None] * n + r2 * np.sin(d / r2)[:, None] * t
+    s = np.concatenate((a * r1, a[-1] * r1 + h * np.arange(1, 3)))     # arc length
+    P = np.vstack((P1, arc2(s[21:] - s[20])))
+    x = 0.5 * (s[:-1] + s[1:])
+    exact = np.where((x <= s[20])[:, None], np.column_stack((r1 * np.sin(x / r1), r1 * (1 - np.cos(x / r1)))),
+                     arc2(x - s[20]))
+    err = np.linalg.norm(_piecewise(s, P, x, [20], {20}) - exact, axis=1).max()
+    assert err < 1e-5, err
+    across = np.linalg.norm(interpolate_curve(s, P, k=5)(x) - exact, axis=1).max()
+    assert across > 2e-4, across
+
+
+def test_a_developed_ring_places_every_sample_by_the_development(monkeypatch):
+    """The modelled mouse's rim ring (benchmarks/parts.py, ``mouse_rim_ring``: the rim
+    blends round its top, a developed annulus): the fit's samples between the domain's
+    points are the development's own (``Domain.fine``, the domain's points its even
+    ones), not a spline's guess through the domain's points, which a tight bend of the
+    inner loop put 2e-4 off.  With that and a quintic per piece between the edges' knots
+    (one sits a sample from an edge's end) the hole fills, measured independently
+    within 2e-4 of its edges (the fits before missed by 4.8e-4 and it was refused, as
+    it is with the spline's points).  Measured as the real-parts benchmark measures, at
+    200 points per edge (``_measure.boundary_figures``' nearest points on the untrimmed
+    surface land outside the face at one of them)."""
+    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
+    import sys
+    import warnings
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt import hole as _hole
+
+    import _measure as ms
+    import real_corpus as rc
+    seen = []
+    orig = _hole._edge_curves
+
+    def spy(loops, smp, dom, opts, permits=None):
+        out = orig(loops, smp, dom, opts, permits)
+        seen.append((smp, dom, out.rows))
+        return out
+    monkeypatch.setattr(_hole, "_edge_curves", spy)
+    c = rc.cut(rc.by_name("mouse_rim_ring"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    smp, dom, rows = seen[0]
+    assert dom.method == "develop" and dom.fine is not None
+    n = [sum(len(r.t) - 1 for r in rl) for rl in smp.ribs]
+    assert [len(F) for F in dom.fine] == n and [len(P) for P in dom.loops] == [k // 2 for k in n]
+    assert all(np.array_equal(P, F[0::2]) for P, F in zip(dom.loops, dom.fine))
+    assert np.array_equal(rows.uv, np.vstack(dom.fine))
+    assert res.report.closed and res.report.valid
+    faces = ms.faces_in(res.shape, res.faces)
+    edges = ms.edge_figures(faces, c.shell, c.holes, n=200)        # as the real-parts benchmark measures
+    assert max(r["gap"] for r in edges) < 2e-4 and ms.own_edge_gap(faces) < 2e-4, edges
+    assert max(r["angle_deg"] for r in edges) < 0.05, edges
+    monkeypatch.setattr(_hole, "develop_fine", lambda X, N: None)
+    with pytest.raises(cqb.FillError, match="the fill misses edge"):
+        cqb.fill_holes(c.shell, c.holes)
+
+
 def test_designs_at_no_points_are_empty():
     """A hole whose mesh has no interior vertex gives the fit no interior points: the
     designs there are (0, #poles), not an error."""

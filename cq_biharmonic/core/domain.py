@@ -84,11 +84,15 @@ class Domain:
         plane: (4,3) for a projected domain, the rows origin, e1, e2, n of its plane (a
             domain point (u, v) lies over origin + u e1 + v e2, mirroring included); None
             for a developed one.
+        fine: for a developed domain, per loop (#2m,2) the development at twice the
+            samples' density (``loops`` are its even points), or None: the points between
+            the samples then come from a spline through them (see :func:`develop_fine`).
     """
     loops: list[np.ndarray]
     method: str
     mirrored: bool
     plane: np.ndarray | None = None
+    fine: list[np.ndarray] | None = None
 
 
 def _segments_cross(P: np.ndarray, Q: np.ndarray, same: bool, block: int = 32) -> bool:
@@ -266,6 +270,28 @@ def develop(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> list[np.ndarray
             raise FillError(f"inner loop {k} cannot be placed inside the outer loop of the hole")
         loops.append(centre + scale * Pk)
     return loops
+
+
+def develop_fine(X: Sequence[np.ndarray], N: Sequence[np.ndarray]) -> Domain | None:
+    """The development of loops sampled twice as densely as a domain's (per loop X (#2m,3)
+    and N (#2m,3), the domain's samples at the even rows): a :class:`Domain` whose loops
+    are the even points and whose ``fine`` loops all of them, or None where it is not a
+    valid domain.
+
+    The points between a domain's samples are where the fit is also asked to meet the
+    edge.  A spline through the developed samples places them off the development by up
+    to 2e-4 of a unit where the loop bends tightly (radius 5 at spacings of 0.8: the
+    mouse's rim ring), and the fit, asked for the edge's point at a domain point where
+    no smooth surface has it, missed by that much; developed at their own density, they
+    lie where the development puts them, consistent with their chords and turning."""
+    try:
+        fine = develop(X, N)
+    except FillError:
+        return None
+    loops = [F[0::2] for F in fine]
+    if check(loops) is not None:
+        return None
+    return Domain(loops, "develop", False, fine=fine)
 
 
 def rectangle(X: np.ndarray, corners: Sequence[int] | np.ndarray) -> np.ndarray:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..core.analytic import Analytic, fit_analytic, signed_area
 from ..core.boundary import BoundaryLoop, Interior, SideRibbon
-from ..core.domain import Domain, inside
+from ..core.domain import Domain, develop_fine, flatten, inside
 from ..core.fit import CURVATURE_TOL, Curve, FitOptions, FitReport, interpolate_curve
 from ..core.locate import closest_points, smooth_track
 from ..core.operators import triangle_areas
@@ -148,10 +148,12 @@ def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
     joins allowed at the curve's C1 knots (``kinks``, sample indices) through
     points PCURVE_DENSITY times denser: the domain map's own values there where
     it has a closed form (``uv_of``: parameters (#d,) to domain points (#d,2), a
-    projection), else a quintic through P in arc length.  A quintic in arc length
-    misses where the curvature jumps at a knot (5.6e-4 of a span on a lofted
-    mouse's top edge), and the fit then cannot meet both the sample and its
-    domain point."""
+    projection), else a quintic through P in arc length, one per piece between the
+    kinks (:func:`_piecewise`).  A quintic in arc length across a knot misses
+    where the curvature jumps there (5.6e-4 of a span on a lofted mouse's top
+    edge; 7e-4 on the mouse's rim, a knot one sample from the edge's end, too
+    near for a quintic piece of its own), and the fit then cannot meet both the
+    sample and its domain point."""
     if len(t) < 6 or smooth_speed(le):
         return interpolate_curve(t, P, k=5, breaks=kinks)
     q = PCURVE_DENSITY
@@ -161,9 +163,62 @@ def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
         Pd = uv_of(td)
     else:
         sd = arc_lengths(le, td)
-        Pd = interpolate_curve(sd[::q], P, k=5)(sd)
+        Pd = _piecewise(sd[::q], P, sd, kinks, _c1_kinks(le, t, kinks))
     Pd[::q] = P
     return interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
+
+
+def _piecewise(s: np.ndarray, P: np.ndarray, x: np.ndarray, kinks: list[int],
+               smooth: set[int] | frozenset[int] = frozenset()) -> np.ndarray:
+    """Points P (#n,d) at increasing s (#n,) evaluated at x (#x,) (within s' range): a
+    not-a-knot quintic per piece between the samples ``kinks`` (indices: the curve's
+    knots where it is C1 or less, its curvature or tangent may jump there).  A piece of
+    fewer than 6 samples (a knot near the edge's end) is the polynomial through its
+    samples, with the slope of its neighbour's quintic where they meet at a knot in
+    ``smooth`` (where the curve is C1; at a C0 knot its tangent may turn)."""
+    from scipy.interpolate import make_interp_spline
+    cuts = [0] + sorted({j for j in kinks if 0 < j < len(s) - 1}) + [len(s) - 1]
+    pieces = list(zip(cuts[:-1], cuts[1:]))
+    out = np.empty((len(x), P.shape[1]))
+    long: dict[int, object] = {}
+    for a, b in pieces:
+        if b - a + 1 >= 6:
+            long[a] = long[b] = spl = make_interp_spline(s[a:b + 1], P[a:b + 1], k=5)
+            sel = (x >= s[a]) & (x <= s[b])
+            out[sel] = spl(x[sel])
+    for a, b in pieces:
+        if b - a + 1 >= 6:
+            continue
+        c, w = s[a], max(s[b] - s[a], 1e-300)       # the piece's own scale
+        rows, rhs = [], []
+        for j in range(a, b + 1):
+            rows.append([((s[j] - c) / w) ** i for i in range(7)])
+            rhs.append(P[j])
+        for j in (a, b):                             # the neighbour's slope at a shared knot
+            if j in long and j in smooth:
+                u = (s[j] - c) / w
+                rows.append([i * u ** (i - 1) / w if i else 0.0 for i in range(7)])
+                rhs.append(long[j](s[j], 1))         # type: ignore[operator]
+        deg = len(rows) - 1
+        coef = np.linalg.solve(np.array(rows)[:, :deg + 1], np.array(rhs))
+        sel = (x >= s[a]) & (x <= s[b])
+        u = (x[sel] - c) / w
+        out[sel] = np.vander(u, deg + 1, increasing=True) @ coef
+    return out
+
+
+def _c1_kinks(le, t: np.ndarray, kinks: list[int]) -> set[int]:
+    """Those of the samples ``kinks`` (indices into t) at which the edge's B-spline curve
+    is C1 (a knot of multiplicity degree - 1), not C0 (multiplicity degree or more)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GeomAbs import GeomAbs_BSplineCurve
+    crv = BRepAdaptor_Curve(le.edge)
+    if not kinks or crv.GetType() != GeomAbs_BSplineCurve:
+        return set(kinks)
+    b = crv.BSpline()
+    c0 = np.array([b.Knot(i) for i in range(1, b.NbKnots() + 1) if b.Multiplicity(i) >= b.Degree()])
+    eps = 1e-9 * max(1.0, float(np.ptp(t)))
+    return {j for j in kinks if not len(c0) or np.abs(c0 - t[j]).min() > eps}
 
 
 def _same_face(a, b) -> bool:
@@ -339,6 +394,22 @@ class _EdgeCurves:
     seams: list = field(default_factory=list)
 
 
+def _domain(loops: list[Loop], smp: _Samples, bloops: list[BoundaryLoop], opts: Options) -> Domain:
+    """The hole's domain as the core maps it (:func:`cq_biharmonic.core.domain.flatten`
+    of the loops' samples); a development at every fit sample where it is developed
+    (:func:`cq_biharmonic.core.domain.develop_fine`), so the samples between the domain's
+    points lie where the development puts them."""
+    corners = [np.asarray(lp.vertices)[list(lp.corners)] for lp in bloops]
+    dom = flatten([lp.X for lp in bloops], [lp.N for lp in bloops], opts.domain, corners)
+    if dom.method != "develop":
+        return dom
+    X = [np.vstack([r.X[:-1] for r in rl]) for rl in smp.ribs]
+    N = [np.vstack([r.N[:-1] if _tangent(le, opts) else np.full_like(r.N[:-1], np.nan)
+                    for le, r in zip(lp.edges, rl)]) for lp, rl in zip(loops, smp.ribs)]
+    fine = develop_fine(X, N)
+    return dom if fine is None else fine
+
+
 def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
                  permits: Permits | None = None) -> _EdgeCurves:
     """The pcurves (a spline per edge in its own parameter through its domain points),
@@ -356,13 +427,19 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
         return permits.points(le.index, X), permits.normals(le.index, X, N)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
+        F = None if dom.fine is None else dom.fine[li]
         off, row = 0, []
         for ei, (le, r, kk) in enumerate(zip(lp.edges, rl, smp.kinks[li])):
             m = (len(r.t) - 1) // 2
-            pts = P[(off + np.arange(m + 1)) % len(P)]
-            tt = r.t[0::2]
+            if F is None:       # the spline places the samples between the domain's points
+                pts = P[(off + np.arange(m + 1)) % len(P)]
+                tt = r.t[0::2]
+            else:               # the development has them all
+                pts = F[(2 * off + np.arange(2 * m + 1)) % len(F)]
+                tt = r.t
+                kk = [2 * j for j in kk]
             order = np.argsort(tt)
-            kk = [m - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
+            kk = [len(tt) - 1 - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
             uv_of = None
             if dom.plane is not None:     # a projection: the domain map has a closed form
                 def uv_of(td: np.ndarray, le=le) -> np.ndarray:
@@ -375,7 +452,10 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             row.append(spl)
             g1 = _tangent(le, opts)
             uv = spl(r.t[:-1])
-            uv[0::2] = pts[:-1]
+            if F is None:
+                uv[0::2] = pts[:-1]
+            else:
+                uv = pts[:-1].copy()
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
@@ -1085,7 +1165,7 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
-    core = Patch(bloops, opts.resolution, opts.domain, rectangle=True)
+    core = Patch(bloops, opts.resolution, opts.domain, rectangle=True, domain=_domain(loops, smp, bloops, opts))
     notes = auto_notes + ([f"domain by {core.domain.method}"] if core.domain.method != "project" else [])
     curves = _edge_curves(loops, smp, core.domain, opts, permits)
     U = _solve(core, loops, smp, curves, opts)
