@@ -653,7 +653,7 @@ def test_a_fold_is_refused_whatever_strict_says():
 def test_a_fold_at_faces_meeting_at_a_right_angle_names_the_corner_and_g0():
     """The modelled blade's platform (benchmarks/parts.py): a plane whose outer edges
     meet its vertical sides at 90 degrees, so no surface is tangent to both there; the G1
-    fill folds over inside at every resolution tried.  Asked G1, the FillError names the
+    fill folds over (inside, or against a face) at every resolution tried.  Asked G1, the FillError names the
     corner where the faces meet at 90 degrees and says to fill those edges G0; by default
     (auto) those four edges are creases, filled G0 (the report says so), and the hole
     closes (one valid solid, measured independently within 1e-4 of its edges), as it does
@@ -665,7 +665,8 @@ def test_a_fold_at_faces_meeting_at_a_right_angle_names_the_corner_and_g0():
     import _measure as ms
     import real_corpus as rc
     c = rc.cut(rc.by_name("blade_platform_ring"))
-    with pytest.raises(cqb.FillError, match=r"hole 0 .*the fill folds over inside the hole near .*no fill is "
+    with pytest.raises(cqb.FillError, match=r"hole 0.*the fill folds over (inside the hole near |against the face "
+                                            r"across edge \d+ \(through \().*no fill is "
                                             r"returned\.  The faces meet at 90 degrees at \(.*\), where edges \d+ and "
                                             r"\d+ meet: no surface is tangent to both there\.  Fill those edges G0"):
         cqb.fill_holes(c.shell, c.holes, continuity="G1")
