@@ -570,6 +570,29 @@ def test_far_misses_are_counted_beyond_what_the_data_permit_in_tolerances():
 
 # -- pcurves ----------------------------------------------------------------------------------------
 
+def _corpus_hole(monkeypatch, name: str):
+    """A hole of the modelled parts (benchmarks/parts.py, built with build123d; the test
+    skips without it), cut as the real-parts corpus cuts it, and a list that collects
+    (loops, samples, domain, rows) from every ``_edge_curves`` call of the fills that
+    follow."""
+    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from cq_biharmonic.occt import hole as _hole
+
+    import real_corpus as rc
+    seen: list = []
+    orig = _hole._edge_curves
+
+    def spy(loops, smp, dom, opts, permits=None):
+        out = orig(loops, smp, dom, opts, permits)
+        seen.append((loops, smp, dom, out.rows))
+        return out
+    monkeypatch.setattr(_hole, "_edge_curves", spy)
+    return rc.cut(rc.by_name(name)), seen
+
+
 def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch):
     """The modelled mouse's top face (benchmarks/parts.py) is bounded by B-spline edges of
     degree 12 to 14 whose curvature jumps at their knots (one of them turns 0.39 degrees
@@ -578,26 +601,11 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     the fit samples missed by up to 5.6e-4 of a span there), and the fill comes within
     1e-5 of the edges and its own edges' curves, measured from the shapes (it was 2e-4:
     the fit could not meet a sample and its misplaced domain point both)."""
-    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
-    import sys
-    from pathlib import Path
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import cq_biharmonic as cqb
-    from cq_biharmonic.occt import hole as _hole
-
-    import _measure as ms
-    import real_corpus as rc
-    seen = []
-    orig = _hole._edge_curves
-
-    def spy(loops, smp, dom, opts, permits=None):
-        out = orig(loops, smp, dom, opts, permits)
-        seen.append((dom, out.rows))
-        return out
-    monkeypatch.setattr(_hole, "_edge_curves", spy)
-    c = rc.cut(rc.by_name("mouse_top"))
+    c, seen = _corpus_hole(monkeypatch, "mouse_top")
+    import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
     res = cqb.fill_holes(c.shell, c.holes)
-    dom, rows = seen[-1]
+    _, _, dom, rows = seen[-1]
     assert dom.method == "project"
     c0, e1, e2 = dom.plane[0], dom.plane[1], dom.plane[2]
     for uv, X in ((rows.uv, rows.X), (rows.chk_uv, rows.chk_X)):
@@ -617,29 +625,16 @@ def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
     through it), a 90-degree corner is not; with it the hole fills within the model's own
     edge tolerance (4.8e-5), measured independently, and without it the fit misses by
     7e-4 and the hole is refused."""
-    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
-    import sys
     import warnings
-    from pathlib import Path
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
     import cq_biharmonic as cqb
     from cq_biharmonic.occt import hole as _hole
-
-    import _measure as ms
-    import real_corpus as rc
-    seen = []
-    orig = _hole._edge_curves
-
-    def spy(loops, smp, dom, opts, permits=None):
-        out = orig(loops, smp, dom, opts, permits)
-        seen.append((loops, dom, out.rows))
-        return out
-    monkeypatch.setattr(_hole, "_edge_curves", spy)
-    c = rc.cut(rc.by_name("mouse_back_group"))
+    c, seen = _corpus_hole(monkeypatch, "mouse_back_group")
+    import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # it misses the 1e-6 asked, within the edges' own tolerance
         res = cqb.fill_holes(c.shell, c.holes)
-    loops, dom, rows = seen[0]
+    _, _, dom, rows = seen[0]
     P = dom.loops[0]
     brk = np.asarray(rows.breaks_uv).reshape(-1, 2)
     turns = sorted(_hole._turn_deg(P, i) for i in range(len(P)))
@@ -699,29 +694,16 @@ def test_a_developed_ring_places_every_sample_by_the_development(monkeypatch):
     it is with the spline's points).  Measured as the real-parts benchmark measures, at
     200 points per edge (``_measure.boundary_figures``' nearest points on the untrimmed
     surface land outside the face at one of them)."""
-    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
-    import sys
     import warnings
-    from pathlib import Path
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
     import cq_biharmonic as cqb
     from cq_biharmonic.occt import hole as _hole
-
-    import _measure as ms
-    import real_corpus as rc
-    seen = []
-    orig = _hole._edge_curves
-
-    def spy(loops, smp, dom, opts, permits=None):
-        out = orig(loops, smp, dom, opts, permits)
-        seen.append((smp, dom, out.rows))
-        return out
-    monkeypatch.setattr(_hole, "_edge_curves", spy)
-    c = rc.cut(rc.by_name("mouse_rim_ring"))
+    c, seen = _corpus_hole(monkeypatch, "mouse_rim_ring")
+    import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(c.shell, c.holes)
-    smp, dom, rows = seen[0]
+    _, smp, dom, rows = seen[0]
     assert dom.method == "develop" and dom.fine is not None
     n = [sum(len(r.t) - 1 for r in rl) for rl in smp.ribs]
     assert [len(F) for F in dom.fine] == n and [len(P) for P in dom.loops] == [k // 2 for k in n]

@@ -176,11 +176,11 @@ def _piecewise(s: np.ndarray, P: np.ndarray, x: np.ndarray, kinks: list[int],
     fewer than 6 samples (a knot near the edge's end) is the polynomial through its
     samples, with the slope of its neighbour's quintic where they meet at a knot in
     ``smooth`` (where the curve is C1; at a C0 knot its tangent may turn)."""
-    from scipy.interpolate import make_interp_spline
+    from scipy.interpolate import BSpline, make_interp_spline
     cuts = [0] + sorted({j for j in kinks if 0 < j < len(s) - 1}) + [len(s) - 1]
     pieces = list(zip(cuts[:-1], cuts[1:]))
     out = np.empty((len(x), P.shape[1]))
-    long: dict[int, object] = {}
+    long: dict[int, BSpline] = {}
     for a, b in pieces:
         if b - a + 1 >= 6:
             long[a] = long[b] = spl = make_interp_spline(s[a:b + 1], P[a:b + 1], k=5)
@@ -198,7 +198,7 @@ def _piecewise(s: np.ndarray, P: np.ndarray, x: np.ndarray, kinks: list[int],
             if j in long and j in smooth:
                 u = (s[j] - c) / w
                 rows.append([i * u ** (i - 1) / w if i else 0.0 for i in range(7)])
-                rhs.append(long[j](s[j], 1))         # type: ignore[operator]
+                rhs.append(long[j](s[j], 1))
         deg = len(rows) - 1
         coef = np.linalg.solve(np.array(rows)[:, :deg + 1], np.array(rhs))
         sel = (x >= s[a]) & (x <= s[b])
