@@ -655,6 +655,53 @@ def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
         cqb.fill_holes(c.shell, c.holes)
 
 
+def test_a_break_does_not_curl_the_fill_along_an_edge_its_knot_line_runs_beside(monkeypatch):
+    """The mouse's back-wall group (``mouse_back_group``) has a break at a shallow corner
+    at one end of its bottom edge, whose knot line runs along that edge 0.1 from it.
+    Free of the crease penalty near the whole boundary, the fill creased along it: in the
+    plane y = 0, halfway along the edge, its section turned with curvature 108 within 0.5
+    of the bottom plane (the removed blend has radius 2).  The crease is free only near
+    the break now; measured by OCCT (the fill face's section by a plane, and the section
+    curve's curvature), the turn there is at least 5 times wider, and the back of the
+    mouse (y = -6 and 6) follows."""
+    import warnings
+
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+    from OCP.BRepLProp import BRepLProp_CLProps
+    from OCP.gp import gp_Dir, gp_Pln, gp_Pnt
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt import compat
+    c, _ = _corpus_hole(monkeypatch, "mouse_back_group")
+    import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # it misses the 1e-6 asked, within the edges' own tolerance
+        res = cqb.fill_holes(c.shell, c.holes)
+    (face,) = ms.faces_in(res.shape, res.faces)
+
+    def bottom_curvature(y0: float) -> float:
+        """The largest curvature of the fill's section by the plane y = y0 below z = 0.5."""
+        sec = BRepAlgoAPI_Section(face, gp_Pln(gp_Pnt(0, y0, 0), gp_Dir(0, 1, 0)), False)
+        sec.Approximation(True)
+        sec.Build()
+        ex, kappa = TopExp_Explorer(sec.Shape(), TopAbs_EDGE), []
+        while ex.More():
+            a = BRepAdaptor_Curve(compat.downcast(ex.Current()))
+            props = BRepLProp_CLProps(a, 2, 1e-9)
+            for t in np.linspace(a.FirstParameter(), a.LastParameter(), 2000):
+                props.SetParameter(t)
+                if props.Value().Z() < 0.5 and props.IsTangentDefined():
+                    kappa.append(props.Curvature())
+            ex.Next()
+        assert kappa, y0
+        return max(kappa)
+    assert bottom_curvature(0.0) < 20.0
+    assert max(bottom_curvature(-6.0), bottom_curvature(6.0)) < 8.0
+
+
 def test_pcurve_points_keep_a_curvature_jump_near_an_edge_end():
     """Points along two tangent circular arcs (radius 10, then radius 2 for the last two
     samples, 0.2 apart: a curve's C1 knot one sample from its end), placed between the

@@ -90,6 +90,10 @@ DOMAIN_ENERGY = "thin"
 #: is free.
 CREASE = 10.0
 CREASE_FREE = 2.0
+#: ... and along the boundary up to this many starting knot spans from a break (the
+#: referee's loft, whose faces' curvatures jump at two vertices of its hole, lies 1.5e-4
+#: of its size off the removed faces so; with the crease free at the breaks alone, 2.5e-4).
+CREASE_REACH = 6.0
 #: Breaks closer than this fraction of the starting knot span share one knot line.
 BREAK_MERGE = 0.05
 #: Knot spans along the longer side of the domain at the start.
@@ -1072,18 +1076,26 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
 def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
     """The normal equations' part (n, n) of a penalty on the jump of the second derivative across the knot lines through
     the breaks (multiplicity degree - 1, so the surface may crease along them): the data
-    need the crease only at the boundary, where its curvature jumps at the break;
-    inside the domain a crease is a flaw (a kink in reflection lines).  The jump
-    [S_uu] across u = u_b (and [S_vv] across v = v_b) is held at points along the line
-    over the domain, with weight min(1, d / (CREASE_FREE h0))^2 at distance d from the
-    boundary, h0 the starting knot span; its scale: a jump of 1/h0^2 costs like a
-    point off the interior data by CREASE x sigma_i."""
+    need the crease only at the breaks, where the boundary's curvature jumps, and along
+    the boundary beside them, where the fill's curvature turns from one side's to the
+    other's; anywhere else a crease is a flaw: inside the domain a kink in reflection
+    lines, and along the boundary far from a break a curl where the knot line runs
+    beside an edge (the break at a shallow corner of the mouse's back group puts one 0.1
+    from its bottom edge; free near the whole boundary, the fill curled along that edge,
+    mean curvature 38 against its neighbours' 0 to 0.25).  The jump [S_uu] across
+    u = u_b (and [S_vv] across v = v_b) is held at points along the line over the
+    domain, with weight min(1, d / (CREASE_FREE h0))^2 at distance d from the nearest
+    break or boundary sample within CREASE_REACH h0 of a break, h0 the starting knot
+    span; its scale: a jump of 1/h0^2 costs like a point off the interior data by
+    CREASE x sigma_i."""
     d = st.data
     pts, which, wts = [], [], []
     size = float(np.max(st.ext))
     lo = np.minimum(d.bnd_uv.min(0), d.int_uv.min(0)) if len(d.int_uv) else d.bnd_uv.min(0)
     hi = np.maximum(d.bnd_uv.max(0), d.int_uv.max(0)) if len(d.int_uv) else d.bnd_uv.max(0)
     spacing = np.sqrt(st.area / max(len(d.int_uv), 1))
+    near_brk = d.bnd_uv[::4]
+    near_brk = near_brk[_nearest_distance(near_brk, st.brk) < CREASE_REACH * h0]
     for axis, lines in ((0, st.bu), (1, st.bv)):
         other = 1 - axis
         for c in lines:
@@ -1094,8 +1106,9 @@ def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
                 P = P[_nearest_distance(P, _near_line(d.int_uv, axis, c, 1.5 * spacing)) < 1.5 * spacing]
             if not len(P):
                 continue
-            # the weight needs the distance to the boundary only up to CREASE_FREE h0
-            dist = _nearest_distance(P, _near_line(st.data.bnd_uv[::4], axis, c, CREASE_FREE * h0))
+            # the weight needs the distances only up to CREASE_FREE h0
+            dist = np.minimum(_nearest_distance(P, _near_line(st.brk, axis, c, CREASE_FREE * h0)),
+                              _nearest_distance(P, _near_line(near_brk, axis, c, CREASE_FREE * h0)))
             pts.append(P)
             which.append(np.full(len(P), axis))
             wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
