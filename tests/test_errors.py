@@ -475,6 +475,55 @@ def test_short_edge_next_to_long_ones():
     _fill_ok(shell, volume=4 / 3 * math.pi * 1000)
 
 
+def _slot_in_a_twisted_loft(width: float):
+    """A loft from a 40 x 20 rectangle to a 30 x 16 one turned 15 degrees, 30 above it
+    (its sides ruled B-spline faces), with a slot 16 long and ``width`` wide cut across
+    the middle of its front side: a shell with one narrow hole inside one face."""
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_ThruSections
+
+    def rectangle(z: float, turn: float, sx: float, sy: float):
+        c, s_ = math.cos(math.radians(turn)), math.sin(math.radians(turn))
+        w = BRepBuilderAPI_MakePolygon()
+        for x, y in ((-sx / 2, -sy / 2), (sx / 2, -sy / 2), (sx / 2, sy / 2), (-sx / 2, sy / 2)):
+            w.Add(gp_Pnt(c * x - s_ * y, s_ * x + c * y, z))
+        w.Close()
+        return w.Wire()
+    loft = BRepOffsetAPI_ThruSections(True, True)
+    loft.AddWire(rectangle(0.0, 0.0, 40.0, 20.0))
+    loft.AddWire(rectangle(30.0, 15.0, 30.0, 16.0))
+    loft.Build()
+    return open_shell(loft.Shape(), BRepPrimAPI_MakeBox(gp_Pnt(-8, -15, 15 - width / 2), 16, 8, width).Shape())
+
+
+def test_a_narrow_hole_is_refused_with_the_resolution_that_fills_it():
+    """A slot 0.1 wide and 16 long in a B-spline face is narrower than the mesh's spacing
+    along its edges at the default resolution (0.24): the mesh would have no vertex
+    inside.  The message says so, with the hole's width and its shortest edge, and names
+    a resolution; at that resolution the hole fills within the bars."""
+    import re
+    shell = _slot_in_a_twisted_loft(0.1)
+    before = fingerprint(shell)
+    with pytest.raises(cqb.FillError, match=r"about 0\.\d+ wide and 16\.\d+ long \(its shortest edge, edge \d+ "
+                       r"through \(.*\), is 0\.1 long\).*no mesh vertex inside it; try resolution=\d+$") as e:
+        cqb.fill_holes(shell)
+    assert fingerprint(shell) == before
+    resolution = int(re.search(r"try resolution=(\d+)", str(e.value)).group(1))
+    assert 1500 < resolution <= MAX_RESOLUTION
+    _fill_ok(shell, resolution=resolution)
+
+
+def test_a_sliver_no_resolution_can_mesh_is_refused_as_a_sliver():
+    """A slot 0.005 wide and 16 long would need more mesh vertices than the cap: the
+    message calls it a sliver and says to merge it away or fill a larger hole, fast."""
+    import time
+    shell = _slot_in_a_twisted_loft(0.005)
+    t = time.perf_counter()
+    with pytest.raises(cqb.FillError, match=r"about 0\.00\d+ wide .* no resolution up to 200000 gives it room .*"
+                       r"a sliver.*ShapeUpgrade_UnifySameDomain.*fill the larger hole"):
+        cqb.fill_holes(shell)
+    assert time.perf_counter() - t < 30.0
+
+
 @pytest.mark.parametrize("corner", ["near 180", "near 0"])
 def test_extreme_corners(corner):
     """Corners turning by 1 degree (almost straight: not a corner of the patch) and a 4-degree spike:

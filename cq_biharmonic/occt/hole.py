@@ -394,6 +394,49 @@ class _EdgeCurves:
     seams: list = field(default_factory=list)
 
 
+#: A domain narrower than this fraction of its boundary's mesh spacing (width 2 area /
+#: perimeter) leaves no room for a mesh vertex inside (see :func:`_refuse_sliver`): a
+#: B-spline strip 0.31 wide, 0.73 of the spacing, failed so at resolution 1500 and
+#: filled at 3000.
+SLIVER = 0.75
+#: ... and a resolution this many times the spacing's ratio to the width, squared,
+#: gives it room (1.2: the strip's 3000).
+SLIVER_ROOM = 1.2
+#: Past this resolution (the API's cap) the message says the sliver cannot be meshed.
+SLIVER_MAX_RESOLUTION = 200_000
+
+
+def _refuse_sliver(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> None:
+    """Raise FillError when the domain is too narrow for the mesh: its width (2 area /
+    perimeter, a long strip's width) below SLIVER times the spacing of the mesh's
+    boundary vertices, so the triangulation has no vertex inside to carry the fill's
+    slope across the edges.  The message says how narrow, which edge is the shortest,
+    and the resolution that gives the mesh room, or, past the cap, that the face is a
+    sliver to merge away (the exhaust's B-spline face 0.2 wide and 519 long would need
+    8.5e6 vertices)."""
+    P = [np.asarray(Q, float) for Q in dom.loops]
+    area = abs(signed_area(P[0])) - sum(abs(signed_area(Q)) for Q in P[1:])
+    perimeter = sum(float(np.linalg.norm(np.roll(Q, -1, axis=0) - Q, axis=1).sum()) for Q in P)
+    spacing = perimeter / max(1, sum(map(sum, smp.segs)))
+    width = 2.0 * area / max(perimeter, 1e-300)
+    if width >= SLIVER * spacing:
+        return
+    short = min((le for lp in loops for le in lp.edges), key=lambda le: le.length())
+    X = edge_points(short, np.array([0.5 * sum(short.range)]))[0]
+    need = opts.resolution * (SLIVER_ROOM * spacing / max(width, 1e-300)) ** 2
+    what = (f"the hole is about {width:.3g} wide and {0.5 * perimeter:.4g} long (its shortest edge, edge "
+            f"{short.index} through ({X[0]:.6g}, {X[1]:.6g}, {X[2]:.6g}), is {short.length():.3g} long): "
+            f"narrower than the spacing of the fill's mesh along its edges ({spacing:.3g} at "
+            f"resolution={opts.resolution}), which leaves no mesh vertex inside it")
+    if need <= SLIVER_MAX_RESOLUTION:
+        raise FillError(f"{what}; try resolution={100 * math.ceil(need / 100)}")
+    raise FillError(
+        f"{what}, and no resolution up to {SLIVER_MAX_RESOLUTION} gives it room (it would need about "
+        f"{need:.2g} vertices): a sliver.  A face this narrow is usually a modelling leftover: merge it into a "
+        "neighbouring face (OCCT's ShapeUpgrade_UnifySameDomain), or remove it together with a neighbour and "
+        "fill the larger hole")
+
+
 def _domain(loops: list[Loop], smp: _Samples, bloops: list[BoundaryLoop], opts: Options) -> Domain:
     """The hole's domain as the core maps it (:func:`cq_biharmonic.core.domain.flatten`
     of the loops' samples); a development at every fit sample where it is developed
@@ -1165,7 +1208,9 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
     permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
-    core = Patch(bloops, opts.resolution, opts.domain, rectangle=True, domain=_domain(loops, smp, bloops, opts))
+    dom = _domain(loops, smp, bloops, opts)
+    _refuse_sliver(loops, smp, dom, opts)
+    core = Patch(bloops, opts.resolution, opts.domain, rectangle=True, domain=dom)
     notes = auto_notes + ([f"domain by {core.domain.method}"] if core.domain.method != "project" else [])
     curves = _edge_curves(loops, smp, core.domain, opts, permits)
     U = _solve(core, loops, smp, curves, opts)
