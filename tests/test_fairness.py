@@ -93,3 +93,35 @@ def test_a_g2_fill_is_triharmonic_and_lies_on_the_removed_face(name, bar, before
     monkeypatch.setattr(fit, "TRI_SHARE", 2.0)        # never: the thin-plate fit as before
     old = cqb.fill_holes(s.shell, s.holes, continuity="G2", **opts)
     assert ms.deviation(old.faces, s.removed) / _diagonal(s.removed) > before, name
+
+
+def _rod_window():
+    """A rod of radius 0.27 and length 30 with a window cut out of a quarter of its side,
+    20 long: a strip 0.42 wide whose normals turn 90 degrees across it (a fillet's
+    shape; the ball's fillet piece of the real-parts corpus is one such), inside one
+    cylinder face."""
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+    from test_errors import open_shell
+    r = 0.27
+    rod = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), r, 30.0).Shape()
+    tool = BRepPrimAPI_MakeBox(gp_Pnt(r * 0.5 ** 0.5, -r, 5.0), r, 2 * r, 20.0).Shape()
+    shell = open_shell(rod, tool)
+    return shell, cqb.find_holes(shell)
+
+
+def test_a_narrow_strongly_curved_strip_is_not_flattened(monkeypatch):
+    """The rod's window (a patch: no quadric reference): the fit's starting spans across
+    it are far shorter than their mean, and its fairness energy is weighed as if the
+    strip were stretched across (core.fit.NARROW_SPAN).  Weighed at the mean span, the
+    fit flattened the strip and turned at its edges (the spread of its mean curvature
+    over 1.5, where the cylinder's is 0 and its mean curvature 1.85); now the spread is
+    below 0.5, measured from OCCT's curvatures of the face, within the bars."""
+    shell, holes = _rod_window()
+    res = cqb.fill_holes(shell, holes, reference="none")
+    h = ms.fairness_figures(res.faces, shell, holes)["h_std"]
+    assert h < 0.5, h
+    assert_g1(boundary_figures(shell, res), "rod window")
+    monkeypatch.setattr(fit, "NARROW_SPAN", 0.0)
+    flat = cqb.fill_holes(shell, holes, reference="none")
+    assert ms.fairness_figures(flat.faces, shell, holes)["h_std"] > 1.5

@@ -117,6 +117,17 @@ NARROW = 0.5
 CORNER_STEP = 3.0
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 3.0
+#: The energy's weight (2h)^2 flattens what is narrower than a few spans h (their
+#: geometric mean); across a narrow, strongly curved strip, whose starting spans across
+#: (set by the turning, TURN_PER_SPAN) are shorter than NARROW_SPAN times h, that
+#: direction's derivatives are weighed as if the strip were stretched across (see
+#: _narrow_scales).  The ball's fillet piece, 0.42 wide and 28 long with spans 0.175
+#: times h across, was flattened so: mean curvature about 0.1 in its middle and over 100
+#: in curls at both edges, the mesh's solution 0.003 off the fillet and the fit 0.08;
+#: stretched, the fit's mean curvature is 1.6 to 2.9 across (the fillet's about 1.9).
+#: The valve's fillet and torus blend, spans 0.73 to 0.76 times h across, are as before
+#: (weighed by that ratio squared, their curvature spread grew to 2 to 7 times).
+NARROW_SPAN = 0.5
 #: A hole whose boundary rows carry the neighbours' curvature (G2) at TRI_SHARE of its
 #: tangent-plane samples or more is faired by the triharmonic energy instead (see
 #: ``FitOptions.triharmonic``): over the domain the integral of |S_uuu|^2 + 3|S_uuv|^2 +
@@ -1067,10 +1078,24 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
         return loc, (Suu + Svv)[:, None, :], None if ref is None else (w[:, None] * (ref[0] + ref[2]))[:, None, :]
     # thin plate: no harmonic wiggle goes free
     c2 = np.sqrt(2.0)
-    V = np.stack((Suu, c2 * Suv, Svv), 1)
+    au, av = _narrow_scales(st)
+    V = np.stack((au * au * Suu, c2 * au * av * Suv, av * av * Svv), 1)
     if ref is None:
         return loc, V, None
-    return loc, V, np.stack((w[:, None] * ref[0], c2 * w[:, None] * ref[1], w[:, None] * ref[2]), 1)
+    return loc, V, np.stack((au * au * w[:, None] * ref[0], c2 * au * av * w[:, None] * ref[1],
+                             av * av * w[:, None] * ref[2]), 1)
+
+
+def _narrow_scales(st: _Setup) -> tuple[float, float]:
+    """(a_u, a_v): the thin-plate energy is taken as if the domain were stretched by 1/a
+    along each direction, a = min(1, hs / (NARROW_SPAN h))^2 with hs that direction's
+    starting span and h their geometric mean: 1 unless the starting spans across the
+    domain are far shorter than along it (see NARROW_SPAN)."""
+    if NARROW_SPAN <= 0:
+        return 1.0, 1.0
+    hs = st.ext / np.maximum(st.cells0, 1)
+    a = np.minimum(1.0, hs / (NARROW_SPAN * np.sqrt(float(np.prod(hs))))) ** 2
+    return float(a[0]), float(a[1])
 
 
 def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
