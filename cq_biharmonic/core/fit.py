@@ -118,9 +118,9 @@ CORNER_STEP = 3.0
 #: Weight of the fairness energy over the domain (see DOMAIN_ENERGY).
 ENERGY = 3.0
 #: The energy's weight (2h)^2 flattens what is narrower than a few spans h (their
-#: geometric mean); across a narrow, strongly curved strip, whose starting spans across
-#: (set by the turning, TURN_PER_SPAN) are shorter than NARROW_SPAN times h, that
-#: direction's derivatives are weighed as if the strip were stretched across (see
+#: geometric mean); across a narrow domain, whose starting spans across (at least three,
+#: more where its normals turn, TURN_PER_SPAN) are shorter than NARROW_SPAN times h, that
+#: direction's derivatives are weighed as if the domain were stretched across (see
 #: _narrow_scales).  The ball's fillet piece, 0.42 wide and 28 long with spans 0.175
 #: times h across, was flattened so: mean curvature about 0.1 in its middle and over 100
 #: in curls at both edges, the mesh's solution 0.003 off the fillet and the fit 0.08;

@@ -396,11 +396,13 @@ class _EdgeCurves:
 
 #: A domain narrower than this fraction of its boundary's mesh spacing (width 2 area /
 #: perimeter) leaves no room for a mesh vertex inside (see :func:`_refuse_sliver`): a
-#: B-spline strip 0.31 wide, 0.73 of the spacing, failed so at resolution 1500 and
+#: twisted loft's rounded corner of radius 0.2 (0.27 wide in its domain, 0.6 of the
+#: spacing) failed so at resolution 1500 ("too coarse near its boundary point") and
 #: filled at 3000.
 SLIVER = 0.75
-#: ... and a resolution this many times the spacing's ratio to the width, squared,
-#: gives it room (1.2: the strip's 3000).
+#: ... and the resolution named is this factor times the spacing's ratio to the width,
+#: squared, times the resolution asked (the corner: 6100; the tests' slot 0.1 wide fills
+#: within the bars at the 12100 named).
 SLIVER_ROOM = 1.2
 #: Past this resolution (the API's cap) the message says the sliver cannot be meshed.
 SLIVER_MAX_RESOLUTION = 200_000
@@ -413,7 +415,7 @@ def _refuse_sliver(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options)
     slope across the edges.  The message says how narrow, which edge is the shortest,
     and the resolution that gives the mesh room, or, past the cap, that the face is a
     sliver to merge away (the exhaust's B-spline face 0.2 wide and 519 long would need
-    8.5e6 vertices)."""
+    3.1e6 vertices)."""
     P = [np.asarray(Q, float) for Q in dom.loops]
     area = abs(signed_area(P[0])) - sum(abs(signed_area(Q)) for Q in P[1:])
     perimeter = sum(float(np.linalg.norm(np.roll(Q, -1, axis=0) - Q, axis=1).sum()) for Q in P)
