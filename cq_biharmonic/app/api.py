@@ -19,7 +19,7 @@ from OCP.TopAbs import TopAbs_FACE
 from ..errors import FillError
 from ..occt.compat import downcast, shapes, static
 from ..occt.face import assemble
-from ..occt.hole import HoleFill, Options, fill_hole_loops
+from ..occt.hole import MAX_RESOLUTION, HoleFill, Options, fill_hole_loops
 from ..occt.loops import Loop, Topology, find_loops, loop_wire, loops_of
 from ..occt.validate import check_holes, check_topology, faceless_edges, where
 from .adapters import unwrap
@@ -176,10 +176,6 @@ class FillResult:
         return plot_result(self, path, **options)
 
 
-#: The largest ``resolution`` (domain mesh vertices per hole).  At 200k vertices a fill
-#: takes about a minute and 2 GB of memory (the factorised mixed system and the fit);
-#: more is refused rather than risk exhausting memory.
-MAX_RESOLUTION = 200_000
 
 
 def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False,

@@ -404,8 +404,11 @@ SLIVER = 0.75
 #: squared, times the resolution asked (the corner: 6100; the tests' slot 0.1 wide fills
 #: within the bars at the 12100 named).
 SLIVER_ROOM = 1.2
-#: Past this resolution (the API's cap) the message says the sliver cannot be meshed.
-SLIVER_MAX_RESOLUTION = 200_000
+#: The largest ``resolution`` (domain mesh vertices per hole; the API refuses more, and
+#: past it :func:`_refuse_sliver` calls a narrow hole a sliver).  At 200k vertices a fill
+#: takes about a minute and 2 GB of memory (the factorised mixed system and the fit);
+#: more is refused rather than risk exhausting memory.
+MAX_RESOLUTION = 200_000
 
 
 def _refuse_sliver(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options) -> None:
@@ -430,10 +433,10 @@ def _refuse_sliver(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options)
             f"{short.index} through ({X[0]:.6g}, {X[1]:.6g}, {X[2]:.6g}), is {short.length():.3g} long): "
             f"narrower than the spacing of the fill's mesh along its edges ({spacing:.3g} at "
             f"resolution={opts.resolution}), which leaves no mesh vertex inside it")
-    if need <= SLIVER_MAX_RESOLUTION:
+    if need <= MAX_RESOLUTION:
         raise FillError(f"{what}; try resolution={100 * math.ceil(need / 100)}")
     raise FillError(
-        f"{what}, and no resolution up to {SLIVER_MAX_RESOLUTION} gives it room (it would need about "
+        f"{what}, and no resolution up to {MAX_RESOLUTION} gives it room (it would need about "
         f"{need:.2g} vertices): a sliver.  A face this narrow is usually a modelling leftover: merge it into a "
         "neighbouring face (OCCT's ShapeUpgrade_UnifySameDomain), or remove it together with a neighbour and "
         "fill the larger hole")
