@@ -512,16 +512,18 @@ def test_a_narrow_hole_is_refused_with_the_resolution_that_fills_it():
     _fill_ok(shell, resolution=resolution)
 
 
-def test_a_sliver_no_resolution_can_mesh_is_refused_as_a_sliver():
+def test_a_sliver_no_resolution_can_mesh_is_refused_as_a_sliver(monkeypatch):
     """A slot 0.005 wide and 16 long would need more mesh vertices than the cap: the
-    message calls it a sliver and says to merge it away or fill a larger hole, fast."""
-    import time
+    message calls it a sliver and says to merge it away or fill a larger hole, before
+    any mesh is built (no retry at another resolution or domain gets that far)."""
     shell = _slot_in_a_twisted_loft(0.005)
-    t = time.perf_counter()
+
+    def no_mesh(*args, **kwargs):
+        raise AssertionError("a mesh was built for a sliver")
+    monkeypatch.setattr(fill_module, "Patch", no_mesh)
     with pytest.raises(cqb.FillError, match=r"about 0\.00\d+ wide .* no resolution up to 200000 gives it room .*"
                        r"a sliver.*ShapeUpgrade_UnifySameDomain.*fill the larger hole"):
         cqb.fill_holes(shell)
-    assert time.perf_counter() - t < 30.0
 
 
 @pytest.mark.parametrize("corner", ["near 180", "near 0"])

@@ -1060,7 +1060,8 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
     like the interior's sigma), as (the quadrature points' basis, V (#q, #r, (k+1)^2) the
     rows' values at each point (see :meth:`Local.gram`), r (#q, #r, 3) their right-hand
     sides or None without a reference surface (FitData.quad_ref), whose second
-    derivatives they hold)."""
+    derivatives they hold).  Across a narrow domain the second derivatives are weighed
+    as if it were stretched (:func:`_narrow_scales`)."""
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
@@ -1072,18 +1073,19 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
         V3 = np.stack((w3 * loc.vals[0], c3 * w3 * loc.vals[1], c3 * w3 * loc.vals[2], w3 * loc.vals[3]), 1)
         return loc, V3, None
     loc = S.local(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
-    Suu, Suv, Svv = (w[:, None] * v for v in loc.vals)
+    au, av = _narrow_scales(st)
+    s = (w * au * au, w * au * av, w * av * av)          # per second derivative uu, uv, vv
+    Suu, Suv, Svv = (si[:, None] * v for si, v in zip(s, loc.vals))
     ref = d.quad_ref
     if DOMAIN_ENERGY == "laplacian":
-        return loc, (Suu + Svv)[:, None, :], None if ref is None else (w[:, None] * (ref[0] + ref[2]))[:, None, :]
+        r = None if ref is None else (s[0][:, None] * ref[0] + s[2][:, None] * ref[2])[:, None, :]
+        return loc, (Suu + Svv)[:, None, :], r
     # thin plate: no harmonic wiggle goes free
     c2 = np.sqrt(2.0)
-    au, av = _narrow_scales(st)
-    V = np.stack((au * au * Suu, c2 * au * av * Suv, av * av * Svv), 1)
+    V = np.stack((Suu, c2 * Suv, Svv), 1)
     if ref is None:
         return loc, V, None
-    return loc, V, np.stack((au * au * w[:, None] * ref[0], c2 * au * av * w[:, None] * ref[1],
-                             av * av * w[:, None] * ref[2]), 1)
+    return loc, V, np.stack((s[0][:, None] * ref[0], c2 * s[1][:, None] * ref[1], s[2][:, None] * ref[2]), 1)
 
 
 def _narrow_scales(st: _Setup) -> tuple[float, float]:
@@ -1119,8 +1121,8 @@ def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
     lo = np.minimum(d.bnd_uv.min(0), d.int_uv.min(0)) if len(d.int_uv) else d.bnd_uv.min(0)
     hi = np.maximum(d.bnd_uv.max(0), d.int_uv.max(0)) if len(d.int_uv) else d.bnd_uv.max(0)
     spacing = np.sqrt(st.area / max(len(d.int_uv), 1))
-    near_brk = d.bnd_uv[::4]
-    near_brk = near_brk[_nearest_distance(near_brk, st.brk) < CREASE_REACH * h0]
+    free = d.bnd_uv[::4]         # where a crease may go free: the breaks, and the boundary beside them
+    free = np.vstack((st.brk, free[_nearest_distance(free, st.brk) < CREASE_REACH * h0]))
     for axis, lines in ((0, st.bu), (1, st.bv)):
         other = 1 - axis
         for c in lines:
@@ -1132,8 +1134,7 @@ def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
             if not len(P):
                 continue
             # the weight needs the distances only up to CREASE_FREE h0
-            dist = np.minimum(_nearest_distance(P, _near_line(st.brk, axis, c, CREASE_FREE * h0)),
-                              _nearest_distance(P, _near_line(near_brk, axis, c, CREASE_FREE * h0)))
+            dist = _nearest_distance(P, _near_line(free, axis, c, CREASE_FREE * h0))
             pts.append(P)
             which.append(np.full(len(P), axis))
             wts.append(np.minimum(1.0, dist / (CREASE_FREE * h0)) ** 2)
