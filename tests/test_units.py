@@ -270,6 +270,27 @@ def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypa
     assert passes == [_fit.MARGINS[0]]
 
 
+def test_a_fit_missing_most_in_its_angle_is_not_refitted_with_tighter_margins(monkeypatch):
+    """Normals tilted 0.05 degrees towards the boundary's own direction (a tangent plane
+    no surface through the boundary has): the fit misses the angle by about 5 times its
+    tolerance, within RETRY_BELOW, and its gap not at all, so the second pair of MARGINS
+    (tighter positions) is not tried: it cannot lower an angle the data force."""
+    a = 2 * np.pi * np.arange(200) / 200
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    X = np.column_stack([b, np.zeros(200)])
+    t = np.radians(0.05)
+    tangent = np.column_stack([-b[:, 1], b[:, 0]])
+    N = np.column_stack([np.sin(t) * tangent, np.full(200, np.cos(t))])
+    inner = 0.5 * b[::4]
+    data = FitData(b, X, N, inner, np.column_stack([inner, np.zeros(len(inner))]), b, X, N)
+    passes = []
+    refine = _fit._refine
+    monkeypatch.setattr(_fit, "_refine", lambda st, m, *a: passes.append(m) or refine(st, m, *a))
+    _, rep = fit_surface(data, FitOptions(1e-6, 0.01))
+    assert 1.0 < rep.angle_deg / 0.01 <= _fit.RETRY_BELOW and rep.gap <= 1e-6, rep
+    assert passes == [_fit.MARGINS[0]]
+
+
 def test_between_fits_tied_in_their_worst_figure_the_better_other_one_is_kept(monkeypatch):
     """Where one figure cannot improve (a corner's angle the data force), the refinements
     tie on it; the fit kept is the one with the smaller gap, not the first: here the
