@@ -125,3 +125,25 @@ def test_a_narrow_strongly_curved_strip_is_not_flattened(monkeypatch):
     monkeypatch.setattr(fit, "NARROW_SPAN", 0.0)
     flat = cqb.fill_holes(shell, holes, reference="none")
     assert ms.fairness_figures(flat.faces, shell, holes)["h_std"] > 1.5
+
+
+def test_a_narrow_strip_filled_g2_is_stretched_across_as_a_g1_fill_is(monkeypatch):
+    """The rod's window asked G2: its triharmonic fairness is weighed as if the strip were
+    stretched across, as the thin-plate one is (core.fit.NARROW_SPAN).  Unstretched, the
+    G2 fill rippled across the strip and missed the cylinder's curvature at the arcs:
+    spread of its mean curvature 0.33, curvature jump 0.43, angle 0.038 deg; stretched
+    0.06, 0.08 and 0.022 deg, measured from OCCT's curvatures on both sides.  The hole is
+    narrower than G2 can be met at its curvature (0.42 wide, normals turning 90
+    degrees: ``continuity="auto"`` gives it G1, within the bars), so only the figures'
+    improvement is asserted, with the gap still within 3e-6."""
+    shell, holes = _rod_window()
+    with pytest.warns(cqb.FillWarning):
+        res = cqb.fill_holes(shell, holes, reference="none", continuity="G2")
+    h = ms.fairness_figures(res.faces, shell, holes)["h_std"]
+    jump = max_jump(shell, res)
+    fig = boundary_figures(shell, res)
+    assert h < 0.15 and jump < 0.15 and fig.angle_deg < 0.03 and max(fig.gap, fig.pcurve_gap) < 3e-6, (h, jump, fig)
+    monkeypatch.setattr(fit, "NARROW_SPAN", 0.0)
+    with pytest.warns(cqb.FillWarning):
+        flat = cqb.fill_holes(shell, holes, reference="none", continuity="G2")
+    assert ms.fairness_figures(flat.faces, shell, holes)["h_std"] > 0.25 and max_jump(shell, flat) > 0.3

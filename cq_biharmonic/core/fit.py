@@ -1065,20 +1065,21 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
     like the interior's sigma), as (the quadrature points' basis, V (#q, #r, (k+1)^2) the
     rows' values at each point (see :meth:`Local.gram`), r (#q, #r, 3) their right-hand
     sides or None without a reference surface (FitData.quad_ref), whose second
-    derivatives they hold).  Across a narrow domain the second derivatives are weighed
-    as if it were stretched (:func:`_narrow_scales`)."""
+    derivatives they hold).  Across a narrow domain the second (triharmonic: third)
+    derivatives are weighed as if it were stretched (:func:`_narrow_scales`), a factor
+    a_u or a_v per derivative in u or v."""
     d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
     w = np.sqrt(d.quad_w) * we
+    au, av = _narrow_scales(st)
     if st.tri:      # the triharmonic energy: third derivatives, weighted one span (2h) more
         loc = S.local(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
-        w3 = (w * (TRI_ENERGY / ENERGY) * 2 * h)[:, None]
+        w3 = w * (TRI_ENERGY / ENERGY) * 2 * h
         c3 = np.sqrt(3.0)
-        V3 = np.stack((w3 * loc.vals[0], c3 * w3 * loc.vals[1], c3 * w3 * loc.vals[2], w3 * loc.vals[3]), 1)
-        return loc, V3, None
+        s3 = (w3 * au ** 3, c3 * w3 * au * au * av, c3 * w3 * au * av * av, w3 * av ** 3)   # uuu, uuv, uvv, vvv
+        return loc, np.stack([si[:, None] * v for si, v in zip(s3, loc.vals)], 1), None
     loc = S.local(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
-    au, av = _narrow_scales(st)
     s = (w * au * au, w * au * av, w * av * av)          # per second derivative uu, uv, vv
     Suu, Suv, Svv = (si[:, None] * v for si, v in zip(s, loc.vals))
     ref = d.quad_ref
