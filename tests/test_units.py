@@ -249,44 +249,24 @@ def test_refinement_stops_at_the_pole_budget(monkeypatch):
     assert rep.gap > 1e-6 or rep.angle_deg > 0.01            # the miss is reported, not hidden
 
 
-def _tilted_disc(deg: float) -> FitData:
-    """The unit circle in z = 0 (200 samples, an inner ring of 50 points) with its normals
-    tilted ``deg`` degrees towards the circle's own direction: no surface through the
-    circle has such a tangent plane (it must hold the curve's tangent)."""
+def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypatch):
+    """Normals tilted 20 degrees towards the boundary's own direction (no surface through
+    the boundary has such a tangent plane: it must hold the curve's tangent): the fit
+    misses by far more than RETRY_BELOW times the tolerance, so the second pair of MARGINS
+    (tighter positions, for near misses) is not tried."""
     a = 2 * np.pi * np.arange(200) / 200
     b = np.column_stack([np.cos(a), np.sin(a)])
     X = np.column_stack([b, np.zeros(200)])
-    t = np.radians(deg)
+    t = np.radians(20.0)
     tangent = np.column_stack([-b[:, 1], b[:, 0]])
     N = np.column_stack([np.sin(t) * tangent, np.full(200, np.cos(t))])
     inner = 0.5 * b[::4]
-    return FitData(b, X, N, inner, np.column_stack([inner, np.zeros(len(inner))]), b, X, N)
-
-
-def _margin_passes(monkeypatch, data: FitData) -> tuple[_fit.FitReport, list]:
-    """(report, the MARGINS its passes took) of the default fit of ``data``."""
-    passes: list = []
+    data = FitData(b, X, N, inner, np.column_stack([inner, np.zeros(len(inner))]), b, X, N)
+    passes = []
     refine = _fit._refine
     monkeypatch.setattr(_fit, "_refine", lambda st, m, *a: passes.append(m) or refine(st, m, *a))
     _, rep = fit_surface(data, FitOptions(1e-6, 0.01))
-    return rep, passes
-
-
-def test_a_fit_whose_data_disagree_is_not_refitted_with_tighter_margins(monkeypatch):
-    """Normals tilted 20 degrees: the fit misses by far more than RETRY_BELOW times the
-    tolerance, so the second pair of MARGINS (tighter positions, for near misses) is not
-    tried."""
-    rep, passes = _margin_passes(monkeypatch, _tilted_disc(20.0))
     assert rep.angle_deg > _fit.RETRY_BELOW * 0.01
-    assert passes == [_fit.MARGINS[0]]
-
-
-def test_a_fit_missing_most_in_its_angle_is_not_refitted_with_tighter_margins(monkeypatch):
-    """Normals tilted 0.05 degrees: the fit misses the angle by about 5 times its
-    tolerance, within RETRY_BELOW, and its gap not at all, so the second pair of MARGINS
-    (tighter positions) is not tried: it cannot lower an angle the data force."""
-    rep, passes = _margin_passes(monkeypatch, _tilted_disc(0.05))
-    assert 1.0 < rep.angle_deg / 0.01 <= _fit.RETRY_BELOW and rep.gap <= 1e-6, rep
     assert passes == [_fit.MARGINS[0]]
 
 

@@ -151,15 +151,10 @@ TRI_DATA = 0.01
 #: (tighter positions help where the data's curvature jumps) and the best fit kept.
 MARGINS = ((0.3, 0.5), (0.1, 0.3))
 #: The next pair of MARGINS is tried only when the best fit so far misses by at most this
-#: factor, and most in its gap: tighter positions rescue near misses (on the real-parts
-#: corpus, fits within 2.5 times the tolerances came within them, and misses up to 12
-#: times halved), never a fit that misses by more (its data disagree: a fold, a corner
-#: that is not twist compatible), which would only pay for the whole refinement again;
-#: nor one missing most in its angle (a corner's: the valve bar's and valve body's vertex
-#: blends, 2.6 and 9.2 times in both passes) or in its curvature (the G2 rows', which the
-#: margins do not weigh: the Ball's fillet ring 6.5 and 6.2 times, the bracket's bolt
-#: fillet 12.1 in both; their G1 fills follow), each a second pass of 0.04 to 0.2 s for
-#: nothing.
+#: factor: tighter positions rescue near misses (on the real-parts corpus, fits within
+#: 2.5 times the tolerances came within them, and misses up to 12 times halved), never a
+#: fit that misses by more (its data disagree: a fold, a corner that is not twist
+#: compatible), which would only pay for the whole refinement again.
 RETRY_BELOW = 20.0
 #: A pass whose last allowed refinement still helped and left it within NEAR_MISS times
 #: the tolerances refines up to EXTRA_ROUNDS more times while its grid has at most
@@ -1331,14 +1326,6 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
     return best
 
 
-def _gap_bound(rep: FitReport, opts: FitOptions) -> bool:
-    """Whether the fit of ``rep`` misses most in its gap (over its tolerance, against
-    the angle's and the curvature's, within TIE): the miss tighter positions or a higher
-    degree can mend."""
-    g = rep.gap / opts.gap_tol
-    return g >= (1.0 - TIE) * max(rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)
-
-
 def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring) to ``data`` as ``opts`` say.
 
@@ -1349,13 +1336,13 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     cache: dict = {}
     best = None
     for margins in MARGINS:
-        if best is not None and not (1.0 < best[0] <= RETRY_BELOW and _gap_bound(best[2], opts)):
+        if best is not None and not 1.0 < best[0] <= RETRY_BELOW:
             break
         best = _refine(st, margins, cache, best)
     assert best is not None
     rep = best[2]
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
-            and _gap_bound(rep, opts)):
+            and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
         best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE)), MARGINS[0], {}, best)
     S, rep = best[1], best[2]
