@@ -176,8 +176,6 @@ class FillResult:
         return plot_result(self, path, **options)
 
 
-
-
 def _options(continuity, tension, tolerance, angle_tolerance, resolution, domain, strict=False,
              cross="auto", reference="quadric") -> Options:
     import numbers
