@@ -208,8 +208,10 @@ def test_sphere_hole_filled_with_the_sphere():
     assert kind == GeomAbs_Sphere and res.holes[0].domain_method == "analytic"
     r = np.linalg.norm(_face_points(face), axis=1)          # the sample's sphere: radius 10 about 0
     assert np.abs(r - 10.0).max() < 1e-9
-    assert _edge_gap(res, s) < 1e-9 and res.report.max_gap < 1e-9 and res.report.max_angle_deg < 1e-4
-    assert _own_edge_gap(res) < 1e-9
+    # (the edges' points lie on the face; its own edges' pcurves within PCURVE_GAP x
+    # tolerance = 1e-8 of the chart's images)
+    assert _edge_gap(res, s) < 1e-9 and res.report.max_gap < 1e-8 and res.report.max_angle_deg < 1e-4
+    assert _own_edge_gap(res) < 1e-8
     _solid_ok(res, s.volume)
     assert any("filled with the sphere of radius 10" in n for n in res.report.notes)
     # two loops: the annulus between them on the sphere
@@ -419,6 +421,95 @@ def test_pcurves_take_as_few_poles_as_their_gap_needs():
         assert worst < PCURVE_GAP * tol, (tol, worst)
         _solid_ok(res, s.volume)
     assert poles[0] < 676 / 2 and poles[1] < poles[0], poles
+
+
+def test_a_whole_circles_pcurve_is_closed_and_smooth_where_it_meets_itself():
+    """An edge once round a circle: its pcurve on the sphere is the degree-7 spline
+    continued past both ends (PERIODIC_DEGREE), so it closes with the same point and
+    tangent at the edge's vertex and needs fewer poles than a not-a-knot quintic (156 at
+    1e-3 of the tolerance, 110 at 1e-2); within its gap (the test above)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.gp import gp_Pnt2d, gp_Vec2d
+    from OCP.TopAbs import TopAbs_EDGE
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.occt.compat import shapes, static
+    from cq_biharmonic.occt.hole import PERIODIC_DEGREE
+    s = samples.sphere_circle()
+    res = cb.fill_holes(s.shell, s.holes)
+    face, _ = _fill_face(res)
+    (edge,) = shapes(face.wrapped, TopAbs_EDGE)
+    c2 = static(BRep_Tool, "CurveOnSurface")(edge, face.wrapped, 0.0, 0.0)
+    assert c2.Degree() == PERIODIC_DEGREE and c2.NbPoles() < 90, c2.NbPoles()
+    ends = []
+    for t in (c2.FirstParameter(), c2.LastParameter()):
+        p, v = gp_Pnt2d(), gp_Vec2d()
+        c2.D1(t, p, v)
+        ends.append((np.array(p.Coord()), np.array(v.Coord())))
+    (p0, v0), (p1, v1) = ends
+    assert np.linalg.norm(p1 - p0) < 1e-12 and np.linalg.norm(v1 - v0) < 1e-6 * np.linalg.norm(v0)
+    _solid_ok(res, s.volume)
+
+
+def test_same_surface_tells_a_face_on_the_fills_own_surface():
+    """same_surface: a face and an analytic surface of the same kind, position, axis and
+    radii (orientation aside) are one; moved, tilted or resized by 1e-5 of their size
+    they are not, nor are two kinds."""
+    from OCP.Geom import Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface, Geom_ToroidalSurface
+    from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt
+
+    from cq_biharmonic.occt.face import same_surface
+
+    def ax(o=(0, 0, 0), z=(0, 0, 1)):
+        return gp_Ax3(gp_Pnt(*o), gp_Dir(*z))
+
+    ball = cq.Workplane().sphere(10.0).faces().val().wrapped
+    assert same_surface(ball, Geom_SphericalSurface(ax(), 10.0), 5.0)
+    assert same_surface(ball, Geom_SphericalSurface(ax(z=(0, 0, -1)), 10.0), 5.0)     # the other way round
+    assert not same_surface(ball, Geom_SphericalSurface(ax(o=(1e-4, 0, 0)), 10.0), 5.0)
+    assert not same_surface(ball, Geom_SphericalSurface(ax(), 10.0 + 1e-4), 5.0)
+    assert not same_surface(ball, Geom_Plane(ax()), 5.0)
+    top = cq.Workplane().box(2, 2, 2).faces(">Z").val().wrapped                    # z = 1
+    assert same_surface(top, Geom_Plane(ax(o=(5, 3, 1), z=(0, 0, -1))), 2.0)
+    assert not same_surface(top, Geom_Plane(ax(o=(0, 0, 1 + 1e-4))), 2.0)
+    assert not same_surface(top, Geom_Plane(ax(o=(0, 0, 1), z=(1e-4, 0, 1))), 2.0)
+    wall = cq.Workplane().cylinder(10.0, 3.0).faces("not %PLANE").val().wrapped
+    assert same_surface(wall, Geom_CylindricalSurface(ax(o=(0, 0, 7)), 3.0), 6.0)
+    assert not same_surface(wall, Geom_CylindricalSurface(ax(o=(1e-4, 0, 0)), 3.0), 6.0)
+    assert not same_surface(wall, Geom_CylindricalSurface(ax(), 3.0 - 1e-4), 6.0)
+    ring = cq.Solid.makeTorus(8.0, 2.0).wrapped
+    (tube,) = [f for f in cq.Shape.cast(ring).Faces()]
+    assert same_surface(tube.wrapped, Geom_ToroidalSurface(ax(), 8.0, 2.0), 4.0)
+    assert not same_surface(tube.wrapped, Geom_ToroidalSurface(ax(), 8.0, 2.0 + 1e-4), 4.0)
+    assert not same_surface(tube.wrapped, Geom_ToroidalSurface(ax(o=(0, 0, 1e-4)), 8.0, 2.0), 4.0)
+
+
+def test_edges_on_the_fills_own_surface_measure_as_they_do_everywhere():
+    """measure_edges with ``on_surface`` (the angle and curvature at ON_SURFACE_POINTS points
+    where the edge's face lies on the fill's surface, the gap everywhere) gives the
+    figures of the full measurement on the seam-crossing square hole (its six edges' faces
+    the fill's sphere): gaps alike, angles within 2e-5 degrees, G2 curvature within 1e-6."""
+    from OCP.BRep import BRep_Tool
+
+    import cq_biharmonic as cb
+    from cq_biharmonic.app import samples
+    from cq_biharmonic.occt.compat import static
+    from cq_biharmonic.occt.face import loops_size, measure_edges, same_surface
+    s = samples.sphere_seam()
+    res = cb.fill_holes(s.shell, s.holes)
+    h = res.holes[0]
+    assert h.domain_method == "analytic"
+    surface = static(BRep_Tool, "Surface")(h.face)
+    edges = [le for lp in h.loops for le in lp.edges]
+    assert len(edges) == 6 and all(same_surface(le.face, surface, loops_size(h.loops)) for le in edges)
+    cont = {le.index: "G2" for le in edges}
+    full = measure_edges(h.face, h.loops, cont)
+    few = measure_edges(h.face, h.loops, cont, on_surface={le.index for le in edges})
+    for a, b in zip(full, few):
+        assert a.gap <= b.gap <= 1.01 * a.gap + 1e-12, (a.gap, b.gap)
+        assert abs(a.angle_deg - b.angle_deg) < 2e-5 and a.angle_deg < 1e-4
+        assert abs(a.curvature - b.curvature) < 1e-6 and a.curvature < 1e-6
 
 
 def test_a_checked_face_is_not_checked_again():

@@ -220,7 +220,8 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
                   permitted: dict[int, float] | None = None,
                   g1_zones: list | None = None, permits=None,
                   tolerances: tuple[float, float] | None = None,
-                  seam_zones: list | None = None, curvature_tol: float = 1e-2) -> list[EdgeFigures]:
+                  seam_zones: list | None = None, curvature_tol: float = 1e-2,
+                  on_surface: set[int] | frozenset[int] = frozenset()) -> list[EdgeFigures]:
     """Gap and normal angle along every hole edge, on the final face (see :class:`EdgeFigures`).
 
     For the k-th edge (loop by loop) the points are ``samples[k] = (t, X, N, W)``: edge
@@ -241,7 +242,12 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
     (EdgeFigures.curvature_over).  With ``tolerances`` (gap, angle in degrees) every point is
     judged against its allowance: those, raised where ``permits`` (a
     :class:`~cq_biharmonic.occt.permits.Permits`) say the data permit no less
-    (EdgeFigures.gap_allowed and the rest)."""
+    (EdgeFigures.gap_allowed and the rest).  ``on_surface``: indices of edges (without
+    ``samples``) whose adjacent face lies on the fill's own surface (:func:`same_surface`):
+    their normals and curvatures then agree along the whole edge wherever they agree at
+    one point (one surface, each face's orientation fixed along a connected edge), so the
+    angle and the curvature jump are measured at ON_SURFACE_POINTS points (the ends
+    among them) and the gap, which the pcurve decides, at all n and the ends."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 
     from .ribbons import sample_edge
@@ -254,12 +260,16 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
         for ei, le in enumerate(loop.edges):
             cont = continuity.get(le.index, "G1")
             Wn = None
+            gaps_apart = samples is not None or le.index in on_surface
             if samples is not None:
                 ts, X, N, Wn = samples[len(out)]
             else:
                 c3 = BRepAdaptor_Curve(le.edge)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
-                ts = np.concatenate(([t0], t0 + (t1 - t0) * (np.arange(n) + 0.5) / n, [t1]))
+                if le.index in on_surface:
+                    ts = t0 + (t1 - t0) * np.linspace(0.0, 1.0, ON_SURFACE_POINTS)
+                else:
+                    ts = np.concatenate(([t0], t0 + (t1 - t0) * (np.arange(n) + 0.5) / n, [t1]))
                 rib = sample_edge(le, ts, second=cont == "G2")    # the face's curvature from the same evaluations
                 X, N, Wn = rib.X, rib.N, rib.W
             c2 = BRepAdaptor_Curve2d(le.edge, face)
@@ -268,7 +278,7 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             S, Su, Sv = D[:, 0], D[:, 1], D[:, 2]
             gaps = np.linalg.norm(S - X, axis=1)
             GX = np.asarray(X, float)
-            if samples is not None:
+            if gaps_apart:
                 # and the gap alone at n points uniform in t (where BRepCheck looks)
                 c3 = BRepAdaptor_Curve(le.edge)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
@@ -315,6 +325,56 @@ def measure_edges(face: TopoDS_Face, loops: list[Loop], continuity: dict[int, st
             out.append(EdgeFigures(li, ei, gap, ang, cont, curv, (permitted or {}).get(le.index, 0.0), *judged,
                                    curvature_over=over))
     return out
+
+
+#: Points (the ends among them, uniform in the edge's parameter) at which the angle and
+#: the curvature jump are measured along an edge whose face lies on the fill's surface.
+ON_SURFACE_POINTS = 9
+#: Two analytic surfaces are one (:func:`same_surface`) where their axes' directions agree
+#: within this (radians) and their centres, axes and radii within this times the smallest
+#: of the hole's size and the radii: their normals then within about 3e-7 rad (2e-5
+#: degrees, 1/500 of the default angle tolerance) of each other near the hole and their
+#: curvatures within 3e-7 relative.  (A sphere fitted to a cut's intersection edges lies
+#: 4e-10 of its radius off the face they were cut from.)
+SAME_SURFACE_REL = 1e-7
+
+
+def same_surface(face: TopoDS_Face, surface, size: float) -> bool:
+    """True if the face lies on the analytic ``surface`` (a Geom_Plane,
+    Geom_SphericalSurface, Geom_CylindricalSurface or Geom_ToroidalSurface, in model
+    coordinates): the same kind, with the same position, axis and radii within
+    SAME_SURFACE_REL (of the least of ``size``, the hole's, and the radii); orientation
+    aside."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Cylinder, GeomAbs_Plane, GeomAbs_Sphere, GeomAbs_Torus
+    from OCP.GeomAdaptor import GeomAdaptor_Surface
+    from OCP.gp import gp_Lin
+    a, b = BRepAdaptor_Surface(face), GeomAdaptor_Surface(surface)
+    kind = a.GetType()
+    if kind != b.GetType() or kind not in (GeomAbs_Plane, GeomAbs_Sphere, GeomAbs_Cylinder, GeomAbs_Torus):
+        return False
+    def parallel(d1, d2) -> bool:
+        return bool(d1.IsParallel(d2, SAME_SURFACE_REL))
+
+    def close(d: float, *radii: float) -> bool:
+        return d <= SAME_SURFACE_REL * min((size, *radii))
+
+    if kind == GeomAbs_Plane:
+        p, q = a.Plane(), b.Plane()
+        return parallel(p.Axis().Direction(), q.Axis().Direction()) and close(p.Distance(q.Location()))
+    if kind == GeomAbs_Sphere:
+        p, q = a.Sphere(), b.Sphere()
+        r = (p.Radius(), q.Radius())
+        return close(p.Location().Distance(q.Location()), *r) and close(abs(r[0] - r[1]), *r)
+    if kind == GeomAbs_Cylinder:
+        p, q = a.Cylinder(), b.Cylinder()
+        r = (p.Radius(), q.Radius())
+        return (parallel(p.Axis().Direction(), q.Axis().Direction())
+                and close(gp_Lin(p.Axis()).Distance(q.Location()), *r) and close(abs(r[0] - r[1]), *r))
+    p, q = a.Torus(), b.Torus()
+    r = (p.MajorRadius(), q.MajorRadius(), p.MinorRadius(), q.MinorRadius())
+    return (parallel(p.Axis().Direction(), q.Axis().Direction()) and close(p.Location().Distance(q.Location()), *r)
+            and close(abs(r[0] - r[1]), *r) and close(abs(r[2] - r[3]), *r))
 
 
 def _judge(index: int, GX: np.ndarray, gaps: np.ndarray, AX: np.ndarray, angs: np.ndarray, cont: str,

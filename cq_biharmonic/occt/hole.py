@@ -41,6 +41,7 @@ from .face import (
     make_face,
     measure_edges,
     measure_points,
+    same_surface,
     settle_tolerances,
     valid_shape,
 )
@@ -1023,34 +1024,38 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
 
 
 #: An analytic fill's pcurves lie within this times ``tolerance`` of the chart's exact
-#: images of their edge's points, on the surface (:func:`_chart_pcurve`).
-PCURVE_GAP = 1e-3
+#: images of their edge's points, on the surface (:func:`_chart_pcurve`): 1e-8 at the
+#: default tolerance, a hundredth of the gap allowed (1e-3 cost a circle 60% more poles and
+#: a two-arc lens 20% more time for gaps of 1e-10 instead of 1e-9).
+PCURVE_GAP = 1e-2
 #: ... and start from this many intervals per edge (at least two per break of its curve).
 PCURVE_START = 16
 
 
 def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.ndarray],
                   point: Callable[[np.ndarray], np.ndarray]):
-    """The pcurve of edge ``le`` on an analytic surface: :func:`_pcurve_spline` through the
-    chart images ``uv_of`` (edge parameters (#d,) -> (#d,2)) of the edge's points, at as
-    few points as keep it within PCURVE_GAP times the tolerance of those images on the
-    surface (``point``: chart points (#d,2) -> (#d,3)), checked between the nodes and
-    refined from the error's order (h^6 for the quintic, h^4 for the cubic) at most
-    twice, and never denser than a mesh of the caller's resolution (``m`` segments)
+    """The pcurve of edge ``le`` on an analytic surface: :func:`_pcurve_spline` (an edge
+    once round a circle or ellipse: :func:`_periodic_spline`) through the chart images
+    ``uv_of`` (edge parameters (#d,) -> (#d,2)) of the edge's points, at as few points as
+    keep it within PCURVE_GAP times the tolerance of those images on the surface
+    (``point``: chart points (#d,2) -> (#d,3)), checked between the nodes and refined from
+    the error's order (h^6 for the quintic, h^8 for the periodic spline, h^4 for the
+    cubic) at most twice, and never denser than a mesh of the caller's resolution (``m`` segments)
     samples it.  A pcurve at the mesh's density has hundreds of poles (676 for one
     circle), which BRepCheck and every later evaluation pay for; 30 to 60 keep it within
     1e-9."""
     cap = opts.fit_density * m
     n = min(cap, max(PCURVE_START, 2 * len(curve_breaks(le)) + 4))
     target = PCURVE_GAP * opts.tolerance
-    order_of_error = 6 if smooth_speed(le) else 4
+    whole = smooth_speed(le) and _whole_period(le)
+    order_of_error = PERIODIC_DEGREE + 1 if whole else 6 if smooth_speed(le) else 4
     for _ in range(3):
         t, on = edge_parameters(le, 2 * n, snap_every=2)
         tt, kk = t[0::2], [j // 2 for j in on]
         order = np.argsort(tt)
         kk = [n - j for j in kk] if order[0] != 0 else kk     # indices in increasing t
         ts = tt[order]
-        spl = _pcurve_spline(le, ts, uv_of(ts), kk, uv_of)
+        spl = _periodic_spline(ts, uv_of(ts)) if whole else _pcurve_spline(le, ts, uv_of(ts), kk, uv_of)
         if n >= cap:
             break
         # between the nodes (and between the cubic's denser ones, at the quarters)
@@ -1059,7 +1064,48 @@ def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.nd
         if err <= target:
             break
         n = min(cap, int(np.ceil(n * 1.25 * (err / target) ** (1.0 / order_of_error))))
-    return bspline_curve2d(spl.t, spl.c, spl.k)
+    c2 = bspline_curve2d(spl.t, spl.c, spl.k)
+    if whole:
+        c2.Segment(float(ts[0]), float(ts[-1]))       # the continued spline cut back to the edge
+    return c2
+
+
+#: A whole-period edge's pcurve (:func:`_periodic_spline`): its degree (the error falls as
+#: h^8: a circle's pcurve on a sphere within 1e-8 at 65 nodes, 106 for a quintic, 156 for
+#: a not-a-knot quintic; BRepCheck's self-intersection test of the face's wire, most of its
+#: check, takes time with the pcurve's spans), and the nodes it is continued by past
+#: either end.
+PERIODIC_DEGREE = 7
+PERIODIC_OVERLAP = 6
+
+
+def _whole_period(le) -> bool:
+    """True if the edge runs exactly once round its periodic 3D curve (a full circle or
+    ellipse): its chart image then continues period by period (:func:`_periodic_spline`)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    c = BRepAdaptor_Curve(le.edge)
+    if not c.IsPeriodic():
+        return False
+    period = c.Period()
+    return abs((c.LastParameter() - c.FirstParameter()) - period) <= 1e-12 * max(1.0, period)
+
+
+def _periodic_spline(ts: np.ndarray, P: np.ndarray) -> Curve:
+    """The not-a-knot spline of degree PERIODIC_DEGREE through the points P (#m, 2) of a
+    closed smooth curve at increasing parameters ts (#m,) over one period, and through
+    PERIODIC_OVERLAP more nodes of the next and previous periods on either side (each
+    period's points the last one's moved by P[-1] - P[0]: 0 for a loop closed in the
+    chart, a turn of 2 pi in u for a loop once round a band's axis): within ts' range it
+    is as accurate at the ends as in the middle (a not-a-knot end there misses 8 to 10
+    times more: a circle's quintic pcurve on a sphere at 16 intervals, 1.75e-3 of the
+    radius against 2.1e-4), so fewer nodes keep the pcurve within its gap.  (m + 2
+    PERIODIC_OVERLAP coefficients; cut back to ts' range by the caller.)"""
+    p = min(PERIODIC_OVERLAP, len(ts) - 2)
+    span = float(ts[-1] - ts[0])
+    d = P[-1] - P[0]
+    te = np.concatenate((ts[-1 - p:-1] - span, ts, ts[1:1 + p] + span))
+    Pe = np.vstack((P[-1 - p:-1] - d, P, P[1:1 + p] + d))
+    return interpolate_curve(te, Pe, k=PERIODIC_DEGREE)
 
 
 def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Options, notes: list[str],
@@ -1071,8 +1117,13 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
         permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
                                   opts.angle_tolerance)
     cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
+    size = loops_size(loops)
+    # edges whose face the fill continues (a hole in a plane or sphere): angle and curvature
+    # at a few points there, the gap everywhere
+    on = {le.index for lp in loops for le in lp.edges
+          if le.face is not None and le.normals is None and same_surface(le.face, surface, size)}
     figs = measure_edges(face, loops, cont, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance),
-                         curvature_tol=CURVATURE_TOL)
+                         curvature_tol=CURVATURE_TOL, on_surface=on)
     if not all(f.gap_over <= 1.0 and (f.continuity == "G0" or f.angle_over <= 1.0)
                and (f.continuity != "G2" or f.curvature_over <= 1.0) for f in figs):
         drop_pcurves(surface, loops)
