@@ -353,6 +353,7 @@ def same_surface(face: TopoDS_Face, surface, size: float) -> bool:
     kind = a.GetType()
     if kind != b.GetType() or kind not in (GeomAbs_Plane, GeomAbs_Sphere, GeomAbs_Cylinder, GeomAbs_Torus):
         return False
+
     def parallel(d1, d2) -> bool:
         return bool(d1.IsParallel(d2, SAME_SURFACE_REL))
 
