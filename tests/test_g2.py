@@ -369,6 +369,50 @@ def test_shape_tensors_are_the_faces_curvatures(pentagon):
         assert np.allclose(ev[:, 0], -1 / 2.5, atol=1e-9) and np.allclose(ev[:, 1:], 0.0, atol=1e-9)
 
 
+def test_auto_keeps_a_blend_the_data_lie_on_g1_without_a_g2_patch():
+    """A filleted cylinder's top fillet (a torus) removed: the ring's edges and their faces'
+    tangent planes lie on that torus, whose curvature is not its neighbours' (the part is G1
+    there).  Under "auto" the hole is filled with the torus, G1, the note saying why, and
+    no patch is fitted (the G2 patch missed the tolerances after a full fit before auto's
+    G1 retry came back to the torus); its curvature jump, measured here, is the part's
+    own.  Asked G2 explicitly, the edges stay G2 (a patch)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_Torus
+    from OCP.TopoDS import TopoDS_Shell
+
+    from cq_biharmonic.core import patch
+    solid = cq.Workplane().circle(10).extrude(20).edges(">Z").fillet(3).val()
+    b = BRep_Builder()
+    shell = TopoDS_Shell()
+    b.MakeShell(shell)
+    for f in solid.Faces():
+        if BRepAdaptor_Surface(f.wrapped).GetType() != GeomAbs_Torus:
+            b.Add(shell, f.wrapped)
+    fits = []
+    real = patch.Patch.fit
+
+    def spy(self, *a, **k):
+        fits.append(1)
+        return real(self, *a, **k)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(patch.Patch, "fit", spy)
+        res = cqb.fill_holes(shell)
+    assert not fits and res.holes[0].domain_method == "analytic" and res.report.ok
+    assert all(e.continuity == "G1" for e in res.report.edges)
+    assert any("continuity auto: G1 (the hole's boundary and its faces' tangent planes lie on one torus" in n
+               for n in res.report.notes), res.report.notes
+    wrapped = cq.Shell(shell)
+    assert max_jump(wrapped, res) > 0.1            # the torus against the plane and the cylinder
+    assert cq.Shape.cast(res.shape.wrapped if hasattr(res.shape, "wrapped") else res.shape).Volume() == \
+        pytest.approx(solid.Volume(), rel=1e-9)
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")        # that patch misses (the note above): not what is tested
+        res2 = cqb.fill_holes(shell, continuity="G2")
+    assert all(e.continuity == "G2" for e in res2.report.edges) and res2.holes[0].domain_method != "analytic"
+
+
 def test_the_default_is_auto_g2_where_the_neighbours_agree_with_g1_as_fallback(pentagon):
     """The default continuity is "auto": the sphere's pentagon (neighbours of one
     curvature) is filled G2, its curvature jump measured here within 1e-2 where the G1

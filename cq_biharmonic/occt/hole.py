@@ -981,11 +981,15 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     the chart's regular part as a face's boundary must (outer loop counter-clockwise,
     inner ones clockwise), or the face misses a tolerance or, along G2 edges, the
     neighbours' curvature (measured as every fill is, :func:`measure_edges`), or BRepCheck
-    finds the face invalid."""
+    finds the face invalid.  Where continuity="auto" gave G2 and the face misses only the
+    neighbours' curvature, it is kept G1 (:func:`_kept`)."""
     if not (opts.reference == "quadric" and opts.tension == 1.0 and opts.cross == "auto" and opts.domain == "auto"):
         return None
     smp = _sample(loops, replace(opts, resolution=ANALYTIC_RESOLUTION, fit_density=1))
+    asked = opts
     opts, notes = _auto_continuity(loops, smp, opts)
+    # where auto gave G2 and the surface misses the neighbours' curvature: the same face, G1
+    g1 = _auto_continuity(loops, smp, replace(asked, auto_g2=False)) if _auto_g2(asked, opts, loops) else None
     tangent = [_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)]
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
     if any(tangent):
@@ -1010,7 +1014,7 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         if not any(tangent):
             return None
         band = fit_analytic(X, N, T, *lims, chart=False) if len(loops) == 2 else None
-        return None if band is None else _band_fill(loops, smp, band, opts, notes)
+        return None if band is None else _band_fill(loops, smp, band, opts, notes, g1)
     for li, rl in enumerate(smp.ribs):
         area = signed_area(np.vstack([a.uv(r.X[:-1]) for r in rl]))
         if (area <= 0) if li == 0 else (area >= 0):
@@ -1020,7 +1024,13 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
                for lp, ms in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, ms)}
     surface = analytic_surface(a)
     face = make_face(surface, loops, pcurves)
-    return _kept(face, surface, loops, a, smp, opts, notes, permits)
+    return _kept(face, surface, loops, a, smp, opts, notes, permits, g1)
+
+
+def _auto_g2(asked: Options, decided: Options, loops: list[Loop]) -> bool:
+    """Whether continuity="auto" (``asked``) gave some edge G2 (``decided``)."""
+    return any(asked.per_edge.get(le.index, asked.continuity) == "AUTO"
+               and decided.per_edge.get(le.index, decided.continuity) == "G2" for lp in loops for le in lp.edges)
 
 
 #: An analytic fill's pcurves lie within this times ``tolerance`` of the chart's exact
@@ -1109,23 +1119,45 @@ def _periodic_spline(ts: np.ndarray, P: np.ndarray) -> Curve:
 
 
 def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Options, notes: list[str],
-          permits: Permits | None = None) -> HoleFill | None:
+          permits: Permits | None = None, g1: tuple[Options, list[str]] | None = None) -> HoleFill | None:
     """The analytic fill ``face`` as a HoleFill where it meets the tolerances (and along G2
     edges the neighbours' curvature) and BRepCheck finds it valid; else None, its
-    pcurves taken off the loops' edges."""
+    pcurves taken off the loops' edges.
+
+    g1: where continuity="auto" gave G2, the options (and notes) it gives without G2: a
+    face that meets the gaps and angles but not the neighbours' curvature is kept with
+    those, G1 (the hole's data lie on one plane, sphere, cylinder or torus, the part's own
+    tangent blend, which the fill restores; a G2 patch would leave it, and on the corpus's
+    fillet rings and sphere corners it missed the tolerances after the full fit, 0.6 to
+    0.9 s, before auto's G1 retry came back to this face)."""
     if permits is None:
         permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
                                   opts.angle_tolerance)
-    cont = {le.index: _continuity(le, opts) for lp in loops for le in lp.edges}
     size = loops_size(loops)
     # edges whose face the fill continues (a hole in a plane or sphere): angle and curvature
     # at a few points there, the gap everywhere
     on = {le.index for lp in loops for le in lp.edges
           if le.face is not None and le.normals is None and same_surface(le.face, surface, size)}
-    figs = measure_edges(face, loops, cont, permits=permits, tolerances=(opts.tolerance, opts.angle_tolerance),
-                         curvature_tol=CURVATURE_TOL, on_surface=on)
-    if not all(f.gap_over <= 1.0 and (f.continuity == "G0" or f.angle_over <= 1.0)
-               and (f.continuity != "G2" or f.curvature_over <= 1.0) for f in figs):
+
+    def measured(o: Options) -> list[EdgeFigures]:
+        cont = {le.index: _continuity(le, o) for lp in loops for le in lp.edges}
+        return measure_edges(face, loops, cont, permits=permits, tolerances=(o.tolerance, o.angle_tolerance),
+                             curvature_tol=CURVATURE_TOL, on_surface=on)
+
+    def within(f: EdgeFigures, curvature: bool = True) -> bool:
+        return (f.gap_over <= 1.0 and (f.continuity == "G0" or f.angle_over <= 1.0)
+                and (not curvature or f.continuity != "G2" or f.curvature_over <= 1.0))
+
+    figs = measured(opts)
+    if not all(within(f) for f in figs) and g1 is not None and all(within(f, curvature=False) for f in figs):
+        w = max((f for f in figs if f.continuity == "G2"), key=lambda f: f.curvature_over)
+        opts, notes = g1
+        notes = notes + [f"continuity auto: G1 (the hole's boundary and its faces' tangent planes lie on one "
+                         f"{a.kind}, which fills it; its curvature differs from edge "
+                         f"{loops[w.loop].edges[w.edge].index}'s face's by {w.curvature:.3g}, relative: the part's "
+                         "own blend is G1 there)"]
+        figs = measured(opts)
+    if not all(within(f) for f in figs):
         drop_pcurves(surface, loops)
         return None
     settle_tolerances(loops, figs)
@@ -1139,7 +1171,8 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
                     checked=True)
 
 
-def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, notes: list[str]) -> HoleFill | None:
+def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, notes: list[str],
+               g1: tuple[Options, list[str]] | None = None) -> HoleFill | None:
     """Two loops each once round the axis of the cylinder or torus ``a`` their data lie on
     (a band: a groove, a fillet round a shaft): the face between them, its one wire the
     loop that u rises along, a seam edge at u = 0 (a line along the axis, or the
@@ -1232,7 +1265,7 @@ def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, not
     b.Add(wire, seam.Reversed())
     wire.Closed(True)
     b.Add(face, wire)
-    return _kept(face, surface, loops, a, smp, opts, notes)
+    return _kept(face, surface, loops, a, smp, opts, notes, g1=g1)
 
 
 def _line_pcurve(ts: np.ndarray, u: float, V: np.ndarray):
