@@ -1052,8 +1052,8 @@ def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.nd
     the error's order (h^6 for the quintic, h^8 for the periodic spline, h^4 for the
     cubic) at most twice, and never denser than a mesh of the caller's resolution (``m`` segments)
     samples it.  A pcurve at the mesh's density has hundreds of poles (676 for one
-    circle), which BRepCheck and every later evaluation pay for; 30 to 60 keep it within
-    1e-9."""
+    circle), which BRepCheck and every later evaluation pay for; 20 to 80 keep it within
+    1e-8."""
     cap = opts.fit_density * m
     n = min(cap, max(PCURVE_START, 2 * len(curve_breaks(le)) + 4))
     target = PCURVE_GAP * opts.tolerance
@@ -1128,8 +1128,8 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
     face that meets the gaps and angles but not the neighbours' curvature is kept with
     those, G1 (the hole's data lie on one plane, sphere, cylinder or torus, the part's own
     tangent blend, which the fill restores; a G2 patch would leave it, and on the corpus's
-    fillet rings and sphere corners it missed the tolerances after the full fit, 0.6 to
-    0.9 s, before auto's G1 retry came back to this face)."""
+    fillet rings, tori, it missed the tolerances after a full fit, 0.7 to 1 s, before
+    auto's G1 retry came back to this face)."""
     if permits is None:
         permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
                                   opts.angle_tolerance)
