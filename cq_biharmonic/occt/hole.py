@@ -989,7 +989,7 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
     asked = opts
     opts, notes = _auto_continuity(loops, smp, opts)
     # where auto gave G2 and the surface misses the neighbours' curvature: the same face, G1
-    g1 = _auto_continuity(loops, smp, replace(asked, auto_g2=False)) if _auto_g2(asked, opts, loops) else None
+    g1 = (lambda: _auto_continuity(loops, smp, replace(asked, auto_g2=False))) if _auto_g2(asked, opts, loops) else None
     tangent = [_tangent(le, opts) and r.has_face for lp, rl in zip(loops, smp.ribs) for le, r in zip(lp.edges, rl)]
     X = np.vstack([r.X for rl in smp.ribs for r in rl])
     if any(tangent):
@@ -1119,17 +1119,18 @@ def _periodic_spline(ts: np.ndarray, P: np.ndarray) -> Curve:
 
 
 def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Options, notes: list[str],
-          permits: Permits | None = None, g1: tuple[Options, list[str]] | None = None) -> HoleFill | None:
+          permits: Permits | None = None,
+          g1: Callable[[], tuple[Options, list[str]]] | None = None) -> HoleFill | None:
     """The analytic fill ``face`` as a HoleFill where it meets the tolerances (and along G2
     edges the neighbours' curvature) and BRepCheck finds it valid; else None, its
     pcurves taken off the loops' edges.
 
-    g1: where continuity="auto" gave G2, the options (and notes) it gives without G2: a
-    face that meets the gaps and angles but not the neighbours' curvature is kept with
-    those, G1 (the hole's data lie on one plane, sphere, cylinder or torus, the part's own
-    tangent blend, which the fill restores; a G2 patch would leave it, and on the corpus's
-    fillet rings, tori, it missed the tolerances after a full fit, 0.7 to 1 s, before
-    auto's G1 retry came back to this face)."""
+    g1: where continuity="auto" gave G2, what gives the options (and notes) it gives
+    without G2: a face that meets the gaps and angles but not the neighbours' curvature is
+    kept with those, G1 (the hole's data lie on one plane, sphere, cylinder or torus, the
+    part's own tangent blend, which the fill restores; a G2 patch would leave it, and on
+    the corpus's fillet rings, tori, it missed the tolerances after a full fit, 0.7 to 1 s,
+    before auto's G1 retry came back to this face)."""
     if permits is None:
         permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
                                   opts.angle_tolerance)
@@ -1151,7 +1152,7 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
     figs = measured(opts)
     if not all(within(f) for f in figs) and g1 is not None and all(within(f, curvature=False) for f in figs):
         w = max((f for f in figs if f.continuity == "G2"), key=lambda f: f.curvature_over)
-        opts, notes = g1
+        opts, notes = g1()
         notes = notes + [f"continuity auto: G1 (the hole's boundary and its faces' tangent planes lie on one "
                          f"{a.kind}, which fills it; its curvature differs from edge "
                          f"{loops[w.loop].edges[w.edge].index}'s face's by {w.curvature:.3g}, relative: the part's "
@@ -1172,7 +1173,7 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
 
 
 def _band_fill(loops: list[Loop], smp: _Samples, a: Analytic, opts: Options, notes: list[str],
-               g1: tuple[Options, list[str]] | None = None) -> HoleFill | None:
+               g1: Callable[[], tuple[Options, list[str]]] | None = None) -> HoleFill | None:
     """Two loops each once round the axis of the cylinder or torus ``a`` their data lie on
     (a band: a groove, a fillet round a shaft): the face between them, its one wire the
     loop that u rises along, a seam edge at u = 0 (a line along the axis, or the
