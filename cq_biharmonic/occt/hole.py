@@ -326,10 +326,13 @@ class _Samples:
     ribs: per loop, per edge, its EdgeRibbon at 2 * fit_density * m + 1 parameters
     (even ones fit samples, odd ones check points); segs: per loop, per edge, its
     number m of mesh segments; kinks: per loop, per edge, fit-sample indices on the
-    curve's C1 breaks."""
+    curve's C1 breaks; offsets: the edges' largest distances from their faces at these
+    samples, by shape index, measured once (:func:`~cq_biharmonic.occt.permits.measure`
+    fills it; the samples are not moved before, :func:`_mend_corners` comes after)."""
     ribs: list[list[EdgeRibbon]]
     segs: list[list[int]]
     kinks: list[list[list[int]]]
+    offsets: dict[int, float] = field(default_factory=dict)
 
 
 def _segments(loops: list[Loop], opts: Options) -> list[list[int]]:
@@ -698,7 +701,7 @@ def _creases(loops: list[Loop], smp: _Samples, opts: Options) -> dict[int, float
     tolerance: the plane is the data's), the edges whose face makes more than
     PLANE_CREASE_DEG with it all along: a nut's face between its flats (90 degrees) and
     its chamfer (30), whose edges run on into each other at corners that say nothing."""
-    permits = measure_permits(loops, smp.ribs, lambda le: True)
+    permits = measure_permits(loops, smp.ribs, lambda le: True, offsets=smp.offsets)
     turn: dict[tuple[int, int], float] = {}            # the loop's turn at each corner
     for lp, rl in zip(loops, smp.ribs):
         for k in range(len(lp.edges) if len(lp.edges) > 1 else 0):
@@ -1019,7 +1022,8 @@ def _analytic_fill(loops: list[Loop], opts: Options) -> HoleFill | None:
         area = signed_area(np.vstack([a.uv(r.X[:-1]) for r in rl]))
         if (area <= 0) if li == 0 else (area >= 0):
             return None
-    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
+    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance,
+                              offsets=smp.offsets)
     pcurves = {le.index: _chart_pcurve(le, m, opts, lambda td, le=le: a.uv(edge_points(le, td)), a.point)
                for lp, ms in zip(loops, _segments(loops, opts)) for le, m in zip(lp.edges, ms)}
     surface = analytic_surface(a)
@@ -1133,7 +1137,7 @@ def _kept(face, surface, loops: list[Loop], a: Analytic, smp: _Samples, opts: Op
     before auto's G1 retry came back to this face)."""
     if permits is None:
         permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance,
-                                  opts.angle_tolerance)
+                                  opts.angle_tolerance, offsets=smp.offsets)
     size = loops_size(loops)
     # edges whose face the fill continues (a hole in a plane or sphere): angle and curvature
     # at a few points there, the gap everywhere
@@ -1295,7 +1299,8 @@ def _fill(loops: list[Loop], opts: Options, through: list[Through] | None = None
             return exact
     smp = _sample(loops, opts)
     opts, auto_notes = _auto_continuity(loops, smp, opts)
-    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance)
+    permits = measure_permits(loops, smp.ribs, lambda le: _tangent(le, opts), opts.tolerance, opts.angle_tolerance,
+                              offsets=smp.offsets)
     _mend_corners(loops, smp, permits, opts)
     bloops = _boundary_loops(loops, smp, opts)
     dom = _domain(loops, smp, bloops, opts)

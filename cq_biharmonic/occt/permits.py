@@ -260,7 +260,7 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance: float = 0.0,
-            angle_tolerance: float = 0.0) -> Permits:
+            angle_tolerance: float = 0.0, offsets: dict[int, float] | None = None) -> Permits:
     """Measure what the data of one hole permit.
 
     Args:
@@ -271,6 +271,9 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
         tolerance, angle_tolerance: what the fill is asked; a corner's gap or angle
             within them is recorded but not mended (the fit meets both sides within
             them), so a hole whose data agree is filled as it always was.
+        offsets: the edges' largest distances from their faces at these samples, by shape
+            index, where already measured (by an earlier call on the same samples; this
+            one adds the rest), or None.
 
     Returns:
         The hole's :class:`Permits`.
@@ -279,7 +282,12 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
     for lp, rl in zip(loops, ribs):
         lengths = [le.length() for le in lp.edges]
         for le, r in zip(lp.edges, rl):
-            d = _offset(le, r)
+            if offsets is None:
+                d = _offset(le, r)
+            elif le.index in offsets:
+                d = offsets[le.index]
+            else:
+                d = offsets[le.index] = _offset(le, r)
             out.offsets[le.index] = d if d > GAP_FLOOR else 0.0
             if tangent(le):
                 tilt = _tilt_deg(r)
