@@ -47,6 +47,30 @@ def _measured(shell, wires):
     return permits.measure(loops, smp.ribs, lambda le: True)
 
 
+def test_an_edges_offset_is_measured_once_per_sampling(monkeypatch):
+    """permits.measure with ``offsets`` (the sampling's own dict) measures each edge's
+    offset from its face once: a second call on the same samples (auto's crease test, then
+    the fill's permits) takes them from there, with the same figures as without it."""
+    from cq_biharmonic.app import samples
+    s = samples.box_corner()
+    topo = Topology(s.shell.wrapped)
+    loops = [lp for w in s.holes[0] for lp in loops_of(topo, w.wrapped)]
+    smp = fill_module._sample(loops, _options("G1", 1.0, 1e-6, 0.01, 1500, "auto"))
+    plain = permits.measure(loops, smp.ribs, lambda le: True)
+    calls = []
+    real = permits._offset
+
+    def counted(le, r):
+        calls.append(le.index)
+        return real(le, r)
+    monkeypatch.setattr(permits, "_offset", counted)
+    first = permits.measure(loops, smp.ribs, lambda le: True, offsets=smp.offsets)
+    second = permits.measure(loops, smp.ribs, lambda le: True, 1e-6, 0.01, offsets=smp.offsets)
+    edges = [le.index for lp in loops for le in lp.edges]
+    assert sorted(calls) == sorted(edges) and len(edges) == 3
+    assert first.offsets == second.offsets == plain.offsets and set(smp.offsets) == set(edges)
+
+
 def test_a_crease_corner_is_the_prism_s_turn():
     """A round hole across an edge of an 18-sided prism: the loop's two corners are where it
     crosses the prism's edge, and the faces there meet at the prism's turn, 360/18 = 20
