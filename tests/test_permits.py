@@ -51,10 +51,9 @@ def test_an_edges_offset_is_measured_once_per_sampling(monkeypatch):
     """permits.measure with ``offsets`` (the sampling's own dict) measures each edge's
     offset from its face once: a second call on the same samples (auto's crease test, then
     the fill's permits) takes them from there, with the same figures as without it."""
-    from cq_biharmonic.app import samples
-    s = samples.box_corner()
-    topo = Topology(s.shell.wrapped)
-    loops = [lp for w in s.holes[0] for lp in loops_of(topo, w.wrapped)]
+    shell = crease_shell()                 # built with OCP alone: both environments
+    topo = Topology(shell)
+    loops = [lp for h in cqb.find_holes(shell) for w in h for lp in loops_of(topo, w)]
     smp = fill_module._sample(loops, _options("G1", 1.0, 1e-6, 0.01, 1500, "auto"))
     plain = permits.measure(loops, smp.ribs, lambda le: True)
     calls = []
@@ -67,7 +66,7 @@ def test_an_edges_offset_is_measured_once_per_sampling(monkeypatch):
     first = permits.measure(loops, smp.ribs, lambda le: True, offsets=smp.offsets)
     second = permits.measure(loops, smp.ribs, lambda le: True, 1e-6, 0.01, offsets=smp.offsets)
     edges = [le.index for lp in loops for le in lp.edges]
-    assert sorted(calls) == sorted(edges) and len(edges) == 3
+    assert sorted(calls) == sorted(edges) and len(edges) == 2
     assert first.offsets == second.offsets == plain.offsets and set(smp.offsets) == set(edges)
 
 
