@@ -1091,9 +1091,9 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
 
 def _narrow_scales(st: _Setup) -> tuple[float, float]:
     """(a_u, a_v): the fairness energy (thin-plate or triharmonic) is taken as if the
-    domain were stretched by 1/a along each direction, a = min(1, hs / (NARROW_SPAN h))^2 with hs that direction's
-    starting span and h their geometric mean: 1 unless the starting spans across the
-    domain are far shorter than along it (see NARROW_SPAN)."""
+    domain were stretched by 1/a along each direction, a = min(1, hs / (NARROW_SPAN h))^2
+    with hs that direction's starting span and h their geometric mean: 1 unless the
+    starting spans across the domain are far shorter than along it (see NARROW_SPAN)."""
     if NARROW_SPAN <= 0:
         return 1.0, 1.0
     hs = st.ext / np.maximum(st.cells0, 1)

@@ -1061,8 +1061,9 @@ def _chart_pcurve(le, m: int, opts: Options, uv_of: Callable[[np.ndarray], np.nd
     cap = opts.fit_density * m
     n = min(cap, max(PCURVE_START, 2 * len(curve_breaks(le)) + 4))
     target = PCURVE_GAP * opts.tolerance
-    whole = smooth_speed(le) and _whole_period(le)
-    order_of_error = PERIODIC_DEGREE + 1 if whole else 6 if smooth_speed(le) else 4
+    smooth = smooth_speed(le)
+    whole = smooth and _whole_period(le)
+    order_of_error = PERIODIC_DEGREE + 1 if whole else 6 if smooth else 4
     for _ in range(3):
         t, on = edge_parameters(le, 2 * n, snap_every=2)
         tt, kk = t[0::2], [j // 2 for j in on]
