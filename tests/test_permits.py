@@ -191,6 +191,9 @@ def test_mended_data_meet_at_the_corner_and_are_the_edges_beyond_its_reach():
     g, ang, why = p.allowance(1, XA, 1e-6, 0.01)
     assert g[0] == 0.02 and ang[0] == pytest.approx(5.01) and why[0].startswith("the corner of edges 1 and 2")
     assert g[-1] == 1e-6 and ang[-1] == 0.01 and why[-1] == ""
+    # which points are moved (the fit's rows along the edges leave those out)
+    np.testing.assert_array_equal(p.moved(1, XA), np.linalg.norm(MA - XA, axis=1) > 0)
+    assert p.moved(1, XA)[0] and not p.moved(1, XA)[far].any() and not p.moved(3, XA).any()
 
 
 def test_the_corner_normal_is_forced_only_where_the_loop_turns():
@@ -337,8 +340,17 @@ def test_a_fill_far_off_is_filled_again_and_kept_when_the_next_one_is_not(monkey
     default resolution the fill lies 1.0e-4 off one edge, just beyond the far-miss limit
     (100 times the 1e-6 the data permit there); filled again (the other domain, then 2.5
     times the resolution) it lies within 8e-5 (a miss, returned with a warning, not a far
-    one), and that fill is returned with a note saying so.  The independent measure agrees that it is not far off."""
+    one), and that fill is returned with a note saying so.  The independent measure agrees
+    that it is not far off.  (That was before the fit held its pace along the edges,
+    fit.ALONG, which brings the first fill within 7e-5; the rows are left out here, so
+    that the first fill misses by far as it did.)"""
+    from cq_biharmonic.core import fit
     c = _bottle("bracket_corner_group")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    assert not [n for n in res.report.notes if "by far" in n] and res.report.max_gap < 1e-4, str(res.report)
+    monkeypatch.setattr(fit, "ALONG", 0.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(c.shell, c.holes)

@@ -191,12 +191,13 @@ def test_a_sphere_hole_has_the_sphere_s_curvature():
 def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     """The 150-degree piece of a rim fillet (samples.fillet_strip): auto lays it on a
     rectangle and meets the bars, measured from the shapes; projected (what auto did
-    before) the fit misses them on its own edges (1.3e-6; 4e-6 and 0.02 degrees before
-    its corners were breaks of the fit) and ripples.  The rectangle is also closer to
-    the removed fillet and fairer than the projection and the development (deviation
-    5.7e-3 against 1.0e-2 and 8.9e-3 of the size, mean curvature spread 0.021 against
-    0.089 and 0.048).  (The patch: cross="perpendicular", what "auto" is along a torus'
-    edges; by default the strip is filled with its torus, core.analytic.)"""
+    before) the fit now meets them too (its own edges 7.7e-7 off; 1.3e-6 before the fit
+    held its pace along the edges, fit.ALONG, and 4e-6 and 0.02 degrees before its
+    corners were breaks of the fit) but ripples.  The rectangle is closer to the removed
+    fillet and fairer than the projection and the development (deviation 5.7e-3 against
+    1.2e-2 and 8.9e-3 of the size, mean curvature spread 0.021 against 0.090 and 0.048).
+    (The patch: cross="perpendicular", what "auto" is along a torus' edges; by default
+    the strip is filled with its torus, core.analytic.)"""
     s = samples.fillet_strip()
     exact = _fill(s)
     assert _rel_dev(s, exact) < 1e-9 and [h.domain_method for h in exact.holes] == ["analytic"]
@@ -204,7 +205,7 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     assert any("domain by rectangle" in n for n in res.report.notes), res.report.notes
     projected = cqb.fill_holes(s.shell, s.holes, domain="project")
     fig = boundary_figures(s.shell, projected)
-    assert max(fig.gap, fig.pcurve_gap) > 1e-6 or fig.angle_deg > 0.01, fig
+    assert max(fig.gap, fig.pcurve_gap) < 1e-6 and fig.angle_deg < 0.01, fig
     developed = _fill(s, domain="develop")
     assert _rel_dev(s, res) < 0.7 * _rel_dev(s, projected)
     assert _rel_dev(s, res) < 0.9 * _rel_dev(s, developed)

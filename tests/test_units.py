@@ -3,6 +3,7 @@ loops (occt.loops) and the edge ribbons (occt.ribbons), each against something
 independent of the code under test: exact polynomials and surfaces, isometries, OCCT's
 own evaluations."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -72,6 +73,63 @@ def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
     # size of 2 (measured 1.7e-4), while the boundary rows hold to 1e-6
     X = S(inner[:200] * 0.95)
     assert np.abs(X[:, 2] - f(X[:, 0], X[:, 1])).max() < 3e-4
+
+
+def _sparse_disc(m: int, along: bool):
+    """FitData of z = 0.3 (u^2 - v^2) + 0.1 u v^2 over the unit disc from m boundary
+    samples (with their tangent planes and, if ``along``, the boundary's derivative along
+    it, FitData.bnd_tau and bnd_T), check points halfway between them, and 800 interior
+    points; also the check points' exact 3D points."""
+    def f(u, v):
+        return 0.3 * (u * u - v * v) + 0.1 * u * v * v
+
+    def grad(u, v):
+        return 0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v
+
+    def pts(uv):
+        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
+
+    def normals(uv):
+        gu, gv = grad(uv[:, 0], uv[:, 1])
+        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+    a = 2 * np.pi * np.arange(m) / m
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    tau = np.column_stack([-b[:, 1], b[:, 0]])            # the boundary's unit direction, |dp/da| = 1
+    gu, gv = grad(b[:, 0], b[:, 1])
+    T = np.column_stack([tau, gu * tau[:, 0] + gv * tau[:, 1]])      # d/da of the 3D boundary
+    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c),
+                   bnd_tau=tau if along else None, bnd_T=T if along else None)
+    return data, pts(c)
+
+
+@pytest.mark.parametrize("m", [60, 100])
+def test_the_fit_holds_its_pace_along_the_boundary_between_samples(m):
+    """Positions and tangent planes at m samples round the disc pin the fit there, not
+    between them, where it slides along the boundary; with the rows along it (the
+    boundary's derivative, fit.ALONG) the check points halfway between the samples are
+    at least 8 times closer (measured: 5.3e-5 to 4.4e-6 at 60 samples, 3.9e-5 to 5.1e-7
+    at 100, on 26 spans).  Where the samples are sparser than the spans (30 on 60 spans)
+    the rows are weighed down and do no harm (at full weight they left the check points
+    2e-2 off instead of 5e-4)."""
+    opts = FitOptions(1e-6, 0.01, cells=26, max_refinements=0)
+    gaps = []
+    for along in (False, True):
+        data, Xc = _sparse_disc(m, along)
+        S, rep = fit_surface(data, opts)
+        gaps.append(float(np.linalg.norm(S(data.chk_uv) - Xc, axis=1).max()))
+        assert abs(gaps[-1] - rep.gap) < 1e-9        # the report's gap is at the same points
+    assert gaps[1] < gaps[0] / 8.0, gaps
+    sparse = []
+    for along in (False, True):
+        data, Xc = _sparse_disc(30, along)
+        S, _ = fit_surface(data, replace(opts, cells=60))
+        sparse.append(float(np.linalg.norm(S(data.chk_uv) - Xc, axis=1).max()))
+    assert sparse[1] < 1.5 * sparse[0], sparse
 
 
 def _spd_on_grid(nu, nv, seed=3):
@@ -573,8 +631,8 @@ def test_far_misses_are_counted_beyond_what_the_data_permit_in_tolerances():
 def _corpus_hole(monkeypatch, name: str):
     """A hole of the modelled parts (benchmarks/parts.py, built with build123d; the test
     skips without it), cut as the real-parts corpus cuts it, and a list that collects
-    (loops, samples, domain, rows) from every ``_edge_curves`` call of the fills that
-    follow."""
+    (loops, samples, domain, rows, the pcurve splines per loop) from every ``_edge_curves``
+    call of the fills that follow."""
     pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
     import sys
     from pathlib import Path
@@ -587,7 +645,7 @@ def _corpus_hole(monkeypatch, name: str):
 
     def spy(loops, smp, dom, opts, permits=None):
         out = orig(loops, smp, dom, opts, permits)
-        seen.append((loops, smp, dom, out.rows))
+        seen.append((loops, smp, dom, out.rows, out.splines))
         return out
     monkeypatch.setattr(_hole, "_edge_curves", spy)
     return rc.cut(rc.by_name(name)), seen
@@ -598,22 +656,36 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     degree 12 to 14 whose curvature jumps at their knots (one of them turns 0.39 degrees
     at a C0 knot).  With a projected domain the fit's rows and check points lie where
     the projection puts their 3D points, to round-off (a quintic in arc length through
-    the fit samples missed by up to 5.6e-4 of a span there), and the fill comes within
-    1e-5 of the edges and its own edges' curves, measured from the shapes (it was 2e-4:
-    the fit could not meet a sample and its misplaced domain point both)."""
+    the fit samples missed by up to 5.6e-4 of a span there), and so do the pcurves between
+    them, within two hundredths of the tolerance (a cubic at four nodes per sample missed by
+    up to 7e-6 just before some knots, and the fill's edges by as much).  The fill comes
+    within 1.5e-6 of the edges and its own edges' curves, measured from the shapes and
+    in its report (0.8e-6 at the independent measure's points, 1.15e-6 at the report's
+    on one edge; it was 2e-4 off when the fit could not meet a sample and its misplaced
+    domain point both, then 7e-6 with those pcurves and without the fit's rows along the
+    edges, fit.ALONG)."""
     import cq_biharmonic as cqb
     c, seen = _corpus_hole(monkeypatch, "mouse_top")
     import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
     res = cqb.fill_holes(c.shell, c.holes)
-    _, _, dom, rows = seen[-1]
+    _, _, dom, rows, splines = seen[-1]
     assert dom.method == "project"
     c0, e1, e2 = dom.plane[0], dom.plane[1], dom.plane[2]
     for uv, X in ((rows.uv, rows.X), (rows.chk_uv, rows.chk_X)):
         proj = np.column_stack(((X - c0) @ e1, (X - c0) @ e2))
         assert np.abs(proj - uv).max() < 1e-9 * np.ptp(uv, axis=0).max()
+    loops = seen[-1][0]
+    for lp, row in zip(loops, splines):
+        for le, spl in zip(lp.edges, row):
+            a, b = le.range
+            t = np.linspace(a, b, 4001)
+            X = np.array([BRepAdaptor_Curve(le.edge).Value(x).Coord() for x in t])
+            proj = np.column_stack(((X - c0) @ e1, (X - c0) @ e2))
+            assert np.abs(spl(t) - proj).max() < 2e-8, le.index     # checked halfway between nodes: 1e-8 there
     faces = ms.faces_in(res.shape, res.faces)
-    assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1e-5
-    assert ms.own_edge_gap(faces) < 1e-5
+    assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1.5e-6
+    assert ms.own_edge_gap(faces) < 1.5e-6
+    assert res.report.max_gap < 1.5e-6 and res.report.max_angle_deg < 0.01, str(res.report)
 
 
 def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
@@ -634,7 +706,7 @@ def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # it misses the 1e-6 asked, within the edges' own tolerance
         res = cqb.fill_holes(c.shell, c.holes)
-    _, _, dom, rows = seen[0]
+    _, _, dom, rows, _ = seen[0]
     P = dom.loops[0]
     brk = np.asarray(rows.breaks_uv).reshape(-1, 2)
     turns = sorted(_hole._turn_deg(P, i) for i in range(len(P)))
@@ -750,7 +822,7 @@ def test_a_developed_ring_places_every_sample_by_the_development(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = cqb.fill_holes(c.shell, c.holes)
-    _, smp, dom, rows = seen[0]
+    _, smp, dom, rows, _ = seen[0]
     assert dom.method == "develop" and dom.fine is not None
     n = [sum(len(r.t) - 1 for r in rl) for rl in smp.ribs]
     assert [len(F) for F in dom.fine] == n and [len(P) for P in dom.loops] == [k // 2 for k in n]

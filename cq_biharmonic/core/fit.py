@@ -171,6 +171,20 @@ CURVATURE_TOL = 1e-2
 G2_MARGIN = 0.3
 #: Solves with the G2 rows' right-hand side updated from the previous one.
 G2_ROUNDS = 2
+#: Rows along the boundary (FitData.bnd_T): at each sample the surface's derivative along
+#: the pcurve, D_tau S = T, in its components along the curve (its pace) and across it in
+#: the tangent plane (its direction); the component along the normal is left to the
+#: tangent-plane rows (an edge that climbs off its face's tangent plane would set the
+#: two against each other) but where there are none (G0).  Weighed like a position half
+#: a sample step away, times ALONG, and less where the knot spans are shorter than the
+#: step (see _assemble).  Positions alone pin the surface at the samples, not between
+#: them: near the junctions of the mouse's top face, whose knot spans shrink there, a
+#: second refinement left the samples within 1e-8 and points between them 4e-5 off,
+#: nearly all of it along the edge (the fill's edge then misses its 3D curve at the same
+#: parameter), and in the middle of its long edges 3.4e-6 off, across.  With the rows
+#: (and its pcurves checked against the projection, see occt.hole._pcurve_spline) the
+#: fill meets the bars (7.3e-6 off before).
+ALONG = 3.0
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
 WEIGHT_FLOOR_ANGLE_DEG = 5e-3
@@ -862,6 +876,11 @@ class FitData:
             the quadrature points (:mod:`cq_biharmonic.core.reference`): the fairness
             energy over the domain is then of S - R (its second derivatives less R's), so
             the fit is not pulled flat where the hole is curved; None: of S itself.
+        bnd_tau, bnd_T: (#b,2) unit domain directions along the boundary at the samples
+            and (#b,3) the boundary curve's derivative along them (dC/dt over |dp/dt|,
+            p the pcurve), NaN rows where not imposed (the edges' ends, corners): the
+            fit meets D_tau S = T there (see ALONG), so the surface runs along the
+            curve at the pcurve's own pace between the samples; None: nowhere.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -876,6 +895,8 @@ class FitData:
     breaks_uv: np.ndarray | None = None
     bnd_W: np.ndarray | None = None
     quad_ref: np.ndarray | None = None
+    bnd_tau: np.ndarray | None = None
+    bnd_T: np.ndarray | None = None
 
 
 @dataclass
@@ -947,6 +968,8 @@ class _Setup:
     brk: np.ndarray
     tri: bool = False
     stretch: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    along: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    step: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -954,7 +977,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
-                data.quad_ref)
+                data.quad_ref, data.bnd_tau, data.bnd_T)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
@@ -992,9 +1015,34 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     tri = (bool(g2.sum() >= TRI_SHARE * max(int(g1.sum()), 1) and g2.any())
            if opts.triharmonic is None else bool(opts.triharmonic))
+    along = (np.zeros(len(bnd_uv), bool) if d.bnd_T is None or d.bnd_tau is None or ALONG <= 0
+             else np.isfinite(d.bnd_T).all(1) & np.isfinite(d.bnd_tau).all(1))
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
-                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2])
+                  allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
+                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)))
+
+
+def _local_span(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
+    """(#x,) the length of the knot span of t (degree k) that holds each x."""
+    u = np.unique(t[k:len(t) - k])
+    i = np.clip(np.searchsorted(u, x, side="right") - 1, 0, len(u) - 2)
+    return u[i + 1] - u[i]
+
+
+def _half_steps(uv: np.ndarray) -> np.ndarray:
+    """(#b,) half the mean domain step to the samples before and after each boundary
+    sample (uv (#b,2), consecutive along the loops), leaving out steps longer than
+    CORNER_STEP times the median (jumps between loops) and empty ones."""
+    du = np.linalg.norm(np.diff(uv, axis=0), axis=1)
+    med = float(np.median(du)) if len(du) else 0.0
+    ok = (du > 0) & (du < CORNER_STEP * med)
+    n = len(uv)
+    tot, cnt = np.zeros(n), np.zeros(n)
+    for side in (slice(0, n - 1), slice(1, n)):
+        tot[side] += np.where(ok, du, 0.0)
+        cnt[side] += ok
+    return 0.5 * np.where(cnt > 0, tot / np.maximum(cnt, 1), med)
 
 
 def _stretch(uv: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -1201,7 +1249,36 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     g1 = st.g1
     C = lb.gram(np.stack((Bu[g1], Bv[g1]), 1), N=d.bnd_N[g1], sel=g1)
     E = S.designs(st.pts, [(0, 0), (1, 0), (0, 1)])
-    out = dict(S=S, h=h, BtB=lb.gram(B[:, None, :]), BtX=lb.scatter(B[:, None, :], d.bnd_X[:, None, :]),
+    BtB, BtX = lb.gram(B[:, None, :]), lb.scatter(B[:, None, :], d.bnd_X[:, None, :])
+    Ca, Xa = None, None
+    if st.along.any():      # the pace along the curve (ALONG), weighed as positions half a step away
+        a = st.along
+        assert d.bnd_T is not None and d.bnd_tau is not None
+        T = d.bnd_T[a]
+        speed = np.linalg.norm(T, axis=1)
+        w = ALONG * st.step[a]
+        # where the samples lie farther apart than the knot spans, the surface between
+        # them is free whatever its derivatives at them: rows weighed by (span / step)^2
+        # there (at full weight, 30 samples round a disc on 60 spans each way left its
+        # check points 2e-2 off instead of 5e-4)
+        span = np.minimum(_local_span(tu, k, d.bnd_uv[a, 0]), _local_span(tv, k, d.bnd_uv[a, 1]))
+        w = w * np.minimum(1.0, span / np.maximum(2.0 * st.step[a], 1e-300)) ** 2
+        Vt = (w[:, None] * (d.bnd_tau[a, :1] * Bu[a] + d.bnd_tau[a, 1:] * Bv[a]))[:, None, :]
+        la = Local(lb.fu[a], lb.fv[a], lb.k, lb.shape, [Vt[:, 0]])
+        t_hat = T / speed[:, None]
+        # along the curve (its pace) and across it in the tangent plane (its direction);
+        # along the normal only where no tangent plane is imposed
+        Nb = d.bnd_N[a]
+        has_n = np.isfinite(Nb).all(1)
+        ref = np.where(has_n[:, None], np.nan_to_num(Nb), np.eye(3)[np.argmin(np.abs(t_hat), axis=1)])
+        b_hat = np.cross(ref, t_hat)
+        b_hat /= np.maximum(np.linalg.norm(b_hat, axis=1, keepdims=True), 1e-300)
+        Ca = la.gram(Vt, N=t_hat) + la.gram(Vt, N=b_hat)
+        if not has_n.all():
+            n_hat = np.cross(t_hat, b_hat)
+            Ca = Ca + la.gram(Vt * (~has_n)[:, None, None], N=n_hat)
+        Xa = la.scatter(Vt, (t_hat * (w * speed)[:, None])[:, None, :])
+    out = dict(S=S, h=h, BtB=BtB, BtX=BtX, Ca=Ca, Xa=Xa,
                Gf=Gf, rhs_f=rhs_f, C=C,
                E0=E[0], Eu=E[1][st.good], Ev=E[2][st.good])
     if st.g2.any():
@@ -1288,6 +1365,9 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         wp, wa = 1.0 / (pos_margin * st.w_gap) ** 2, 1.0 / (ang_margin * st.w_ang) ** 2
         rhs = A["BtX"] * wp + A["rhs_f"]
         K = (A["BtB"] * wp + A["Gf"]).kron3() + A["C"] * wa
+        if A["Ca"] is not None:
+            K = K + A["Ca"] * wp
+            rhs = rhs + A["Xa"] * wp
         if not st.g2.any():
             x = _solve(K, rhs, A["S"].P.shape[:2])
         else:

@@ -63,6 +63,9 @@ class BoundaryRows:
         W: (#b,3,3) the neighbours' second fundamental forms at the samples (3D tensors,
             II(a, b) = a . W b, relative to N) where the patch must meet their curvature
             (G2), NaN elsewhere; None: no G2 samples.
+        tau, T: (#b,2) unit domain directions of the pcurves at the samples and (#b,3)
+            the curve's derivative along them (see FitData.bnd_tau), NaN rows where not
+            imposed; None: nowhere.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -72,6 +75,8 @@ class BoundaryRows:
     chk_N: np.ndarray
     breaks_uv: np.ndarray | None = None
     W: np.ndarray | None = None
+    tau: np.ndarray | None = None
+    T: np.ndarray | None = None
 
 
 class Patch:
@@ -265,7 +270,8 @@ class Patch:
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(quad), quad_w=triangle_areas(V, F), breaks_uv=brk,
-                       bnd_W=rows.W, quad_ref=qref)
+                       bnd_W=rows.W, quad_ref=qref,
+                       bnd_tau=None if rows.tau is None else to_fit(rows.tau), bnd_T=rows.T)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -277,9 +283,11 @@ class Patch:
         uv, X, N, cuv, cX = self.interior.rows()
         cN = np.full((len(cX), 3), np.nan)
         W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
+        tau = None if rows.tau is None else np.vstack((rows.tau, np.full((len(uv), 2), np.nan)))
+        T = None if rows.T is None else np.vstack((rows.T, np.full((len(uv), 3), np.nan)))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W)
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W, tau, T)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False,

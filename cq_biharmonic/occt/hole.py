@@ -133,10 +133,13 @@ def _tangent(le, opts: Options) -> bool:
 
 #: Sub-intervals per fit-sample interval of the pcurve of a curve whose speed varies.
 PCURVE_DENSITY = 4
+#: ... halved where the cubic misses the domain map (see :func:`_pcurve_spline`) at most
+#: this many times, to within PCURVE_GAP times the tolerance.
+PCURVE_HALVINGS = 3
 
 
 def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
-                   uv_of: Callable[[np.ndarray], np.ndarray] | None = None):
+                   uv_of: Callable[[np.ndarray], np.ndarray] | None = None, target: float = 0.0):
     """The pcurve of one edge in its own parameter: a spline p(t) with p(t_j) = P_j
     (increasing t (#m,), domain points P (#m,2)).
 
@@ -154,7 +157,14 @@ def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
     where the curvature jumps there (5.6e-4 of a span on a lofted mouse's top
     edge; 7e-4 on the mouse's rim, a knot one sample from the edge's end, too
     near for a quintic piece of its own), and the fit then cannot meet both the
-    sample and its domain point."""
+    sample and its domain point.
+
+    target: with ``uv_of``, the cubic is checked halfway between its nodes against the
+    domain map and its intervals that miss by more than this (domain units, a distance
+    of 0 checks nothing) are halved, at most PCURVE_HALVINGS times: near the knots of
+    the mouse's top edges (degree-12 curves whose speed changes fast just before a knot)
+    the cubic at four nodes per sample missed its domain map by up to 7e-6, and the fill,
+    laid on this pcurve, missed its edge by as much along the edge."""
     if len(t) < 6 or smooth_speed(le):
         return interpolate_curve(t, P, k=5, breaks=kinks)
     q = PCURVE_DENSITY
@@ -166,7 +176,21 @@ def _pcurve_spline(le, t: np.ndarray, P: np.ndarray, kinks: list[int],
         sd = arc_lengths(le, td)
         Pd = _piecewise(sd[::q], P, sd, kinks, _c1_kinks(le, t, kinks))
     Pd[::q] = P
-    return interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
+    spl = interpolate_curve(td, Pd, k=3, breaks=[q * j for j in kinks])
+    if uv_of is None or target <= 0:
+        return spl
+    tk = t[kinks] if kinks else np.zeros(0)
+    for _ in range(PCURVE_HALVINGS):
+        mid = 0.5 * (td[:-1] + td[1:])
+        Pm = uv_of(mid)
+        bad = np.linalg.norm(spl(mid) - Pm, axis=1) > target
+        if not bad.any():
+            break
+        td, Pd = np.concatenate((td, mid[bad])), np.vstack((Pd, Pm[bad]))
+        o = np.argsort(td)
+        td, Pd = td[o], Pd[o]
+        spl = interpolate_curve(td, Pd, k=3, breaks=[int(j) for j in np.searchsorted(td, tk)])
+    return spl
 
 
 def _piecewise(s: np.ndarray, P: np.ndarray, x: np.ndarray, kinks: list[int],
@@ -471,7 +495,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[_EdgeEnd] = []
-    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W")}
+    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W", "tau", "T")}
 
     def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
@@ -499,7 +523,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
                     if permits is not None:       # as the samples were mended
                         X = permits.points(le.index, X)
                     return (X - dom.plane[0]) @ dom.plane[1:3].T
-            spl = _pcurve_spline(le, tt[order], pts[order], kk, uv_of)
+            spl = _pcurve_spline(le, tt[order], pts[order], kk, uv_of, PCURVE_GAP * opts.tolerance)
             pcurves[le.index] = bspline_curve2d(spl.t, spl.c, spl.k)
             row.append(spl)
             g1 = _tangent(le, opts)
@@ -510,6 +534,12 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
                 uv = pts[:-1].copy()
             rows["uv"].append(uv)
             rows["X"].append(r.X[:-1])
+            if uv_of is not None:    # a pcurve checked against the domain map (_pcurve_spline)
+                tau, T = _along(le, r, spl, tt[order][kk], permits)
+            else:
+                tau, T = np.full((len(r.t) - 1, 2), np.nan), np.full((len(r.t) - 1, 3), np.nan)
+            rows["tau"].append(tau)
+            rows["T"].append(T)
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
             g2 = _continuity(le, opts) == "G2"
             if not g2:
@@ -544,12 +574,34 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             seams.append((j.point, SEAM_REACH * j.reach, j.rel))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
-                      W=v["W"] if np.isfinite(v["W"]).any() else None)
+                      W=v["W"] if np.isfinite(v["W"]).any() else None, tau=v["tau"], T=v["T"])
     permitted: dict[int, float] = {}
     for j in junctions:
         for index in j.edges:
             permitted[index] = max(permitted.get(index, 0.0), j.rel)
     return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones, seams)
+
+
+def _along(le, r, spl, kinks_t: np.ndarray, permits: Permits | None) -> tuple[np.ndarray, np.ndarray]:
+    """The fit's rows along edge ``le`` at its samples but the last (r.t[:-1]): (tau
+    (m-1, 2), T (m-1, 3)), the pcurve's unit direction dp/dt / |dp/dt| and the curve's
+    derivative over the pcurve's speed, dC/dt / |dp/dt| (so D_tau S = T is the curve's
+    own pace along the pcurve p = ``spl``; see FitData.bnd_tau).  NaN at the edge's
+    first sample (a vertex, where the loop may turn), at its curve's kinks (``kinks_t``,
+    where the pcurve is only C0) and where the samples were moved to mend a corner."""
+    t = r.t[:-1]
+    d = np.asarray(spl(t, 1), float)
+    speed = np.linalg.norm(d, axis=1)
+    D = r.D[:-1] * (-1.0 if le.reversed else 1.0)           # dC/dt
+    bad = speed <= 1e-300
+    bad[0] = True
+    if len(kinks_t):
+        span = max(float(np.ptp(r.t)), 1e-300)
+        bad |= np.abs(t[:, None] - np.asarray(kinks_t, float)[None, :]).min(1) <= 1e-9 * span
+    if permits is not None:
+        bad |= permits.moved(le.index, r.X[:-1])
+    s = np.where(bad, np.nan, 1.0 / np.maximum(speed, 1e-300))[:, None]
+    return d * s, D * s
 
 
 #: Where the neighbours' curvatures at a corner differ (Junction.rel beyond the curvature

@@ -212,6 +212,18 @@ class Permits:
             out[near] += (1.0 - x[near] ** 2 * (3.0 - 2.0 * x[near]))[:, None] * (c.point - own)
         return out
 
+    def moved(self, index: int, X: np.ndarray) -> np.ndarray:
+        """(m,) bool: which of the points X (m, 3) of edge ``index`` :meth:`points` moves
+        (within the reach of a corner whose edges' ends are apart)."""
+        X = np.asarray(X, float).reshape(-1, 3)
+        out = np.zeros(len(X), bool)
+        for c in self.corners:
+            if index not in c.edges or c.gap <= self.tolerance or c.ends is None:
+                continue
+            own = c.ends[0] if index == c.edges[0] else c.ends[1]
+            out |= np.linalg.norm(X - own, axis=1) < c.reach
+        return out
+
     def mends(self) -> bool:
         """Whether any corner's data are mended (its ends apart, or its faces at an angle)."""
         return any(c.gap > self.tolerance or c.normal is not None for c in self.corners)
