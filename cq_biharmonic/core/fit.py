@@ -183,7 +183,11 @@ G2_ROUNDS = 2
 #: nearly all of it along the edge (the fill's edge then misses its 3D curve at the same
 #: parameter), and in the middle of its long edges 3.4e-6 off, across.  With the rows
 #: (and its pcurves checked against the projection, see occt.hole._pcurve_spline) the
-#: fill meets the bars (7.3e-6 off before).
+#: fill meets the bars (7.3e-6 off before).  They are laid only when a fit without them
+#: (at both MARGINS and at ALT_DEGREE) misses: where the spans near the boundary are
+#: refined, the refined cubic they bring within the tolerances can ripple more than the
+#: fit without them (the mouse's side blend, which meets the bars at degree 4 without
+#: them: spread of mean curvature 0.018, ripple 0.013; with them a cubic, 0.032 and 0.029).
 ALONG = 3.0
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
@@ -972,8 +976,9 @@ class _Setup:
     step: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _setup(data: FitData, opts: FitOptions) -> _Setup:
-    """Centre the data, pad the parameter box, and place the starting knots."""
+def _setup(data: FitData, opts: FitOptions, rows_along: bool = True) -> _Setup:
+    """Centre the data, pad the parameter box, and place the starting knots; with the
+    rows along the boundary (FitData.bnd_T) where the data have them and ``rows_along``."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
@@ -1015,7 +1020,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     tri = (bool(g2.sum() >= TRI_SHARE * max(int(g1.sum()), 1) and g2.any())
            if opts.triharmonic is None else bool(opts.triharmonic))
-    along = (np.zeros(len(bnd_uv), bool) if d.bnd_T is None or d.bnd_tau is None or ALONG <= 0
+    along = (np.zeros(len(bnd_uv), bool) if not rows_along or d.bnd_T is None or d.bnd_tau is None or ALONG <= 0
              else np.isfinite(d.bnd_T).all(1) & np.isfinite(d.bnd_tau).all(1))
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
@@ -1410,9 +1415,10 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     """Fit the patch surface (see the module docstring) to ``data`` as ``opts`` say.
 
     Returns:
-        (surface, report) of the best fit found over MARGINS and the refinements.
+        (surface, report) of the best fit found over MARGINS and the refinements, then
+        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary.
     """
-    st = _setup(data, opts)
+    st = _setup(data, opts, rows_along=False)
     cache: dict = {}
     best = None
     for margins in MARGINS:
@@ -1424,7 +1430,15 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
             and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
-        best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE)), MARGINS[0], {}, best)
+        best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE), rows_along=False), MARGINS[0], {}, best)
+    if best[0] > 1.0:
+        sa = _setup(data, opts)
+        if sa.along.any():      # still a miss: with the rows along the boundary (see ALONG)
+            ca: dict = {}
+            for margins in MARGINS:
+                best = _refine(sa, margins, ca, best)
+                if not 1.0 < best[0] <= RETRY_BELOW:
+                    break
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
     return S, rep
