@@ -7,6 +7,9 @@ squares solution of
 * positions on the boundary:  S(p_j) = X_j          (residuals / (margin x gap tolerance))
 * tangent planes (G1 sides):  N_j . S_u(p_j) = 0,  N_j . S_v(p_j) = 0
                                                (residuals / (margin x angle tolerance))
+* along the boundary (a fit that misses without them): D_tau S(p_j) = T_j, the
+                              curve's derivative along the pcurve, along the curve and
+                              across it in the tangent plane (see ALONG)
 * the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices,
                               held loosely near the boundary where the boundary rows
                               decide and the discrete solution is least accurate
@@ -1256,7 +1259,7 @@ def _assemble(st: _Setup, tu: np.ndarray, tv: np.ndarray, r: int) -> dict:
     E = S.designs(st.pts, [(0, 0), (1, 0), (0, 1)])
     BtB, BtX = lb.gram(B[:, None, :]), lb.scatter(B[:, None, :], d.bnd_X[:, None, :])
     Ca, Xa = None, None
-    if st.along.any():      # the pace along the curve (ALONG), weighed as positions half a step away
+    if st.along.any():      # the derivative along the boundary (ALONG), weighed as positions half a step away
         a = st.along
         assert d.bnd_T is not None and d.bnd_tau is not None
         T = d.bnd_T[a]
