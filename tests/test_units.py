@@ -40,10 +40,10 @@ def test_basis_is_a_partition_of_unity_and_knot_breaks_lower_continuity():
     np.testing.assert_allclose(np.asarray(basis(x, t, 3).sum(axis=1)).ravel(), 1.0, atol=1e-14)
 
 
-def _disc_data(f, grad):
-    """FitData of the surface z = f(u, v) over the unit disc: 400 boundary samples with
-    their tangent planes (grad(u, v) -> (f_u, f_v)), check points between them, and 800
-    random interior points; also returns the interior points."""
+def _disc_data(f, grad, m: int = 400):
+    """FitData of the surface z = f(u, v) over the unit disc: m boundary samples with
+    their tangent planes (grad(u, v) -> (f_u, f_v)), check points halfway between them,
+    and 800 random interior points; also returns the interior points."""
     def pts(uv):
         return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
 
@@ -51,9 +51,9 @@ def _disc_data(f, grad):
         gu, gv = grad(uv[:, 0], uv[:, 1])
         n = np.column_stack([-gu, -gv, np.ones(len(uv))])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
-    a = 2 * np.pi * np.arange(400) / 400
+    a = 2 * np.pi * np.arange(m) / m
     b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / 400), np.sin(a + np.pi / 400)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
     rng = np.random.default_rng(2)
     r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
     inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
@@ -76,35 +76,22 @@ def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
 
 
 def _sparse_disc(m: int, along: bool):
-    """FitData of z = 0.3 (u^2 - v^2) + 0.1 u v^2 over the unit disc from m boundary
-    samples (with their tangent planes and, if ``along``, the boundary's derivative along
-    it, FitData.bnd_tau and bnd_T), check points halfway between them, and 800 interior
-    points; also the check points' exact 3D points."""
+    """:func:`_disc_data` of z = 0.3 (u^2 - v^2) + 0.1 u v^2 from m boundary samples, with
+    (if ``along``) the boundary's derivative along it (FitData.bnd_tau and bnd_T); also
+    the check points' exact 3D points."""
     def f(u, v):
         return 0.3 * (u * u - v * v) + 0.1 * u * v * v
 
     def grad(u, v):
         return 0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v
-
-    def pts(uv):
-        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
-
-    def normals(uv):
-        gu, gv = grad(uv[:, 0], uv[:, 1])
-        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
-        return n / np.linalg.norm(n, axis=1, keepdims=True)
-    a = 2 * np.pi * np.arange(m) / m
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
-    rng = np.random.default_rng(2)
-    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
-    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    data, _ = _disc_data(f, grad, m)
+    b = data.bnd_uv
     tau = np.column_stack([-b[:, 1], b[:, 0]])            # the boundary's unit direction, |dp/da| = 1
     gu, gv = grad(b[:, 0], b[:, 1])
     T = np.column_stack([tau, gu * tau[:, 0] + gv * tau[:, 1]])      # d/da of the 3D boundary
-    data = FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c),
-                   bnd_tau=tau if along else None, bnd_T=T if along else None)
-    return data, pts(c)
+    if along:
+        data = replace(data, bnd_tau=tau, bnd_T=T)
+    return data, data.chk_X.copy()
 
 
 @pytest.mark.parametrize("m", [60, 100])

@@ -979,9 +979,9 @@ class _Setup:
     step: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _setup(data: FitData, opts: FitOptions, rows_along: bool = True) -> _Setup:
-    """Centre the data, pad the parameter box, and place the starting knots; with the
-    rows along the boundary (FitData.bnd_T) where the data have them and ``rows_along``."""
+def _setup(data: FitData, opts: FitOptions) -> _Setup:
+    """Centre the data, pad the parameter box, and place the starting knots; the rows
+    along the boundary (FitData.bnd_T) where the data have them (see :func:`_no_along`)."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
@@ -1023,12 +1023,17 @@ def _setup(data: FitData, opts: FitOptions, rows_along: bool = True) -> _Setup:
     kappa = (float(np.abs(np.linalg.eigvalsh(W2)).max()) if g2.any() else 0.0) + 1.0 / size
     tri = (bool(g2.sum() >= TRI_SHARE * max(int(g1.sum()), 1) and g2.any())
            if opts.triharmonic is None else bool(opts.triharmonic))
-    along = (np.zeros(len(bnd_uv), bool) if not rows_along or d.bnd_T is None or d.bnd_tau is None or ALONG <= 0
+    along = (np.zeros(len(bnd_uv), bool) if d.bnd_T is None or d.bnd_tau is None or ALONG <= 0
              else np.isfinite(d.bnd_T).all(1) & np.isfinite(d.bnd_tau).all(1))
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
                   along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)))
+
+
+def _no_along(st: _Setup) -> _Setup:
+    """The same setup without the rows along the boundary."""
+    return replace(st, along=np.zeros_like(st.along))
 
 
 def _local_span(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
@@ -1421,7 +1426,8 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
         (surface, report) of the best fit found over MARGINS and the refinements, then
         (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary.
     """
-    st = _setup(data, opts, rows_along=False)
+    sa = _setup(data, opts)
+    st = _no_along(sa)
     cache: dict = {}
     best = None
     for margins in MARGINS:
@@ -1433,15 +1439,13 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
             and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
-        best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE), rows_along=False), MARGINS[0], {}, best)
-    if best[0] > 1.0:
-        sa = _setup(data, opts)
-        if sa.along.any():      # still a miss: with the rows along the boundary (see ALONG)
-            ca: dict = {}
-            for margins in MARGINS:
-                best = _refine(sa, margins, ca, best)
-                if not 1.0 < best[0] <= RETRY_BELOW:
-                    break
+        best = _refine(_no_along(_setup(data, replace(opts, degree=ALT_DEGREE))), MARGINS[0], {}, best)
+    if best[0] > 1.0 and sa.along.any():     # still a miss: with the rows along the boundary (see ALONG)
+        ca: dict = {}
+        for margins in MARGINS:
+            best = _refine(sa, margins, ca, best)
+            if not 1.0 < best[0] <= RETRY_BELOW:
+                break
     S, rep = best[1], best[2]
     S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
     return S, rep
