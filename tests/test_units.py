@@ -119,6 +119,70 @@ def test_the_fit_holds_its_pace_along_the_boundary_between_samples(m):
     assert sparse[1] < 1.5 * sparse[0], sparse
 
 
+def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
+    """z = 0.3 w log cosh((u - 0.4) / w), w = 0.025, over the disc (1200 samples): a front
+    across it whose curvature peaks at 12 in a band 0.05 wide.  With one refinement
+    allowed the fit's first halving cuts its score from a fold (180 degrees on 26 spans)
+    to 4 times the angle tolerance, fast enough to land in the rounds fit.CONVERGING
+    allows, and it meets the tolerances in one more; without them it misses (0.041 deg,
+    even after the second margins and degree 4)."""
+    w = 0.025
+    data, _ = _disc_data(lambda u, v: 0.3 * w * np.log(np.cosh((u - 0.4) / w)),
+                         lambda u, v: (0.3 * np.tanh((u - 0.4) / w), 0.0 * v), 1200)
+    opts = FitOptions(1e-6, 0.01, max_refinements=1)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements == 2, rep
+    n = S.normals(data.chk_uv)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 0)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements <= 1 and rep.angle_deg > 0.02, rep
+
+
+def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
+    """FitData of z = f(u, v) over the rectangle [0, L] x [0, W], as a rectangle domain
+    lays a strip: ``per`` boundary samples per unit length along its four sides with their
+    tangent planes, check points halfway between them, 1500 random interior points."""
+    sides = []
+    for (x0, y0), (x1, y1) in (((0, 0), (L, 0)), ((L, 0), (L, W)), ((L, W), (0, W)), ((0, W), (0, 0))):
+        n = int(per * math.hypot(x1 - x0, y1 - y0))
+        t = np.arange(n) / n
+        sides.append(np.column_stack([x0 + (x1 - x0) * t, y0 + (y1 - y0) * t]))
+    b = np.vstack(sides)
+    c = 0.5 * (b + np.roll(b, -1, axis=0))
+    rng = np.random.default_rng(1)
+    inner = np.column_stack([rng.uniform(0.2, L - 0.2, 1500), rng.uniform(0.2, W - 0.2, 1500)])
+
+    def pts(uv):
+        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
+
+    def normals(uv):
+        gu, gv = grad(uv[:, 0], uv[:, 1])
+        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+
+
+def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
+    """z = 2 sin(u / 2) + 0.05 v^2 over a strip 60 x 6 laid as a rectangle domain: its
+    sides are the surface's clamped ends (fit.BOX_SIDE_TOL), the misses along them halve
+    only the spans along them, and the fit meets the tolerances at the check points
+    (measured against f: 8.7e-7) with 10 spans across.  Padded into a larger box as any
+    other domain (BOX_SIDE_TOL < 0), refining across too, it misses (2.3e-5)."""
+    data = _strip_data(lambda u, v: 2.0 * np.sin(u / 2.0) + 0.05 * v * v,
+                       lambda u, v: (np.cos(u / 2.0), 0.1 * v))
+    opts = FitOptions(1e-6, 0.01)
+    S, rep = fit_surface(data, opts)
+    n = S.normals(data.chk_uv)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+    assert rep.cells[1] <= 12, rep
+    monkeypatch.setattr(_fit, "BOX_SIDE_TOL", -1.0)
+    S, rep = fit_surface(data, opts)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() > 5e-6, rep
+
+
 def _spd_on_grid(nu, nv, seed=3):
     """A random symmetric positive definite (3n, 3n) matrix on the fit's interleaved unknowns
     with the fit's sparsity: poles within 3 of each other in u and v coupled, x, y, z too."""
