@@ -140,6 +140,51 @@ def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
     assert rep.refinements <= 1 and rep.angle_deg > 0.02, rep
 
 
+def test_the_fit_is_judged_against_the_angle_the_data_permit(monkeypatch):
+    """The disc's normals tilted by 0.02 deg towards the boundary's tangent on an arc (an
+    edge that leaves its face's tangent plane): no surface through the boundary has them
+    there.  Given that allowance (FitData.bnd_angle_allow: 0.03 deg on the arc) the fit
+    is judged against it and ends at its first solve; without it, it misses by twice the
+    tolerance and solves again (finer spans, tighter margins, degree 4) in vain.  Either
+    way it stays on z = f: within 1e-6 of it and within 0.01 deg of its normals, measured
+    from f."""
+    def f(u, v):
+        return 0.3 * (u * u - v * v) + 0.1 * u * v * v
+
+    def grad(u, v):
+        return 0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v
+    data, _ = _disc_data(f, grad)
+
+    def tilted(uv, N):
+        gu, gv = grad(uv[:, 0], uv[:, 1])
+        t = np.column_stack([-uv[:, 1], uv[:, 0], -gu * uv[:, 1] + gv * uv[:, 0]])    # the boundary's tangent
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
+        arc = uv[:, 1] > 0.5
+        a = np.radians(0.02) * arc[:, None]
+        return N * np.cos(a) + t * np.sin(a), np.where(arc, 0.03, np.nan)
+    Nb, ab = tilted(data.bnd_uv, data.bnd_N)
+    Nc, ac = tilted(data.chk_uv, data.chk_N)
+    solves = []
+    measure = _fit._measure
+
+    def counted(st, A, S):
+        solves.append(S.P.shape)
+        return measure(st, A, S)
+    monkeypatch.setattr(_fit, "_measure", counted)
+    for allow in (True, False):
+        solves.clear()
+        d = replace(data, bnd_N=Nb, chk_N=Nc)
+        if allow:
+            d = replace(d, bnd_angle_allow=ab, chk_angle_allow=ac)
+        S, rep = fit_surface(d, FitOptions(1e-6, 0.01))
+        n = S.normals(data.chk_uv)
+        given = np.degrees(np.arccos(np.clip((n * Nc).sum(1), -1, 1)))
+        assert (len(solves) == 1) if allow else (len(solves) >= 2), solves
+        assert (given <= np.where(np.isfinite(ac), ac, 0.01)).all() if allow else given.max() > 0.01
+        assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+        assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+
+
 def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
     """FitData of z = f(u, v) over the rectangle [0, L] x [0, W], as a rectangle domain
     lays a strip: ``per`` boundary samples per unit length along its four sides with their
@@ -737,6 +782,37 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1.5e-6
     assert ms.own_edge_gap(faces) < 1.5e-6
     assert res.report.max_gap < 1.5e-6 and res.report.max_angle_deg < 0.01, str(res.report)
+
+
+def test_the_fit_rows_carry_the_angle_the_data_permit(monkeypatch):
+    """The modelled bottle's shoulder fillet (benchmarks/parts.py): its swept faces meet at
+    0.29 deg at two of its corners and one of its edges leaves its face's tangent plane by
+    up to 0.08 deg (occt.permits).  The rows handed to the fit carry at every sample and
+    check point the angle those data permit less what the corner mend turned the normals
+    by (FitData.bnd_angle_allow): never below the tolerance, up to the corners' 0.29 deg
+    plus the tolerance near them, the tolerance on about half of the boundary."""
+    import warnings
+
+    import cq_biharmonic as cqb
+    from cq_biharmonic.occt import hole as _hole
+    c, _ = _corpus_hole(monkeypatch, "bottle_shoulder_fillet")
+    seen: list = []
+    orig = _hole._edge_curves
+
+    def spy(loops, smp, dom, opts, permits=None):
+        out = orig(loops, smp, dom, opts, permits)
+        seen.append((permits, out.rows))
+        return out
+    monkeypatch.setattr(_hole, "_edge_curves", spy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cqb.FillWarning)
+        cqb.fill_holes(c.shell, c.holes)
+    permits, rows = seen[-1]
+    side = max(k.angle_deg for k in permits.corners)
+    assert side == pytest.approx(0.291, abs=2e-3) and max(permits.tilt(i) for i in permits.tilts) > 0.05
+    for allow in (rows.angle_allow, rows.chk_angle_allow):
+        assert allow.min() >= 0.01 and allow.max() <= side + 0.01 + 1e-9
+        assert allow.max() > side and 0.3 < (allow > 0.01 + 1e-9).mean() < 0.7
 
 
 def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):
