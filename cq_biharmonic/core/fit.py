@@ -1483,7 +1483,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             near_miss = (score <= NEAR_MISS and S.P.shape[0] * S.P.shape[1] <= EXTRA_POLES
                          and r < opts.max_refinements + EXTRA_ROUNDS)
             if not (converging or near_miss):
-                break                   # the extra rounds are for near misses on small grids
+                break       # the extra rounds: near misses on small grids, fits converging fast
         prev, near = score, S
         bad = (rg > REFINE_AT) | (ra > REFINE_AT)
         where = st.pts[bad]
