@@ -44,6 +44,18 @@ def _disc_data(f, grad, m: int = 400):
     """FitData of the surface z = f(u, v) over the unit disc: m boundary samples with
     their tangent planes (grad(u, v) -> (f_u, f_v)), check points halfway between them,
     and 800 random interior points; also returns the interior points."""
+    a = 2 * np.pi * np.arange(m) / m
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    return _graph_data(f, grad, b, c, inner), inner
+
+
+def _graph_data(f, grad, b: np.ndarray, c: np.ndarray, inner: np.ndarray) -> FitData:
+    """FitData of the surface z = f(u, v) (grad(u, v) -> (f_u, f_v)) at boundary samples b,
+    check points c (with their tangent planes) and interior points inner, all (#,2)."""
     def pts(uv):
         return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
 
@@ -51,13 +63,7 @@ def _disc_data(f, grad, m: int = 400):
         gu, gv = grad(uv[:, 0], uv[:, 1])
         n = np.column_stack([-gu, -gv, np.ones(len(uv))])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
-    a = 2 * np.pi * np.arange(m) / m
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
-    rng = np.random.default_rng(2)
-    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
-    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
-    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c)), inner
+    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
 
 
 def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
@@ -198,15 +204,7 @@ def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
     c = 0.5 * (b + np.roll(b, -1, axis=0))
     rng = np.random.default_rng(1)
     inner = np.column_stack([rng.uniform(0.2, L - 0.2, 1500), rng.uniform(0.2, W - 0.2, 1500)])
-
-    def pts(uv):
-        return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
-
-    def normals(uv):
-        gu, gv = grad(uv[:, 0], uv[:, 1])
-        n = np.column_stack([-gu, -gv, np.ones(len(uv))])
-        return n / np.linalg.norm(n, axis=1, keepdims=True)
-    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    return _graph_data(f, grad, b, c, inner)
 
 
 def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
