@@ -44,18 +44,6 @@ def _disc_data(f, grad, m: int = 400):
     """FitData of the surface z = f(u, v) over the unit disc: m boundary samples with
     their tangent planes (grad(u, v) -> (f_u, f_v)), check points halfway between them,
     and 800 random interior points; also returns the interior points."""
-    a = 2 * np.pi * np.arange(m) / m
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
-    rng = np.random.default_rng(2)
-    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
-    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
-    return _graph_data(f, grad, b, c, inner), inner
-
-
-def _graph_data(f, grad, b: np.ndarray, c: np.ndarray, inner: np.ndarray) -> FitData:
-    """FitData of the surface z = f(u, v) (grad(u, v) -> (f_u, f_v)) at boundary samples b,
-    check points c (with their tangent planes) and interior points inner, all (#,2)."""
     def pts(uv):
         return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
 
@@ -63,7 +51,13 @@ def _graph_data(f, grad, b: np.ndarray, c: np.ndarray, inner: np.ndarray) -> Fit
         gu, gv = grad(uv[:, 0], uv[:, 1])
         n = np.column_stack([-gu, -gv, np.ones(len(uv))])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
-    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
+    a = 2 * np.pi * np.arange(m) / m
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c)), inner
 
 
 def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
@@ -123,107 +117,6 @@ def test_the_fit_holds_its_pace_along_the_boundary_between_samples(m):
         S, _ = fit_surface(data, replace(opts, cells=60))
         sparse.append(float(np.linalg.norm(S(data.chk_uv) - Xc, axis=1).max()))
     assert sparse[1] < 1.5 * sparse[0], sparse
-
-
-def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
-    """z = 0.3 w log cosh((u - 0.4) / w), w = 0.025, over the disc (1200 samples): a front
-    across it whose curvature peaks at 12 in a band 0.05 wide.  With one refinement
-    allowed the fit's first halving cuts its score from a fold (180 degrees on 26 spans)
-    to 4 times the angle tolerance, fast enough to land in the rounds fit.CONVERGING
-    allows, and it meets the tolerances in one more; without them it misses (0.041 deg,
-    even after the second margins and degree 4)."""
-    w = 0.025
-    data, _ = _disc_data(lambda u, v: 0.3 * w * np.log(np.cosh((u - 0.4) / w)),
-                         lambda u, v: (0.3 * np.tanh((u - 0.4) / w), 0.0 * v), 1200)
-    opts = FitOptions(1e-6, 0.01, max_refinements=1)
-    S, rep = fit_surface(data, opts)
-    assert rep.refinements == 2, rep
-    n = S.normals(data.chk_uv)
-    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
-    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
-    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 0)
-    S, rep = fit_surface(data, opts)
-    assert rep.refinements <= 1 and rep.angle_deg > 0.02, rep
-
-
-def test_the_fit_is_judged_against_the_angle_the_data_permit(monkeypatch):
-    """The disc's normals tilted by 0.02 deg towards the boundary's tangent on an arc (an
-    edge that leaves its face's tangent plane): no surface through the boundary has them
-    there.  Given that allowance (FitData.bnd_angle_allow: 0.03 deg on the arc) the fit
-    is judged against it and ends at its first solve; without it, it misses by twice the
-    tolerance and solves again (finer spans, tighter margins, degree 4) in vain.  Either
-    way it stays on z = f: within 1e-6 of it and within 0.01 deg of its normals, measured
-    from f."""
-    def f(u, v):
-        return 0.3 * (u * u - v * v) + 0.1 * u * v * v
-
-    def grad(u, v):
-        return 0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v
-    data, _ = _disc_data(f, grad)
-
-    def tilted(uv, N):
-        gu, gv = grad(uv[:, 0], uv[:, 1])
-        t = np.column_stack([-uv[:, 1], uv[:, 0], -gu * uv[:, 1] + gv * uv[:, 0]])    # the boundary's tangent
-        t /= np.linalg.norm(t, axis=1, keepdims=True)
-        arc = uv[:, 1] > 0.5
-        a = np.radians(0.02) * arc[:, None]
-        return N * np.cos(a) + t * np.sin(a), np.where(arc, 0.03, np.nan)
-    Nb, ab = tilted(data.bnd_uv, data.bnd_N)
-    Nc, ac = tilted(data.chk_uv, data.chk_N)
-    solves = []
-    measure = _fit._measure
-
-    def counted(st, A, S):
-        solves.append(S.P.shape)
-        return measure(st, A, S)
-    monkeypatch.setattr(_fit, "_measure", counted)
-    for allow in (True, False):
-        solves.clear()
-        d = replace(data, bnd_N=Nb, chk_N=Nc)
-        if allow:
-            d = replace(d, bnd_angle_allow=ab, chk_angle_allow=ac)
-        S, rep = fit_surface(d, FitOptions(1e-6, 0.01))
-        n = S.normals(data.chk_uv)
-        given = np.degrees(np.arccos(np.clip((n * Nc).sum(1), -1, 1)))
-        assert (len(solves) == 1) if allow else (len(solves) >= 2), solves
-        assert (given <= np.where(np.isfinite(ac), ac, 0.01)).all() if allow else given.max() > 0.01
-        assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
-        assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
-
-
-def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
-    """FitData of z = f(u, v) over the rectangle [0, L] x [0, W], as a rectangle domain
-    lays a strip: ``per`` boundary samples per unit length along its four sides with their
-    tangent planes, check points halfway between them, 1500 random interior points."""
-    sides = []
-    for (x0, y0), (x1, y1) in (((0, 0), (L, 0)), ((L, 0), (L, W)), ((L, W), (0, W)), ((0, W), (0, 0))):
-        n = int(per * math.hypot(x1 - x0, y1 - y0))
-        t = np.arange(n) / n
-        sides.append(np.column_stack([x0 + (x1 - x0) * t, y0 + (y1 - y0) * t]))
-    b = np.vstack(sides)
-    c = 0.5 * (b + np.roll(b, -1, axis=0))
-    rng = np.random.default_rng(1)
-    inner = np.column_stack([rng.uniform(0.2, L - 0.2, 1500), rng.uniform(0.2, W - 0.2, 1500)])
-    return _graph_data(f, grad, b, c, inner)
-
-
-def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
-    """z = 2 sin(u / 2) + 0.05 v^2 over a strip 60 x 6 laid as a rectangle domain: its
-    sides are the surface's clamped ends (fit.BOX_SIDE_TOL), the misses along them halve
-    only the spans along them, and the fit meets the tolerances at the check points
-    (measured against f: 8.7e-7) with 10 spans across.  Padded into a larger box as any
-    other domain (BOX_SIDE_TOL < 0), refining across too, it misses (2.3e-5)."""
-    data = _strip_data(lambda u, v: 2.0 * np.sin(u / 2.0) + 0.05 * v * v,
-                       lambda u, v: (np.cos(u / 2.0), 0.1 * v))
-    opts = FitOptions(1e-6, 0.01)
-    S, rep = fit_surface(data, opts)
-    n = S.normals(data.chk_uv)
-    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
-    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
-    assert rep.cells[1] <= 12, rep
-    monkeypatch.setattr(_fit, "BOX_SIDE_TOL", -1.0)
-    S, rep = fit_surface(data, opts)
-    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() > 5e-6, rep
 
 
 def _spd_on_grid(nu, nv, seed=3):
@@ -780,37 +673,6 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1.5e-6
     assert ms.own_edge_gap(faces) < 1.5e-6
     assert res.report.max_gap < 1.5e-6 and res.report.max_angle_deg < 0.01, str(res.report)
-
-
-def test_the_fit_rows_carry_the_angle_the_data_permit(monkeypatch):
-    """The modelled bottle's shoulder fillet (benchmarks/parts.py): its swept faces meet at
-    0.29 deg at two of its corners and one of its edges leaves its face's tangent plane by
-    up to 0.08 deg (occt.permits).  The rows handed to the fit carry at every sample and
-    check point the angle those data permit less what the corner mend turned the normals
-    by (FitData.bnd_angle_allow): never below the tolerance, up to the corners' 0.29 deg
-    plus the tolerance near them, the tolerance on about half of the boundary."""
-    import warnings
-
-    import cq_biharmonic as cqb
-    from cq_biharmonic.occt import hole as _hole
-    c, _ = _corpus_hole(monkeypatch, "bottle_shoulder_fillet")
-    seen: list = []
-    orig = _hole._edge_curves
-
-    def spy(loops, smp, dom, opts, permits=None):
-        out = orig(loops, smp, dom, opts, permits)
-        seen.append((permits, out.rows))
-        return out
-    monkeypatch.setattr(_hole, "_edge_curves", spy)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", cqb.FillWarning)
-        cqb.fill_holes(c.shell, c.holes)
-    permits, rows = seen[-1]
-    side = max(k.angle_deg for k in permits.corners)
-    assert side == pytest.approx(0.291, abs=2e-3) and max(permits.tilt(i) for i in permits.tilts) > 0.05
-    for allow in (rows.angle_allow, rows.chk_angle_allow):
-        assert allow.min() >= 0.01 and allow.max() <= side + 0.01 + 1e-9
-        assert allow.max() > side and 0.3 < (allow > 0.01 + 1e-9).mean() < 0.7
 
 
 def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):

@@ -1,8 +1,7 @@
 """Fit: a tensor-product B-spline surface over the domain, fitted to the biharmonic solution.
 
 The surface S(u, v) (u, v the domain coordinates, degree 3 x 3 by default,
-uniform clamped knots over the domain's bounding box, padded but for a rectangle
-domain, whose sides become the surface's own ends: BOX_SIDE_TOL) is the weighted least
+uniform clamped knots over the domain's bounding box) is the weighted least
 squares solution of
 
 * positions on the boundary:  S(p_j) = X_j          (residuals / (margin x gap tolerance))
@@ -63,10 +62,8 @@ added into the pole grid's offset form (:class:`Banded`: each pole's couplings w
 the poles at most k away), which goes into LAPACK's band storage by slices.  The knots are refined locally
 (the spans around the points that miss the tolerances are halved, degree unchanged)
 until the measured gap and normal angle at the samples and at check points between
-them meet the tolerances (the angle where the data permit more: what they permit,
-FitData.bnd_angle_allow), refining stops helping, the refinement budget is spent (a
-fit converging fast takes up to CONVERGING_ROUNDS more) or the next halving would
-exceed MAX_POLES.  A near miss is fitted again with tighter
+them meet the tolerances, refining stops helping, the refinement budget is spent or
+the next halving would exceed MAX_POLES.  A near miss is fitted again with tighter
 position margins (MARGINS), from the starting knots again (starting at the knots the
 first pass ended with saves factorisations, but on a bare star wire it missed the gap
 where the fresh pass met it).
@@ -76,7 +73,6 @@ Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geom
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -172,16 +168,6 @@ RETRY_BELOW = 20.0
 NEAR_MISS = 3.0
 EXTRA_ROUNDS = 1
 EXTRA_POLES = 2500
-#: A pass whose last allowed refinement cut its score by at least CONVERGING, at a rate
-#: that reaches the tolerances within CONVERGING_ROUNDS more halvings, takes them (while
-#: the grid stays within MAX_POLES): such fits converge steadily and were only stopped by
-#: the count (the mouse's back blend, a strip 63 x 11 on its box, see BOX_SIDE_TOL:
-#: 9.6e-4, 1.4e-4, 1.6e-5 at the last allowed round, then 4.8e-6 and 9.0e-7).  Fits that
-#: slow down (data a surface cannot meet) do not qualify.  With a third round allowed,
-#: its spans along the side became a twelfth of the mesh's spacing and the fit pleated
-#: inside (its normal turned 179 degrees between two mesh vertices near the side).
-CONVERGING = 3.0
-CONVERGING_ROUNDS = 2
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -206,20 +192,6 @@ G2_ROUNDS = 2
 #: fit without them (the mouse's side blend, which meets the bars at degree 4 without
 #: them: spread of mean curvature 0.018, ripple 0.013; with them a cubic, 0.032 and 0.029).
 ALONG = 3.0
-#: A domain whose boundary lies on the sides of its bounding box (a rectangle domain, see
-#: :mod:`cq_biharmonic.core.domain`) is fitted on that box unpadded: its sides are the
-#: surface's clamped ends, along which the surface and its cross derivative are
-#: univariate splines in the knots along the side (the first two rows of poles), so a
-#: point there that misses halves only the spans along its side (at the box's corners,
-#: both).  Halving the spans across as well, as for a boundary inside the box, helps
-#: nothing there and leaves ever thinner spans at the side that fold: the mouse's back
-#: blend, a strip of 63 x 11, went from 1.0e-3 to 1.8e-6 in three refinements and then
-#: folded (180 degrees along a side at 29 poles across); on its box it lands at 9.0e-7 in
-#: four, with 21 poles across.  Not where curvature rows are imposed (G2): the surface's
-#: second derivative across a clamped side depends on the spans across, and the rod's
-#: window, a strip 0.42 wide filled G2, missed by 4.2e-6 and 0.028 deg on its box (2.3e-6
-#: and 0.019 deg padded).  Sides are recognised within BOX_SIDE_TOL of the box's size.
-BOX_SIDE_TOL = 1e-9
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
 WEIGHT_FLOOR_ANGLE_DEG = 5e-3
@@ -916,13 +888,6 @@ class FitData:
             p the pcurve), NaN rows where not imposed (the edges' ends, corners): the
             fit meets D_tau S = T there (see ALONG), so the surface runs along the
             curve at the pcurve's own pace between the samples; None: nowhere.
-        bnd_angle_allow, chk_angle_allow: (#b,) and (#c,) the angle (degrees) the fit may
-            keep from bnd_N / chk_N at each sample and check point where the data permit
-            more than the angle tolerance (an edge that leaves its face's tangent plane,
-            the reach of a corner whose faces meet at an angle: the normals there are
-            what no surface through the samples can have); the fit is judged and refined
-            relative to them (its weights are not changed: where it can do better, it
-            does); NaN or None: the tolerance.  Positions get no such allowance.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -939,8 +904,6 @@ class FitData:
     quad_ref: np.ndarray | None = None
     bnd_tau: np.ndarray | None = None
     bnd_T: np.ndarray | None = None
-    bnd_angle_allow: np.ndarray | None = None
-    chk_angle_allow: np.ndarray | None = None
 
 
 @dataclass
@@ -957,8 +920,7 @@ class FitOptions:
             ``cells`` is None (a caller's own spans are taken as given).
         max_refinements: rounds of local knot refinement (the spans around the points
             that miss the tolerances are halved) the fit may take (EXTRA_ROUNDS more for a
-            near miss, NEAR_MISS; up to CONVERGING_ROUNDS more for a fit converging fast
-            enough to land in them, CONVERGING).
+            near miss, NEAR_MISS).
         int_sigma: how closely (length) the interior is held to the solution; None:
             1e-2 of the domain size.
         fairness: factor on the fairness energy over the domain (ENERGY; the one over
@@ -1015,7 +977,6 @@ class _Setup:
     stretch: np.ndarray = field(default_factory=lambda: np.zeros(0))
     along: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     step: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    angle_allow: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _setup(data: FitData, opts: FitOptions) -> _Setup:
@@ -1024,17 +985,12 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
-                data.quad_ref, data.bnd_tau, data.bnd_T, data.bnd_angle_allow,
-                data.chk_angle_allow)
+                data.quad_ref, data.bnd_tau, data.bnd_T)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
     size = float(np.max(hi - lo))
-    # a boundary on its box's sides (a rectangle domain) makes them the surface's own
-    # clamped ends (see BOX_SIDE_TOL) unless curvature rows are imposed; any other is
-    # padded into the box
-    curved = d.bnd_W is not None and bool(np.isfinite(d.bnd_W).all((1, 2)).any())
-    pad = 0.0 if not curved and _on_box(bnd_uv, lo, hi, size).all() else 0.02 * size
+    pad = 0.02 * size
     lo, hi = lo - pad, hi + pad
     ext = hi - lo
     sigma_i = opts.int_sigma if opts.int_sigma is not None else 1e-2 * size
@@ -1056,10 +1012,6 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     # too short to fit anything in, and a second derivative there that ruins the conditioning)
     bu = _merge_close(brk[:, 0], BREAK_MERGE * ext[0] / cells0[0])
     bv = _merge_close(brk[:, 1], BREAK_MERGE * ext[1] / cells0[1])
-    # a break on a side of an unpadded box (BOX_SIDE_TOL) is the surface's own end there
-    side = BOX_SIDE_TOL * size
-    bu = bu[(bu > lo[0] + side) & (bu < hi[0] - side)]
-    bv = bv[(bv > lo[1] + side) & (bv < hi[1] - side)]
     k = opts.degree
     t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), k, bu),
                knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), k, bv))
@@ -1076,27 +1028,7 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
-                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)),
-                  _angle_allowances(d, opts))
-
-
-def _angle_allowances(d: FitData, opts: FitOptions) -> np.ndarray:
-    """(#c + #b,) the angle (degrees) each point the fit is judged at may keep (check
-    points first, as _Setup.pts): the tolerance, or FitData's allowance where larger."""
-    out = []
-    for allow, n in ((d.chk_angle_allow, len(d.chk_uv)), (d.bnd_angle_allow, len(d.bnd_uv))):
-        a = np.full(n, float(opts.angle_tol_deg))
-        if allow is not None:
-            a = np.maximum(a, np.nan_to_num(np.asarray(allow, float).reshape(n), nan=0.0))
-        out.append(a)
-    return np.concatenate(out)
-
-
-def _on_box(uv: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: float) -> np.ndarray:
-    """(#p,) whether points uv (#p,2) lie on a side of the box [lo, hi] (within BOX_SIDE_TOL
-    of the box's size)."""
-    tol = BOX_SIDE_TOL * size
-    return ((np.abs(uv - lo) <= tol) | (np.abs(uv - hi) <= tol)).any(axis=1)
+                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)))
 
 
 def _no_along(st: _Setup) -> _Setup:
@@ -1438,8 +1370,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
     tu, tv = st.t_start
     prev = np.inf
     near: Surface | None = None
-    extra = max(EXTRA_ROUNDS, CONVERGING_ROUNDS)
-    for r in range(opts.max_refinements + extra + 1):
+    for r in range(opts.max_refinements + EXTRA_ROUNDS + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
         if key not in cache:
             cache[key] = _assemble(st, tu, tv, r)
@@ -1463,39 +1394,24 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
         curv = _curvature_errors(st, A, x) if st.g2.any() else np.zeros(0)
         rep = FitReport(float(gaps.max()), float(angs.max()), (len(np.unique(tu)) - 1, len(np.unique(tv)) - 1), r,
                         float(curv.max()) if len(curv) else 0.0)
-        # angles over what each point may keep (the tolerance, or more where the data
-        # permit no less: FitData.bnd_angle_allow)
-        rg, ra = gaps / opts.gap_tol, angs / st.angle_allow
-        fg, fa = float(rg.max()), float(ra.max())
-        score = max(fg, fa, rep.curvature / CURVATURE_TOL)
+        score = max(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg, rep.curvature / CURVATURE_TOL)
         # the other figure decides between fits whose worst one ties (within TIE): a
         # corner's angle that no fit can lower must not keep a fit with the larger gap
-        other = min(fg, fa)
+        other = min(rep.gap / opts.gap_tol, rep.angle_deg / opts.angle_tol_deg)
         if best is None or score < best[0] * (1.0 - TIE) or (score <= best[0] * (1.0 + TIE) and other < best[3]):
-            best = (score, S, rep, other, fg, fa)
+            best = (score, S, rep, other)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
-        if r >= opts.max_refinements:
-            rate = prev / score
-            left = opts.max_refinements + CONVERGING_ROUNDS - r
-            converging = (bool(np.isfinite(prev)) and rate >= CONVERGING
-                          and math.log(max(score, 1.0)) <= left * math.log(rate))
-            near_miss = (score <= NEAR_MISS and S.P.shape[0] * S.P.shape[1] <= EXTRA_POLES
-                         and r < opts.max_refinements + EXTRA_ROUNDS)
-            if not (converging or near_miss):
-                break       # the extra rounds: near misses on small grids, fits converging fast
+        if r >= opts.max_refinements and (score > NEAR_MISS or S.P.shape[0] * S.P.shape[1] > EXTRA_POLES):
+            break                       # the extra rounds are for near misses on small grids
         prev, near = score, S
-        bad = (rg > REFINE_AT) | (ra > REFINE_AT)
+        bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
         where = st.pts[bad]
         if len(curv):
             where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))
-        # local refinement: halve the knot spans that hold bad points; a point on a side
-        # of the box halves only the spans along it (BOX_SIDE_TOL)
-        tol = BOX_SIDE_TOL * float(st.ext.max())
-        on_v = (np.abs(where[:, 1] - tv[0]) <= tol) | (np.abs(where[:, 1] - tv[-1]) <= tol)
-        on_u = (np.abs(where[:, 0] - tu[0]) <= tol) | (np.abs(where[:, 0] - tu[-1]) <= tol)
-        tu_next = _split_spans(tu, where[~on_u | on_v, 0], k, st.bu, 0.5 * A["h"])
-        tv_next = _split_spans(tv, where[~on_v | on_u, 1], k, st.bv, 0.5 * A["h"])
+        # local refinement: halve the knot spans that hold bad points
+        tu_next = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
+        tv_next = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
         if (len(tu_next) - k - 1) * (len(tv_next) - k - 1) > MAX_POLES:
             break
         tu, tv = tu_next, tv_next
@@ -1521,7 +1437,7 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     assert best is not None
     rep = best[2]
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
-            and best[4] >= best[5]):
+            and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
         best = _refine(_no_along(_setup(data, replace(opts, degree=ALT_DEGREE))), MARGINS[0], {}, best)
     if best[0] > 1.0 and sa.along.any():     # still a miss: with the rows along the boundary (see ALONG)

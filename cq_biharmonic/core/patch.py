@@ -66,9 +66,6 @@ class BoundaryRows:
         tau, T: (#b,2) unit domain directions of the pcurves at the samples and (#b,3)
             the curve's derivative along them (see FitData.bnd_tau), NaN rows where not
             imposed; None: nowhere.
-        angle_allow, chk_angle_allow: (#b,) and (#c,) the angle (degrees) the data permit
-            at the samples and check points (see FitData.bnd_angle_allow); NaN or None:
-            the tolerance.
     """
     uv: np.ndarray
     X: np.ndarray
@@ -80,8 +77,6 @@ class BoundaryRows:
     W: np.ndarray | None = None
     tau: np.ndarray | None = None
     T: np.ndarray | None = None
-    angle_allow: np.ndarray | None = None
-    chk_angle_allow: np.ndarray | None = None
 
 
 class Patch:
@@ -276,8 +271,7 @@ class Patch:
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(quad), quad_w=triangle_areas(V, F), breaks_uv=brk,
                        bnd_W=rows.W, quad_ref=qref,
-                       bnd_tau=None if rows.tau is None else to_fit(rows.tau), bnd_T=rows.T,
-                       bnd_angle_allow=rows.angle_allow, chk_angle_allow=rows.chk_angle_allow)
+                       bnd_tau=None if rows.tau is None else to_fit(rows.tau), bnd_T=rows.T)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
@@ -291,12 +285,9 @@ class Patch:
         W = None if rows.W is None else np.concatenate((rows.W, np.full((len(uv), 3, 3), np.nan)))
         tau = None if rows.tau is None else np.vstack((rows.tau, np.full((len(uv), 2), np.nan)))
         T = None if rows.T is None else np.vstack((rows.T, np.full((len(uv), 3), np.nan)))
-        allow = None if rows.angle_allow is None else np.concatenate((rows.angle_allow, np.full(len(uv), np.nan)))
-        chk_allow = (None if rows.chk_angle_allow is None
-                     else np.concatenate((rows.chk_angle_allow, np.full(len(cuv), np.nan))))
         return BoundaryRows(np.vstack((rows.uv, uv)), np.vstack((rows.X, X)), np.vstack((rows.N, N)),
                             np.vstack((rows.chk_uv, cuv)), np.vstack((rows.chk_X, cX)),
-                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W, tau, T, allow, chk_allow)
+                            np.vstack((rows.chk_N, cN)), rows.breaks_uv, W, tau, T)
 
     def fit_best(self, U: np.ndarray, rows_for: Callable[[int], BoundaryRows], options: FitOptions,
                  cells: Sequence[int], rotate: bool = False,

@@ -357,8 +357,6 @@ class _Samples:
     segs: list[list[int]]
     kinks: list[list[list[int]]]
     offsets: dict[int, float] = field(default_factory=dict)
-    #: per (loop, edge) position, the normals :func:`_mend_corners` turned, as sampled
-    normals0: dict[tuple[int, int], np.ndarray] = field(default_factory=dict)
 
 
 def _segments(loops: list[Loop], opts: Options) -> list[list[int]]:
@@ -497,21 +495,12 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[_EdgeEnd] = []
-    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W", "tau", "T", "a", "ca")}
+    rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W", "tau", "T")}
 
     def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
             return X, N
         return permits.points(le.index, X), permits.normals(le.index, X, N)
-
-    def allowed(le, X: np.ndarray, N0: np.ndarray, N: np.ndarray) -> np.ndarray:
-        """(m,) the angle the fit may keep from the (mended) normals N at X: what the
-        data permit against the face's normals N0 less what the mend turned them by."""
-        if permits is None:
-            return np.full(len(X), np.nan)
-        ang = permits.allowance(le.index, X, opts.tolerance, opts.angle_tolerance)[1]
-        turned = np.degrees(np.arccos(np.clip(np.nan_to_num((N * N0).sum(1), nan=1.0), -1.0, 1.0)))
-        return np.maximum(ang - turned, opts.angle_tolerance)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         F = None if dom.fine is None else dom.fine[li]
@@ -552,7 +541,6 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             rows["tau"].append(tau)
             rows["T"].append(T)
             rows["N"].append((r.N if g1 else np.full_like(r.N, np.nan))[:-1])     # turned at corners
-            rows["a"].append(allowed(le, r.X[:-1], smp.normals0.get((li, ei), r.N)[:-1], r.N[:-1]))
             g2 = _continuity(le, opts) == "G2"
             if not g2:
                 W = np.full((len(r.t), 3, 3), np.nan)
@@ -569,10 +557,9 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
             rows["cX"].append(cX)
             rows["cN"].append(cN if g1 else np.full_like(rm.N, np.nan))
-            rows["ca"].append(allowed(le, rm.X, rm.N, cN))
             off += m
         splines.append(row)
-    v = {k: np.vstack(x) if k not in ("a", "ca") else np.concatenate(x) for k, x in rows.items()}
+    v = {k: np.vstack(x) for k, x in rows.items()}
     junctions = _curvature_junctions(ends, v["X"])
     # where the edges continue smoothly, a knot line through the vertex lets the fill's
     # curvature jump as the neighbours' does; at a corner it would crease the fill's inside
@@ -587,8 +574,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             seams.append((j.point, SEAM_REACH * j.reach, j.rel))
     br = BoundaryRows(v["uv"], v["X"], v["N"], v["cuv"], v["cX"], v["cN"],
                       np.array(_breaks(loops, smp, dom) + kinks_uv).reshape(-1, 2),
-                      W=v["W"] if np.isfinite(v["W"]).any() else None, tau=v["tau"], T=v["T"],
-                      angle_allow=v["a"], chk_angle_allow=v["ca"])
+                      W=v["W"] if np.isfinite(v["W"]).any() else None, tau=v["tau"], T=v["T"])
     permitted: dict[int, float] = {}
     for j in junctions:
         for index in j.edges:
@@ -870,12 +856,11 @@ def _mend_corners(loops: list[Loop], smp: _Samples, permits: Permits, opts: Opti
     face is measured against the edges and faces as they are."""
     if not permits.mends():
         return
-    for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
-        for ei, (le, r) in enumerate(zip(lp.edges, rl)):
+    for lp, rl in zip(loops, smp.ribs):
+        for le, r in zip(lp.edges, rl):
             X = permits.points(le.index, r.X)
             if _tangent(le, opts) and r.has_face:
                 N = permits.normals(le.index, r.X, r.N)
-                smp.normals0[(li, ei)] = r.N.copy()
                 skew = r.R - r.T                                      # along the edge: kept
                 tang = r.D / np.maximum(np.linalg.norm(r.D, axis=1, keepdims=True), 1e-300)
                 T = np.cross(N, tang)
