@@ -44,6 +44,18 @@ def _disc_data(f, grad, m: int = 400):
     """FitData of the surface z = f(u, v) over the unit disc: m boundary samples with
     their tangent planes (grad(u, v) -> (f_u, f_v)), check points halfway between them,
     and 800 random interior points; also returns the interior points."""
+    a = 2 * np.pi * np.arange(m) / m
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
+    rng = np.random.default_rng(2)
+    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
+    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    return _graph_data(f, grad, b, c, inner), inner
+
+
+def _graph_data(f, grad, b: np.ndarray, c: np.ndarray, inner: np.ndarray) -> FitData:
+    """FitData of the surface z = f(u, v) (grad(u, v) -> (f_u, f_v)) at boundary samples b,
+    check points c (with their tangent planes) and interior points inner, all (#,2)."""
     def pts(uv):
         return np.column_stack([uv, f(uv[:, 0], uv[:, 1])])
 
@@ -51,13 +63,7 @@ def _disc_data(f, grad, m: int = 400):
         gu, gv = grad(uv[:, 0], uv[:, 1])
         n = np.column_stack([-gu, -gv, np.ones(len(uv))])
         return n / np.linalg.norm(n, axis=1, keepdims=True)
-    a = 2 * np.pi * np.arange(m) / m
-    b = np.column_stack([np.cos(a), np.sin(a)])
-    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
-    rng = np.random.default_rng(2)
-    r, th = np.sqrt(rng.uniform(0, 0.9, 800)), rng.uniform(0, 2 * np.pi, 800)
-    inner = np.column_stack([r * np.cos(th), r * np.sin(th)])
-    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c)), inner
+    return FitData(b, pts(b), normals(b), inner, pts(inner), c, pts(c), normals(c))
 
 
 def test_fit_surface_recovers_a_smooth_surface_with_its_tangent_planes():
@@ -117,6 +123,132 @@ def test_the_fit_holds_its_pace_along_the_boundary_between_samples(m):
         S, _ = fit_surface(data, replace(opts, cells=60))
         sparse.append(float(np.linalg.norm(S(data.chk_uv) - Xc, axis=1).max()))
     assert sparse[1] < 1.5 * sparse[0], sparse
+
+
+def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
+    """z = 0.3 w log cosh((u - 0.4) / w), w = 0.025, over the disc (1200 samples): a front
+    across it whose curvature peaks at 12 in a band 0.05 wide.  With one refinement
+    allowed the fit's first halving cuts its score from a fold (180 degrees on 26 spans)
+    to 4 times the angle tolerance, fast enough to land in the rounds fit.CONVERGING
+    allows, and it meets the tolerances in one more; without them it misses (0.041 deg,
+    even after the second margins and degree 4)."""
+    w = 0.025
+    data, _ = _disc_data(lambda u, v: 0.3 * w * np.log(np.cosh((u - 0.4) / w)),
+                         lambda u, v: (0.3 * np.tanh((u - 0.4) / w), 0.0 * v), 1200)
+    opts = FitOptions(1e-6, 0.01, max_refinements=1)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements == 2, rep
+    n = S.normals(data.chk_uv)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 0)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements <= 1 and rep.angle_deg > 0.02, rep
+
+
+def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
+    """FitData of z = f(u, v) over the rectangle [0, L] x [0, W], as a rectangle domain
+    lays a strip: ``per`` boundary samples per unit length along its four sides with their
+    tangent planes, check points halfway between them, 1500 random interior points."""
+    sides = []
+    for (x0, y0), (x1, y1) in (((0, 0), (L, 0)), ((L, 0), (L, W)), ((L, W), (0, W)), ((0, W), (0, 0))):
+        n = int(per * math.hypot(x1 - x0, y1 - y0))
+        t = np.arange(n) / n
+        sides.append(np.column_stack([x0 + (x1 - x0) * t, y0 + (y1 - y0) * t]))
+    b = np.vstack(sides)
+    c = 0.5 * (b + np.roll(b, -1, axis=0))
+    rng = np.random.default_rng(1)
+    inner = np.column_stack([rng.uniform(0.2, L - 0.2, 1500), rng.uniform(0.2, W - 0.2, 1500)])
+    return _graph_data(f, grad, b, c, inner)
+
+
+def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
+    """z = 2 sin(u / 2) + 0.05 v^2 over a strip 60 x 6 laid as a rectangle domain: its
+    sides are the surface's clamped ends (fit.BOX_SIDE_TOL), the misses along them halve
+    only the spans along them, and the fit meets the tolerances at the check points
+    (measured against f: 8.7e-7) with 10 spans across.  Padded into a larger box as any
+    other domain (BOX_SIDE_TOL < 0), refining across too, it misses (2.3e-5)."""
+    data = _strip_data(lambda u, v: 2.0 * np.sin(u / 2.0) + 0.05 * v * v,
+                       lambda u, v: (np.cos(u / 2.0), 0.1 * v))
+    opts = FitOptions(1e-6, 0.01)
+    S, rep = fit_surface(data, opts)
+    n = S.normals(data.chk_uv)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+    assert rep.cells[1] <= 12, rep
+    monkeypatch.setattr(_fit, "BOX_SIDE_TOL", -1.0)
+    S, rep = fit_surface(data, opts)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() > 5e-6, rep
+
+
+def _coarse_disc_mesh():
+    """FitData of z = f(u, v) = 0.3 (u^2 - v^2) + 0.1 u v^2 on the unit disc as a patch gives
+    it: 400 boundary samples with their tangent planes, check points between them, the
+    vertices of a coarse mesh (rings 0.2 apart) as interior data and its triangles as the
+    fairness quadrature (FitData.quad_tri); also returns f's second derivatives as a
+    function of the domain points (3, #p, 3) and 2000 points inside."""
+    from scipy.spatial import Delaunay
+
+    def f(u, v):
+        return 0.3 * (u * u - v * v) + 0.1 * u * v * v
+
+    def grad(u, v):
+        return 0.6 * u + 0.1 * v * v, -0.6 * v + 0.2 * u * v
+
+    def second(P):
+        z = np.zeros(len(P))
+        return np.stack([np.column_stack([z, z, 0.6 + z]), np.column_stack([z, z, 0.2 * P[:, 1]]),
+                         np.column_stack([z, z, -0.6 + 0.2 * P[:, 0]])])
+    m = 400
+    a = 2 * np.pi * np.arange(m) / m
+    b = np.column_stack([np.cos(a), np.sin(a)])
+    c = np.column_stack([np.cos(a + np.pi / m), np.sin(a + np.pi / m)])
+    rings = [np.zeros((1, 2))]
+    for r in np.arange(0.2, 0.99, 0.2):
+        t = 2 * np.pi * np.arange(int(2 * np.pi * r / 0.2)) / int(2 * np.pi * r / 0.2)
+        rings.append(np.column_stack([r * np.cos(t), r * np.sin(t)]))
+    inner = np.vstack(rings)
+    t = 2 * np.pi * np.arange(32) / 32
+    V = np.vstack([inner, np.column_stack([np.cos(t), np.sin(t)])])
+    T = V[Delaunay(V).simplices]
+    e1, e2 = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    data = replace(_graph_data(f, grad, b, c, inner), quad_uv=T.mean(axis=1), quad_w=area, quad_tri=T)
+    rng = np.random.default_rng(0)
+    r, th = np.sqrt(rng.uniform(0, 0.8, 2000)), rng.uniform(0, 2 * np.pi, 2000)
+    return data, second, np.column_stack([r * np.cos(th), r * np.sin(th)])
+
+
+def test_the_fairness_quadrature_follows_knot_spans_finer_than_the_mesh(monkeypatch):
+    """The fairness energy is integrated at the mesh triangles' centroids; on knot spans
+    a quarter of the triangles' size most knot cells hold none, and there the fit is
+    free: fitted on 40 spans across the coarse disc mesh (rings 0.2 apart), its curvature
+    S_uu is off f's (0.6) by up to 5.5 (ripples) with the centroids alone, and within 0.3
+    with the triangles split where the spans are finer (fit.QUAD_PER_SPAN; measured 0.12,
+    as on 10 spans, the thin-plate energy's pull towards a plane).  With f's own second
+    derivatives as the reference (FitData.quad_ref, quad_ref_at) that pull is gone: within
+    0.01 (0.0024; the centroids alone 0.12).  On spans as coarse as the triangles the
+    quadrature is the centroids themselves."""
+    data, second, q = _coarse_disc_mesh()
+    opts = FitOptions(1e-6, 0.01, cells=40, turning=False, max_refinements=0)
+
+    def uu_error(d):
+        S, rep = fit_surface(d, opts)
+        assert rep.gap <= 1e-6, rep
+        return float(np.abs(S(q, 2, 0)[:, 2] - 0.6).max())
+    with_ref = replace(data, quad_ref=second(data.quad_uv), quad_ref_at=second)
+    split = uu_error(data), uu_error(with_ref)
+    assert split[0] < 0.3 and split[1] < 0.01, split
+    st = _fit._setup(data, replace(opts, cells=5))
+    uv, w, _ = _fit._quadrature(st, *st.t_start)
+    assert uv is st.data.quad_uv and w is st.data.quad_w
+    st = _fit._setup(with_ref, opts)
+    uv, w, ref = _fit._quadrature(st, *st.t_start)
+    assert len(uv) > 4 * len(data.quad_uv) and math.isclose(w.sum(), data.quad_w.sum(), rel_tol=1e-12)
+    np.testing.assert_allclose(ref, second(uv), atol=1e-15)
+    monkeypatch.setattr(_fit, "QUAD_MAX_SPLIT", 0)
+    centroids = uu_error(data), uu_error(with_ref)
+    assert centroids[0] > 2.0 and centroids[1] > 0.05, centroids
 
 
 def _spd_on_grid(nu, nv, seed=3):

@@ -1,7 +1,8 @@
 """Fit: a tensor-product B-spline surface over the domain, fitted to the biharmonic solution.
 
 The surface S(u, v) (u, v the domain coordinates, degree 3 x 3 by default,
-uniform clamped knots over the domain's bounding box) is the weighted least
+uniform clamped knots over the domain's bounding box, padded but for a rectangle
+domain, whose sides become the surface's own ends: BOX_SIDE_TOL) is the weighted least
 squares solution of
 
 * positions on the boundary:  S(p_j) = X_j          (residuals / (margin x gap tolerance))
@@ -62,8 +63,9 @@ added into the pole grid's offset form (:class:`Banded`: each pole's couplings w
 the poles at most k away), which goes into LAPACK's band storage by slices.  The knots are refined locally
 (the spans around the points that miss the tolerances are halved, degree unchanged)
 until the measured gap and normal angle at the samples and at check points between
-them meet the tolerances, refining stops helping, the refinement budget is spent or
-the next halving would exceed MAX_POLES.  A near miss is fitted again with tighter
+them meet the tolerances, refining stops helping, the refinement budget is spent (a
+fit converging fast takes up to CONVERGING_ROUNDS more) or the next halving would
+exceed MAX_POLES.  A near miss is fitted again with tighter
 position margins (MARGINS), from the starting knots again (starting at the knots the
 first pass ended with saves factorisations, but on a bare star wire it missed the gap
 where the fresh pass met it).
@@ -73,6 +75,7 @@ Pure numpy/scipy; :mod:`cq_biharmonic.occt.face` turns the result into OCCT geom
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -168,6 +171,18 @@ RETRY_BELOW = 20.0
 NEAR_MISS = 3.0
 EXTRA_ROUNDS = 1
 EXTRA_POLES = 2500
+#: A pass whose last allowed refinements cut its score by at least CONVERGING per round
+#: (over the last two rounds), at a rate that reaches the tolerances within
+#: CONVERGING_ROUNDS more halvings, takes them (while the grid stays within MAX_POLES):
+#: such fits converge steadily and were only stopped by the count (the mouse's back
+#: blend, a strip 63 x 11 on its box, see BOX_SIDE_TOL: 1.4e-4, 1.6e-5 at the last
+#: allowed round, then 4.8e-6 and 7e-7; the last round's rate alone, 3.3, would not
+#: have reached the tolerance).  Fits that
+#: slow down (data a surface cannot meet) do not qualify.  Its spans along the side are
+#: then a twelfth of the mesh's spacing: the fairness quadrature must follow them
+#: (QUAD_PER_SPAN), or the fit ripples (mean curvature's ripple 0.041 against 0.006).
+CONVERGING = 3.0
+CONVERGING_ROUNDS = 2
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
 #: curvature plus 1/size (the referee's relative curvature jump), met with margin G2_MARGIN.
 CURVATURE_TOL = 1e-2
@@ -192,6 +207,31 @@ G2_ROUNDS = 2
 #: fit without them (the mouse's side blend, which meets the bars at degree 4 without
 #: them: spread of mean curvature 0.018, ripple 0.013; with them a cubic, 0.032 and 0.029).
 ALONG = 3.0
+#: A domain whose boundary lies on the sides of its bounding box (a rectangle domain, see
+#: :mod:`cq_biharmonic.core.domain`) whose fit misses is fitted again on that box
+#: unpadded, and that fit kept if it meets the tolerances: its sides are the
+#: surface's clamped ends, along which the surface and its cross derivative are
+#: univariate splines in the knots along the side (the first two rows of poles), so a
+#: point there that misses halves only the spans along its side (at the box's corners,
+#: both).  Halving the spans across as well, as for a boundary inside the box, helps
+#: nothing there and leaves ever thinner spans at the side that fold: the mouse's back
+#: blend, a strip of 63 x 11, went from 1.0e-3 to 1.8e-6 in three refinements and then
+#: folded (180 degrees along a side at 29 poles across); on its box it lands at 9.0e-7 in
+#: four, with 21 poles across.  Not where curvature rows are imposed (G2): the surface's
+#: second derivative across a clamped side depends on the spans across, and the rod's
+#: window, a strip 0.42 wide filled G2, missed by 4.2e-6 and 0.028 deg on its box (2.3e-6
+#: and 0.019 deg padded).  Not first, nor kept when it misses too: refined along its
+#: sides to their corners it can be the less fair (a corner of the trj10 part, on its box
+#: 3.8e-5 off, a spot of mean curvature 0.15 where the padded fit, 6.9e-5 off, has 0 and
+#: its ripple 0.012 against 0.026).  Sides are recognised within BOX_SIDE_TOL of the box's size.
+BOX_SIDE_TOL = 1e-9
+#: The fairness energy is integrated by the centroids of the mesh's triangles; where the
+#: knot spans are shorter than QUAD_PER_SPAN times a triangle's extent (in u or in v), the
+#: triangle is split into 4, 16, ... (at most 4^QUAD_MAX_SPLIT) for it.  A knot cell that
+#: holds no quadrature point has no fairness but the weak one over the parameter box
+#: (FAIR): refined to a twelfth of the mesh spacing, the mouse's back blend rippled.
+QUAD_PER_SPAN = 1.0
+QUAD_MAX_SPLIT = 3
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
 WEIGHT_FLOOR_GAP = 1e-7
 WEIGHT_FLOOR_ANGLE_DEG = 5e-3
@@ -888,6 +928,11 @@ class FitData:
             p the pcurve), NaN rows where not imposed (the edges' ends, corners): the
             fit meets D_tau S = T there (see ALONG), so the surface runs along the
             curve at the pcurve's own pace between the samples; None: nowhere.
+        quad_tri: (#q,3,2) the triangles whose centroids and areas quad_uv and quad_w
+            are: where the knot spans are shorter than a triangle, it is split for the
+            quadrature (see QUAD_PER_SPAN); None: quad_uv as given.
+        quad_ref_at: the reference's second derivatives (3, #p, 3) at any domain points
+            (#p,2), for the split triangles' points; None: their triangle's quad_ref.
     """
     bnd_uv: np.ndarray
     bnd_X: np.ndarray
@@ -904,6 +949,8 @@ class FitData:
     quad_ref: np.ndarray | None = None
     bnd_tau: np.ndarray | None = None
     bnd_T: np.ndarray | None = None
+    quad_tri: np.ndarray | None = None
+    quad_ref_at: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 @dataclass
@@ -920,7 +967,8 @@ class FitOptions:
             ``cells`` is None (a caller's own spans are taken as given).
         max_refinements: rounds of local knot refinement (the spans around the points
             that miss the tolerances are halved) the fit may take (EXTRA_ROUNDS more for a
-            near miss, NEAR_MISS).
+            near miss, NEAR_MISS; up to CONVERGING_ROUNDS more for a fit converging fast
+            enough to land in them, CONVERGING).
         int_sigma: how closely (length) the interior is held to the solution; None:
             1e-2 of the domain size.
         fairness: factor on the fairness energy over the domain (ENERGY; the one over
@@ -979,18 +1027,21 @@ class _Setup:
     step: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _setup(data: FitData, opts: FitOptions) -> _Setup:
-    """Centre the data, pad the parameter box, and place the starting knots; the rows
-    along the boundary (FitData.bnd_T) where the data have them (see :func:`_no_along`)."""
+def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
+    """Centre the data, pad the parameter box (not with ``box`` for a rectangle domain:
+    BOX_SIDE_TOL), and place the starting knots; the rows along the boundary
+    (FitData.bnd_T) where the data have them (see :func:`_no_along`)."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
-                data.quad_ref, data.bnd_tau, data.bnd_T)
+                data.quad_ref, data.bnd_tau, data.bnd_T, data.quad_tri, data.quad_ref_at)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
     lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
     hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
     size = float(np.max(hi - lo))
-    pad = 0.02 * size
+    # with ``box``, a boundary on its box's sides (a rectangle domain) makes them the
+    # surface's own clamped ends (see BOX_SIDE_TOL); any other is padded into the box
+    pad = 0.0 if box and _on_box(bnd_uv, lo, hi, size).all() else 0.02 * size
     lo, hi = lo - pad, hi + pad
     ext = hi - lo
     sigma_i = opts.int_sigma if opts.int_sigma is not None else 1e-2 * size
@@ -1012,6 +1063,10 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
     # too short to fit anything in, and a second derivative there that ruins the conditioning)
     bu = _merge_close(brk[:, 0], BREAK_MERGE * ext[0] / cells0[0])
     bv = _merge_close(brk[:, 1], BREAK_MERGE * ext[1] / cells0[1])
+    # a break on a side of an unpadded box (BOX_SIDE_TOL) is the surface's own end there
+    side = BOX_SIDE_TOL * size
+    bu = bu[(bu > lo[0] + side) & (bu < hi[0] - side)]
+    bv = bv[(bv > lo[1] + side) & (bv < hi[1] - side)]
     k = opts.degree
     t_start = (knot_vector(_with_breaks(lo[0], hi[0], int(cells0[0]), bu), k, bu),
                knot_vector(_with_breaks(lo[1], hi[1], int(cells0[1]), bv), k, bv))
@@ -1029,6 +1084,24 @@ def _setup(data: FitData, opts: FitOptions) -> _Setup:
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
                   along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)))
+
+
+def _box_fits(data: FitData) -> bool:
+    """Whether a fit on the domain's own box is to be tried (BOX_SIDE_TOL): every
+    boundary sample on a side of the box, and no curvature rows."""
+    if data.bnd_W is not None and bool(np.isfinite(data.bnd_W).all((1, 2)).any()):
+        return False
+    uv = data.bnd_uv
+    lo = np.minimum(uv.min(0), data.int_uv.min(0)) if len(data.int_uv) else uv.min(0)
+    hi = np.maximum(uv.max(0), data.int_uv.max(0)) if len(data.int_uv) else uv.max(0)
+    return bool(_on_box(uv, lo, hi, float(np.max(hi - lo))).all())
+
+
+def _on_box(uv: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: float) -> np.ndarray:
+    """(#p,) whether points uv (#p,2) lie on a side of the box [lo, hi] (within BOX_SIDE_TOL
+    of the box's size)."""
+    tol = BOX_SIDE_TOL * size
+    return ((np.abs(uv - lo) <= tol) | (np.abs(uv - hi) <= tol)).any(axis=1)
 
 
 def _no_along(st: _Setup) -> _Setup:
@@ -1115,6 +1188,59 @@ def _turning_cells(d: FitData, ext: np.ndarray, cells0: np.ndarray, k: int) -> n
     return out
 
 
+@functools.lru_cache(maxsize=8)
+def _split_points(level: int) -> np.ndarray:
+    """(4^level, 2) barycentric coordinates (along the triangle's second and third corners
+    from its first) of the centroids of the 4^level triangles of its regular split."""
+    n = 2 ** level
+    up = [((i + 1 / 3) / n, (j + 1 / 3) / n) for i in range(n) for j in range(n - i)]
+    down = [((i + 2 / 3) / n, (j + 2 / 3) / n) for i in range(n) for j in range(n - 1 - i)]
+    return np.array(up + down)
+
+
+def _quadrature(st: _Setup, tu: np.ndarray, tv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The fairness energy's quadrature for the knots (tu, tv): (uv (#p,2), weights (#p,),
+    the reference's second derivatives there (3, #p, 3) or None).  The data's centroid
+    rule (FitData.quad_uv, quad_w), with each triangle (FitData.quad_tri) split into 4^l
+    (l <= QUAD_MAX_SPLIT) until its pieces are at most 1 / QUAD_PER_SPAN of the knot
+    spans at it in u and in v."""
+    d, k = st.data, st.opts.degree
+    assert d.quad_uv is not None and d.quad_w is not None
+    if d.quad_tri is None or QUAD_MAX_SPLIT <= 0:
+        return d.quad_uv, d.quad_w, d.quad_ref
+    c, T = d.quad_uv, d.quad_tri
+    extent = np.ptp(T, axis=1)                                  # (#t, 2)
+
+    def span(t: np.ndarray, breaks: np.ndarray, x: np.ndarray) -> np.ndarray:
+        # the refinement's spans: a break's knot line (which may lie close to a knot) is
+        # left out, the triangles across it keep their centroid
+        u = np.unique(t)
+        u = np.concatenate(([u[0]], u[1:-1][~np.isin(u[1:-1], breaks)], [u[-1]]))
+        return _local_span(np.concatenate(([u[0]] * k, u, [u[-1]] * k)), k, x)
+    ratio = np.maximum(extent[:, 0] / span(tu, st.bu, c[:, 0]), extent[:, 1] / span(tv, st.bv, c[:, 1]))
+    level = np.clip(np.ceil(np.log2(np.maximum(QUAD_PER_SPAN * ratio, 1.0))), 0, QUAD_MAX_SPLIT).astype(int)
+    if not level.any():
+        return d.quad_uv, d.quad_w, d.quad_ref
+    qref = None if st.tri else d.quad_ref        # (the triharmonic energy has no reference)
+    uv, w, ref, split = [c[level == 0]], [d.quad_w[level == 0]], [], []
+    if qref is not None:
+        ref.append(qref[:, level == 0])
+    for lv in range(1, int(level.max()) + 1):
+        i = np.flatnonzero(level == lv)
+        if not len(i):
+            continue
+        b = _split_points(lv)
+        A, E1, E2 = T[i, 0], T[i, 1] - T[i, 0], T[i, 2] - T[i, 0]
+        P = (A[None] + b[:, 0, None, None] * E1[None] + b[:, 1, None, None] * E2[None]).reshape(-1, 2)
+        uv.append(P)
+        w.append(np.tile(d.quad_w[i] / len(b), len(b)))
+        split.append((P, np.tile(i, len(b))))
+    if qref is not None:
+        for P, ti in split:
+            ref.append(d.quad_ref_at(P) if d.quad_ref_at is not None else qref[:, ti])
+    return np.vstack(uv), np.concatenate(w), (np.concatenate(ref, axis=1) if qref is not None else None)
+
+
 def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray, np.ndarray | None]:
     """The rows whose squared residuals sum to the fairness energy over the domain (see
     DOMAIN_ENERGY) at knot span h (its weight: a curvature of 1/size over the domain costs
@@ -1125,20 +1251,19 @@ def _fairness_rows(S: Surface, st: _Setup, h: float) -> tuple[Local, np.ndarray,
     derivatives are weighed as if it were stretched (:func:`_narrow_scales`), a factor
     a_u or a_v per derivative in u or v."""
     d = st.data
-    assert d.quad_uv is not None and d.quad_w is not None
+    quv, qw, ref = _quadrature(st, S.tu, S.tv)
     we = st.opts.fairness * ENERGY * np.sqrt(len(d.int_uv) / st.area) * (2 * h) ** 2 / st.sigma_i
-    w = np.sqrt(d.quad_w) * we
+    w = np.sqrt(qw) * we
     au, av = _narrow_scales(st)
     if st.tri:      # the triharmonic energy: third derivatives, weighted one span (2h) more
-        loc = S.local(d.quad_uv, [(3, 0), (2, 1), (1, 2), (0, 3)])
+        loc = S.local(quv, [(3, 0), (2, 1), (1, 2), (0, 3)])
         w3 = w * (TRI_ENERGY / ENERGY) * 2 * h
         c3 = np.sqrt(3.0)
         s3 = (w3 * au ** 3, c3 * w3 * au * au * av, c3 * w3 * au * av * av, w3 * av ** 3)   # uuu, uuv, uvv, vvv
         return loc, np.stack([si[:, None] * v for si, v in zip(s3, loc.vals)], 1), None
-    loc = S.local(d.quad_uv, [(2, 0), (1, 1), (0, 2)])
+    loc = S.local(quv, [(2, 0), (1, 1), (0, 2)])
     s = (w * au * au, w * au * av, w * av * av)          # per second derivative uu, uv, vv
     Suu, Suv, Svv = (si[:, None] * v for si, v in zip(s, loc.vals))
-    ref = d.quad_ref
     if DOMAIN_ENERGY == "laplacian":
         r = None if ref is None else (s[0][:, None] * ref[0] + s[2][:, None] * ref[2])[:, None, :]
         return loc, (Suu + Svv)[:, None, :], r
@@ -1368,9 +1493,9 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
     k, opts = st.opts.degree, st.opts
     pos_margin, ang_margin = margins
     tu, tv = st.t_start
-    prev = np.inf
+    prev, prev2 = np.inf, np.inf
     near: Surface | None = None
-    for r in range(opts.max_refinements + EXTRA_ROUNDS + 1):
+    for r in range(opts.max_refinements + max(EXTRA_ROUNDS, CONVERGING_ROUNDS) + 1):
         key = (tu.tobytes(), tv.tobytes(), r)
         if key not in cache:
             cache[key] = _assemble(st, tu, tv, r)
@@ -1402,16 +1527,28 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             best = (score, S, rep, other)
         if score <= GOOD_ENOUGH or score >= prev:    # good, or refining stopped helping
             break
-        if r >= opts.max_refinements and (score > NEAR_MISS or S.P.shape[0] * S.P.shape[1] > EXTRA_POLES):
-            break                       # the extra rounds are for near misses on small grids
-        prev, near = score, S
+        if r >= opts.max_refinements:
+            # the rate over the last two rounds where there were two (one round's wavers)
+            rate = prev / score if not np.isfinite(prev2) else math.sqrt(prev2 / score)
+            left = opts.max_refinements + CONVERGING_ROUNDS - r
+            converging = (bool(np.isfinite(prev)) and rate >= CONVERGING
+                          and math.log(max(score, 1.0)) <= left * math.log(rate))
+            near_miss = (score <= NEAR_MISS and S.P.shape[0] * S.P.shape[1] <= EXTRA_POLES
+                         and r < opts.max_refinements + EXTRA_ROUNDS)
+            if not (converging or near_miss):
+                break                   # the extra rounds: near misses on small grids, fast converging fits
+        prev2, prev, near = prev, score, S
         bad = (gaps > REFINE_AT * opts.gap_tol) | (angs > REFINE_AT * opts.angle_tol_deg)
         where = st.pts[bad]
         if len(curv):
             where = np.vstack((where, st.data.bnd_uv[st.g2][curv > REFINE_AT * CURVATURE_TOL]))
-        # local refinement: halve the knot spans that hold bad points
-        tu_next = _split_spans(tu, where[:, 0], k, st.bu, 0.5 * A["h"])
-        tv_next = _split_spans(tv, where[:, 1], k, st.bv, 0.5 * A["h"])
+        # local refinement: halve the knot spans that hold bad points; a point on a side
+        # of the box halves only the spans along it (BOX_SIDE_TOL)
+        tol = BOX_SIDE_TOL * float(st.ext.max())
+        on_v = (np.abs(where[:, 1] - tv[0]) <= tol) | (np.abs(where[:, 1] - tv[-1]) <= tol)
+        on_u = (np.abs(where[:, 0] - tu[0]) <= tol) | (np.abs(where[:, 0] - tu[-1]) <= tol)
+        tu_next = _split_spans(tu, where[~on_u | on_v, 0], k, st.bu, 0.5 * A["h"])
+        tv_next = _split_spans(tv, where[~on_v | on_u, 1], k, st.bv, 0.5 * A["h"])
         if (len(tu_next) - k - 1) * (len(tv_next) - k - 1) > MAX_POLES:
             break
         tu, tv = tu_next, tv_next
@@ -1424,9 +1561,26 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
 
     Returns:
         (surface, report) of the best fit found over MARGINS and the refinements, then
-        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary.
+        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary; a
+        rectangle domain whose fit still misses is searched so again on its own box
+        (BOX_SIDE_TOL), and that fit kept if it meets the tolerances.
     """
-    sa = _setup(data, opts)
+    best, c0 = _search(data, opts, box=False)
+    if best[0] > 1.0 and _box_fits(data):
+        on_box, _ = _search(data, opts, box=True)
+        if on_box[0] <= 1.0:
+            best = on_box
+    S, rep = best[1], best[2]
+    S.P = S.P + c0                           # B-splines reproduce constants: shift the poles back
+    return S, rep
+
+
+def _search(data: FitData, opts: FitOptions, box: bool) -> tuple[tuple, np.ndarray]:
+    """The best fit (score, surface, report, the other figure) over MARGINS and the
+    refinements, then (a near miss) at ALT_DEGREE, then (still a miss) with the rows along
+    the boundary, all on the padded box or (``box``) the domain's own; and the data's
+    offset c0 (the surface is fitted to the data less c0)."""
+    sa = _setup(data, opts, box)
     st = _no_along(sa)
     cache: dict = {}
     best = None
@@ -1439,13 +1593,11 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
             and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
-        best = _refine(_no_along(_setup(data, replace(opts, degree=ALT_DEGREE))), MARGINS[0], {}, best)
+        best = _refine(_no_along(_setup(data, replace(opts, degree=ALT_DEGREE), box)), MARGINS[0], {}, best)
     if best[0] > 1.0 and sa.along.any():     # still a miss: with the rows along the boundary (see ALONG)
         ca: dict = {}
         for margins in MARGINS:
             best = _refine(sa, margins, ca, best)
             if not 1.0 < best[0] <= RETRY_BELOW:
                 break
-    S, rep = best[1], best[2]
-    S.P = S.P + st.c0                        # B-splines reproduce constants: shift the poles back
-    return S, rep
+    return best, st.c0

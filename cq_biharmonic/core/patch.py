@@ -262,16 +262,22 @@ class Patch:
             brk = None
             options = replace(options, degree=EXACT_DEGREE, cells=EXACT_CELLS, turning=True, triharmonic=False)
         quad = V[F].mean(axis=1)
-        qref = None
+        qref, ref_at = None, None
         if ref is not None:
-            qref = ref.second(quad)
-            if rot:     # in (u', v') = (v, -u): S_u'u' = S_vv, S_u'v' = -S_uv, S_v'v' = S_uu
-                qref = np.stack((qref[2], -qref[1], qref[0]))
+            def ref_at(uv: np.ndarray, ref: Reference = ref) -> np.ndarray:
+                """The reference's second derivatives (3, #p, 3) at fit coordinates uv (#p,2)."""
+                if not rot:
+                    return ref.second(uv)
+                # in (u', v') = (v, -u): S_u'u' = S_vv, S_u'v' = -S_uv, S_v'v' = S_uu
+                q = ref.second(np.column_stack((-uv[:, 1], uv[:, 0])))
+                return np.stack((q[2], -q[1], q[0]))
+            qref = ref_at(to_fit(quad))
         data = FitData(to_fit(rows.uv), rows.X, rows.N, to_fit(V[interior]), U[interior],
                        to_fit(rows.chk_uv), rows.chk_X, rows.chk_N,
                        quad_uv=to_fit(quad), quad_w=triangle_areas(V, F), breaks_uv=brk,
                        bnd_W=rows.W, quad_ref=qref,
-                       bnd_tau=None if rows.tau is None else to_fit(rows.tau), bnd_T=rows.T)
+                       bnd_tau=None if rows.tau is None else to_fit(rows.tau), bnd_T=rows.T,
+                       quad_tri=to_fit(V[F].reshape(-1, 2)).reshape(-1, 3, 2), quad_ref_at=ref_at)
         surf, rep = fit_surface(data, options)
         return unrotate(surf, rep) if rot else (surf, rep)
 
