@@ -112,19 +112,26 @@ def _rod_window():
 
 def test_a_narrow_strongly_curved_strip_is_not_flattened(monkeypatch):
     """The rod's window (a patch: no quadric reference): the fit's starting spans across
-    it are far shorter than their mean, and its fairness energy is weighed as if the
-    strip were stretched across (core.fit.NARROW_SPAN).  Weighed at the mean span, the
-    fit flattened the strip and turned at its edges (the spread of its mean curvature
-    over 1.5, where the cylinder's is 0 and its mean curvature 1.85); now the spread is
-    below 0.5, measured from OCCT's curvatures of the face, within the bars."""
+    it are far shorter than their mean and than the mesh's triangles.  Weighed at the mean
+    span (core.fit.NARROW_SPAN = 0) and integrated at the triangles' centroids alone
+    (core.fit.QUAD_MAX_SPLIT = 0), the fit flattened the strip and turned at its edges
+    (the spread of its mean curvature over 1.5, where the cylinder's is 0 and its mean
+    curvature 1.85).  Either cure alone keeps the spread below 0.5 (the energy weighed as
+    if the strip were stretched across: 0.28; the triangles split where the spans are
+    finer: 0.28; both, the default: 0.27), measured from OCCT's curvatures of the face,
+    within the bars."""
     shell, holes = _rod_window()
-    res = cqb.fill_holes(shell, holes, reference="none")
-    h = ms.fairness_figures(res.faces, shell, holes)["h_std"]
-    assert h < 0.5, h
-    assert_g1(boundary_figures(shell, res), "rod window")
-    monkeypatch.setattr(fit, "NARROW_SPAN", 0.0)
-    flat = cqb.fill_holes(shell, holes, reference="none")
-    assert ms.fairness_figures(flat.faces, shell, holes)["h_std"] > 1.5
+
+    def spread(**consts):
+        with monkeypatch.context() as m:
+            for k, v in consts.items():
+                m.setattr(fit, k, v)
+            res = cqb.fill_holes(shell, holes, reference="none")
+        assert_g1(boundary_figures(shell, res), f"rod window {consts}")
+        return ms.fairness_figures(res.faces, shell, holes)["h_std"]
+    assert spread() < 0.5
+    assert spread(NARROW_SPAN=0.0) < 0.5 and spread(QUAD_MAX_SPLIT=0) < 0.5
+    assert spread(NARROW_SPAN=0.0, QUAD_MAX_SPLIT=0) > 1.5
 
 
 def test_a_narrow_strip_filled_g2_is_stretched_across_as_a_g1_fill_is(monkeypatch):
@@ -147,3 +154,25 @@ def test_a_narrow_strip_filled_g2_is_stretched_across_as_a_g1_fill_is(monkeypatc
     with pytest.warns(cqb.FillWarning):
         flat = cqb.fill_holes(shell, holes, reference="none", continuity="G2")
     assert ms.fairness_figures(flat.faces, shell, holes)["h_std"] > 0.25 and max_jump(shell, flat) > 0.3
+
+
+def test_a_fit_refined_finer_than_the_mesh_does_not_ripple(monkeypatch):
+    """The mouse's back blend (``benchmarks/parts.py``: a blend 63 long and 11 wide laid on a
+    rectangle) meets the bars only after five refinements on its own box
+    (``fit.BOX_SIDE_TOL``), its spans along the sides then a twelfth of the mesh's spacing.
+    Its fairness energy must reach those knot cells (``fit.QUAD_PER_SPAN``: the mesh's
+    triangles split there): the ripple measure (OCCT's curvatures) is 0.0024 so, 0.048
+    with the triangles' centroids alone (the spread of mean curvature 0.0094 and 0.053;
+    the removed blend's own 0.008), and the fill meets the bars either way, measured from
+    the shapes."""
+    pytest.importorskip("build123d", reason="the modelled parts are built with build123d")
+    import real_corpus as rc
+    c = rc.cut(rc.by_name("mouse_back_blend"))
+    figures, default = {}, fit.QUAD_MAX_SPLIT
+    for split in (default, 0):
+        monkeypatch.setattr(fit, "QUAD_MAX_SPLIT", split)
+        res = cqb.fill_holes(c.shell, c.holes)
+        assert_g1(boundary_figures(c.shell, res), f"mouse_back_blend, split {split}")
+        figures[split] = ms.fairness_figures(res.faces, c.shell, c.holes)
+    assert figures[default]["ripple"] <= 0.006 and figures[default]["h_std"] <= 0.015, figures
+    assert figures[0]["ripple"] >= 0.02, figures

@@ -132,7 +132,11 @@ ENERGY = 3.0
 #: in curls at both edges, the mesh's solution 0.003 off the fillet and the fit 0.08;
 #: stretched, the fit's mean curvature is 1.6 to 2.9 across (the fillet's about 1.9).
 #: The valve's fillet and torus blend, spans 0.73 to 0.76 times h across, are as before
-#: (weighed by that ratio squared, their curvature spread grew to 2 to 7 times).
+#: (weighed by that ratio squared, their curvature spread grew to 2 to 7 times).  The
+#: spans across such a strip are also finer than the mesh's triangles: with the
+#: quadrature split there (QUAD_PER_SPAN) the thin-plate fit is not flattened either way
+#: (the rod's window: a spread of mean curvature 0.28 unstretched, 0.27 stretched, 2.2
+#: with neither); the triharmonic energy, which keeps the centroids, needs the stretch.
 NARROW_SPAN = 0.5
 #: A hole whose boundary rows carry the neighbours' curvature (G2) at TRI_SHARE of its
 #: tangent-plane samples or more is faired by the triharmonic energy instead (see
@@ -208,8 +212,8 @@ G2_ROUNDS = 2
 #: them: spread of mean curvature 0.018, ripple 0.013; with them a cubic, 0.032 and 0.029).
 ALONG = 3.0
 #: A domain whose boundary lies on the sides of its bounding box (a rectangle domain, see
-#: :mod:`cq_biharmonic.core.domain`) whose fit misses is fitted again on that box
-#: unpadded, and that fit kept if it meets the tolerances: its sides are the
+#: :mod:`cq_biharmonic.core.domain`) is fitted on that box unpadded, and that fit kept
+#: if it meets the tolerances (else the domain is fitted padded as any other): its sides are the
 #: surface's clamped ends, along which the surface and its cross derivative are
 #: univariate splines in the knots along the side (the first two rows of poles), so a
 #: point there that misses halves only the spans along its side (at the box's corners,
@@ -220,16 +224,22 @@ ALONG = 3.0
 #: four, with 21 poles across.  Not where curvature rows are imposed (G2): the surface's
 #: second derivative across a clamped side depends on the spans across, and the rod's
 #: window, a strip 0.42 wide filled G2, missed by 4.2e-6 and 0.028 deg on its box (2.3e-6
-#: and 0.019 deg padded).  Not first, nor kept when it misses too: refined along its
-#: sides to their corners it can be the less fair (a corner of the trj10 part, on its box
-#: 3.8e-5 off, a spot of mean curvature 0.15 where the padded fit, 6.9e-5 off, has 0 and
-#: its ripple 0.012 against 0.026).  Sides are recognised within BOX_SIDE_TOL of the box's size.
+#: and 0.019 deg padded).  On its box the Ball's fillet piece met the bars with a third
+#: of the ripple of its padded fit (0.086 against 0.32; spread of mean curvature 0.35
+#: against 0.55).  A box fit that misses is not kept: refined along its sides to their
+#: corners it can be the less fair (a corner of the trj10 part, on its box 3.8e-5 off
+#: with a spot of mean curvature 0.15 where the padded fit, 6.9e-5 off, has 0; ripple
+#: 0.026 against 0.012).  Sides are recognised within BOX_SIDE_TOL of the box's size.
 BOX_SIDE_TOL = 1e-9
 #: The fairness energy is integrated by the centroids of the mesh's triangles; where the
 #: knot spans are shorter than QUAD_PER_SPAN times a triangle's extent (in u or in v), the
 #: triangle is split into 4, 16, ... (at most 4^QUAD_MAX_SPLIT) for it.  A knot cell that
 #: holds no quadrature point has no fairness but the weak one over the parameter box
-#: (FAIR): refined to a twelfth of the mesh spacing, the mouse's back blend rippled.
+#: (FAIR): refined to a twelfth of the mesh spacing, the mouse's back blend rippled
+#: (ripple of its mean curvature 0.041, split 0.0027).  The triharmonic energy (G2 fits)
+#: keeps the centroids: split, the referee's loft, refined in strips across it where its
+#: neighbours' curvatures disagree at two vertices, lay 3.2e-4 of its size off the removed
+#: faces instead of 1.5e-4 (OCCT's plate 1.8e-4), its ripple 0.0019 instead of 0.0025.
 QUAD_PER_SPAN = 1.0
 QUAD_MAX_SPLIT = 3
 #: Smallest tolerances the weights follow (relative gap, angle in degrees).
@@ -1203,10 +1213,12 @@ def _quadrature(st: _Setup, tu: np.ndarray, tv: np.ndarray) -> tuple[np.ndarray,
     the reference's second derivatives there (3, #p, 3) or None).  The data's centroid
     rule (FitData.quad_uv, quad_w), with each triangle (FitData.quad_tri) split into 4^l
     (l <= QUAD_MAX_SPLIT) until its pieces are at most 1 / QUAD_PER_SPAN of the knot
-    spans at it in u and in v."""
+    spans at it in u and in v (the refinement's spans: a break's knot line, which may lie
+    close to another, is left out); the centroids alone for the triharmonic energy (see
+    QUAD_PER_SPAN)."""
     d, k = st.data, st.opts.degree
     assert d.quad_uv is not None and d.quad_w is not None
-    if d.quad_tri is None or QUAD_MAX_SPLIT <= 0:
+    if d.quad_tri is None or QUAD_MAX_SPLIT <= 0 or st.tri:
         return d.quad_uv, d.quad_w, d.quad_ref
     c, T = d.quad_uv, d.quad_tri
     extent = np.ptp(T, axis=1)                                  # (#t, 2)
@@ -1221,7 +1233,7 @@ def _quadrature(st: _Setup, tu: np.ndarray, tv: np.ndarray) -> tuple[np.ndarray,
     level = np.clip(np.ceil(np.log2(np.maximum(QUAD_PER_SPAN * ratio, 1.0))), 0, QUAD_MAX_SPLIT).astype(int)
     if not level.any():
         return d.quad_uv, d.quad_w, d.quad_ref
-    qref = None if st.tri else d.quad_ref        # (the triharmonic energy has no reference)
+    qref = d.quad_ref
     uv, w, ref, split = [c[level == 0]], [d.quad_w[level == 0]], [], []
     if qref is not None:
         ref.append(qref[:, level == 0])
@@ -1561,15 +1573,21 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
 
     Returns:
         (surface, report) of the best fit found over MARGINS and the refinements, then
-        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary; a
-        rectangle domain whose fit still misses is searched so again on its own box
-        (BOX_SIDE_TOL), and that fit kept if it meets the tolerances.
+        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary: for
+        a rectangle domain on its own box (BOX_SIDE_TOL), kept if it meets the
+        tolerances, else searched so on the padded box as any other domain.
     """
+    if _box_fits(data):
+        best, c0 = _search(data, opts, box=True)
+        if best[0] <= 1.0:
+            return _shifted(best, c0)
     best, c0 = _search(data, opts, box=False)
-    if best[0] > 1.0 and _box_fits(data):
-        on_box, _ = _search(data, opts, box=True)
-        if on_box[0] <= 1.0:
-            best = on_box
+    return _shifted(best, c0)
+
+
+def _shifted(best: tuple, c0: np.ndarray) -> tuple[Surface, FitReport]:
+    """The surface and report of a search's best fit, its poles shifted back by the
+    data's offset c0."""
     S, rep = best[1], best[2]
     S.P = S.P + c0                           # B-splines reproduce constants: shift the poles back
     return S, rep
