@@ -162,7 +162,7 @@ def ritz_error(f, n: int, k: int) -> float:
     U, V = np.meshgrid(p, p, indexing="ij")
     quv = np.column_stack((U.ravel(), V.ravel()))
     st = SimpleNamespace(data=SimpleNamespace(quad_uv=quv, quad_w=np.outer(wp, wp).ravel(), int_uv=quv,
-                                              quad_ref=None),
+                                              quad_ref=None, quad_tri=None),
                          opts=SimpleNamespace(fairness=1.0), area=1.0, sigma_i=1.0, tri=True,
                          ext=np.ones(2), cells0=np.array([n, n]))      # a square: no narrow stretch
     loc, V3, _ = F._fairness_rows(S, st, 1.0 / n)        # the energy (times a constant weight)

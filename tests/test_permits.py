@@ -292,8 +292,9 @@ def _independent_beyond(res, c) -> tuple[float, float]:
 
 def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
     """The bottle's shoulder group (a loft and its fillets; benchmarks/parts.py) with its
-    shallow corners not breaks of the fit (as before they were, SHALLOW_CORNER_DEG = 0;
-    with them it fills): every fill
+    shallow corners not breaks of the fit and its fairness energy at the mesh triangles'
+    centroids alone (as before both were: SHALLOW_CORNER_DEG = 0, QUAD_MAX_SPLIT = 0;
+    with either cure it fills): every fill
     tried (the auto domain, the other domains, 2.5 times the resolution) lies about 1.2e-4
     off two of its edges where the data permit the tolerance: more than WRONG_GAP_FACTOR
     (100) times the tolerance beyond what the data permit, a wrong result.  It is refused
@@ -303,8 +304,10 @@ def test_a_fill_far_beyond_what_the_data_permit_is_refused(monkeypatch):
     than 50 times the tolerance beyond what the data permit, within a factor 2 of the
     package's figure; and the tolerance the message names accepts it (with a warning)."""
     from cq_biharmonic.app import api
+    from cq_biharmonic.core import fit
     from cq_biharmonic.occt import hole
     monkeypatch.setattr(hole, "SHALLOW_CORNER_DEG", 0.0)
+    monkeypatch.setattr(fit, "QUAD_MAX_SPLIT", 0)
     factor = api.WRONG_GAP_FACTOR
     c = _bottle("bottle_shoulder_group")
     before = fingerprint(c.shell)

@@ -125,27 +125,6 @@ def test_the_fit_holds_its_pace_along_the_boundary_between_samples(m):
     assert sparse[1] < 1.5 * sparse[0], sparse
 
 
-def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
-    """z = 0.3 w log cosh((u - 0.4) / w), w = 0.025, over the disc (1200 samples): a front
-    across it whose curvature peaks at 12 in a band 0.05 wide.  With one refinement
-    allowed the fit's first halving cuts its score from a fold (180 degrees on 26 spans)
-    to 4 times the angle tolerance, fast enough to land in the rounds fit.CONVERGING
-    allows, and it meets the tolerances in one more; without them it misses (0.041 deg,
-    even after the second margins and degree 4)."""
-    w = 0.025
-    data, _ = _disc_data(lambda u, v: 0.3 * w * np.log(np.cosh((u - 0.4) / w)),
-                         lambda u, v: (0.3 * np.tanh((u - 0.4) / w), 0.0 * v), 1200)
-    opts = FitOptions(1e-6, 0.01, max_refinements=1)
-    S, rep = fit_surface(data, opts)
-    assert rep.refinements == 2, rep
-    n = S.normals(data.chk_uv)
-    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
-    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
-    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 0)
-    S, rep = fit_surface(data, opts)
-    assert rep.refinements <= 1 and rep.angle_deg > 0.02, rep
-
-
 def _strip_data(f, grad, L: float = 60.0, W: float = 6.0, per: int = 8):
     """FitData of z = f(u, v) over the rectangle [0, L] x [0, W], as a rectangle domain
     lays a strip: ``per`` boundary samples per unit length along its four sides with their
@@ -179,6 +158,29 @@ def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
     monkeypatch.setattr(_fit, "BOX_SIDE_TOL", -1.0)
     S, rep = fit_surface(data, opts)
     assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() > 5e-6, rep
+
+
+def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
+    """The strip of test_a_rectangle_domain_is_fitted_on_its_own_box with one refinement
+    allowed: on its own box its first halving cuts the score from 8e-3 to 3.9e-4, fast
+    enough to land in the rounds fit.CONVERGING allows, and it meets the tolerances in one
+    more (8.7e-7, measured against f); without them it misses (3.9e-4).  Padded (a domain
+    of any other shape) the rounds are not taken."""
+    data = _strip_data(lambda u, v: 2.0 * np.sin(u / 2.0) + 0.05 * v * v,
+                       lambda u, v: (np.cos(u / 2.0), 0.1 * v))
+    opts = FitOptions(1e-6, 0.01, max_refinements=1)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements == 2, rep
+    n = S.normals(data.chk_uv)
+    assert np.linalg.norm(S(data.chk_uv) - data.chk_X, axis=1).max() <= 1e-6
+    assert np.degrees(np.arccos(np.clip((n * data.chk_N).sum(1), -1, 1))).max() <= 0.01
+    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 0)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements <= 1 and rep.gap > 1e-4, rep
+    monkeypatch.setattr(_fit, "CONVERGING_ROUNDS", 2)
+    monkeypatch.setattr(_fit, "BOX_SIDE_TOL", -1.0)
+    S, rep = fit_surface(data, opts)
+    assert rep.refinements <= 1, rep
 
 
 def _coarse_disc_mesh():

@@ -175,13 +175,16 @@ RETRY_BELOW = 20.0
 NEAR_MISS = 3.0
 EXTRA_ROUNDS = 1
 EXTRA_POLES = 2500
-#: A pass whose last allowed refinements cut its score by at least CONVERGING per round
-#: (over the last two rounds), at a rate that reaches the tolerances within
-#: CONVERGING_ROUNDS more halvings, takes them (while the grid stays within MAX_POLES):
-#: such fits converge steadily and were only stopped by the count (the mouse's back
-#: blend, a strip 63 x 11 on its box, see BOX_SIDE_TOL: 1.4e-4, 1.6e-5 at the last
-#: allowed round, then 4.8e-6 and 7e-7; the last round's rate alone, 3.3, would not
-#: have reached the tolerance).  Fits that
+#: A fit on a rectangle domain's own box (BOX_SIDE_TOL) whose last allowed refinements
+#: cut its score by at least CONVERGING per round (over the last two rounds), at a rate
+#: that reaches the tolerances within CONVERGING_ROUNDS more halvings, takes them (while
+#: the grid stays within MAX_POLES): refined along its sides only, such fits converge
+#: steadily and were only stopped by the count (the mouse's back blend, a strip 63 x 11:
+#: 1.4e-4, 1.6e-5 at the last allowed round, then 4.8e-6 and 7e-7; the last round's rate
+#: alone, 3.3, would not have reached the tolerance).  Not on a padded box, where the
+#: spans halve across the boundary too: there the rounds qualified as often, and the
+#: next one blew up (the mouse's side blend 2.6 to 137 times the tolerance, its back
+#: group 4.5 to 204), at the cost of the largest factorisation of the fit.  Fits that
 #: slow down (data a surface cannot meet) do not qualify.  Its spans along the side are
 #: then a twelfth of the mesh's spacing: the fairness quadrature must follow them
 #: (QUAD_PER_SPAN), or the fit ripples (mean curvature's ripple 0.041 against 0.006).
@@ -1035,6 +1038,7 @@ class _Setup:
     stretch: np.ndarray = field(default_factory=lambda: np.zeros(0))
     along: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     step: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    box: bool = False
 
 
 def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
@@ -1093,7 +1097,7 @@ def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
-                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)))
+                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)), pad == 0.0)
 
 
 def _box_fits(data: FitData) -> bool:
@@ -1216,10 +1220,11 @@ def _quadrature(st: _Setup, tu: np.ndarray, tv: np.ndarray) -> tuple[np.ndarray,
     spans at it in u and in v (the refinement's spans: a break's knot line, which may lie
     close to another, is left out); the centroids alone for the triharmonic energy (see
     QUAD_PER_SPAN)."""
-    d, k = st.data, st.opts.degree
+    d = st.data
     assert d.quad_uv is not None and d.quad_w is not None
     if d.quad_tri is None or QUAD_MAX_SPLIT <= 0 or st.tri:
         return d.quad_uv, d.quad_w, d.quad_ref
+    k = st.opts.degree
     c, T = d.quad_uv, d.quad_tri
     extent = np.ptp(T, axis=1)                                  # (#t, 2)
 
@@ -1543,7 +1548,7 @@ def _refine(st: _Setup, margins: tuple[float, float], cache: dict, best: tuple |
             # the rate over the last two rounds where there were two (one round's wavers)
             rate = prev / score if not np.isfinite(prev2) else math.sqrt(prev2 / score)
             left = opts.max_refinements + CONVERGING_ROUNDS - r
-            converging = (bool(np.isfinite(prev)) and rate >= CONVERGING
+            converging = (st.box and bool(np.isfinite(prev)) and rate >= CONVERGING
                           and math.log(max(score, 1.0)) <= left * math.log(rate))
             near_miss = (score <= NEAR_MISS and S.P.shape[0] * S.P.shape[1] <= EXTRA_POLES
                          and r < opts.max_refinements + EXTRA_ROUNDS)
