@@ -162,7 +162,7 @@ def test_a_rectangle_domain_is_fitted_on_its_own_box(monkeypatch):
 
 def test_a_fit_converging_fast_takes_the_rounds_it_needs(monkeypatch):
     """The strip of test_a_rectangle_domain_is_fitted_on_its_own_box with one refinement
-    allowed: on its own box its first halving cuts the score from 8e-3 to 3.9e-4, fast
+    allowed: on its own box its first halving cuts its gap from 8e-3 to 3.9e-4, fast
     enough to land in the rounds fit.CONVERGING allows, and it meets the tolerances in one
     more (8.7e-7, measured against f); without them it misses (3.9e-4).  Padded (a domain
     of any other shape) the rounds are not taken."""

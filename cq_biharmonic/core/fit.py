@@ -15,7 +15,8 @@ squares solution of
                               held loosely near the boundary where the boundary rows
                               decide and the discrete solution is least accurate
 * fairness:                   the thin-plate energy of S over the domain (by quadrature
-                              on the mesh triangles; the Laplacian energy, which the
+                              on the mesh triangles, split where the knot spans are
+                              finer than they are: QUAD_PER_SPAN; the Laplacian energy, which the
                               biharmonic patch itself minimises, would leave harmonic
                               wiggles free) and a weak thin-plate energy over the whole
                               parameter box, which keeps control points off the domain tame;
@@ -185,9 +186,10 @@ EXTRA_POLES = 2500
 #: spans halve across the boundary too: there the rounds qualified as often, and the
 #: next one blew up (the mouse's side blend 2.6 to 137 times the tolerance, its back
 #: group 4.5 to 204), at the cost of the largest factorisation of the fit.  Fits that
-#: slow down (data a surface cannot meet) do not qualify.  Its spans along the side are
-#: then a twelfth of the mesh's spacing: the fairness quadrature must follow them
-#: (QUAD_PER_SPAN), or the fit ripples (mean curvature's ripple 0.041 against 0.006).
+#: slow down (data a surface cannot meet) do not qualify.  The back blend's spans along
+#: its sides are then a twelfth of the mesh's spacing: the fairness quadrature must
+#: follow them (QUAD_PER_SPAN), or the fit ripples (the ripple of its mean curvature
+#: 0.041 with the triangles' centroids alone, 0.0027 split).
 CONVERGING = 3.0
 CONVERGING_ROUNDS = 2
 #: The G2 rows' tolerance: a normal curvature off by this fraction of the data's largest
