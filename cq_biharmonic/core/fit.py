@@ -1052,12 +1052,12 @@ def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
                 data.quad_ref, data.bnd_tau, data.bnd_T, data.quad_tri, data.quad_ref_at)
     bnd_uv, int_uv = d.bnd_uv, d.int_uv
-    lo = np.minimum(bnd_uv.min(0), int_uv.min(0) if len(int_uv) else bnd_uv.min(0))
-    hi = np.maximum(bnd_uv.max(0), int_uv.max(0) if len(int_uv) else bnd_uv.max(0))
+    lo, hi = _data_box(d)
     size = float(np.max(hi - lo))
     # with ``box``, a boundary on its box's sides (a rectangle domain) makes them the
     # surface's own clamped ends (see BOX_SIDE_TOL); any other is padded into the box
-    pad = 0.0 if box and _on_box(bnd_uv, lo, hi, size).all() else 0.02 * size
+    box = box and bool(_on_box(bnd_uv, lo, hi, size).all())
+    pad = 0.0 if box else 0.02 * size
     lo, hi = lo - pad, hi + pad
     ext = hi - lo
     sigma_i = opts.int_sigma if opts.int_sigma is not None else 1e-2 * size
@@ -1099,7 +1099,7 @@ def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
     return _Setup(d, opts, c0, ext, sigma_i, w_gap, w_ang, g1, dist, area,
                   cells0, bu, bv, t_start, np.vstack((d.chk_uv, bnd_uv)), np.vstack((d.chk_X, d.bnd_X)),
                   allN, np.isfinite(allN).all(1), g2, kappa, W2, brk, tri, _stretch(bnd_uv, d.bnd_X)[g2],
-                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)), pad == 0.0)
+                  along, _half_steps(bnd_uv) if along.any() else np.zeros(len(bnd_uv)), box)
 
 
 def _box_fits(data: FitData) -> bool:
@@ -1107,10 +1107,16 @@ def _box_fits(data: FitData) -> bool:
     boundary sample on a side of the box, and no curvature rows."""
     if data.bnd_W is not None and bool(np.isfinite(data.bnd_W).all((1, 2)).any()):
         return False
-    uv = data.bnd_uv
-    lo = np.minimum(uv.min(0), data.int_uv.min(0)) if len(data.int_uv) else uv.min(0)
-    hi = np.maximum(uv.max(0), data.int_uv.max(0)) if len(data.int_uv) else uv.max(0)
-    return bool(_on_box(uv, lo, hi, float(np.max(hi - lo))).all())
+    lo, hi = _data_box(data)
+    return bool(_on_box(data.bnd_uv, lo, hi, float(np.max(hi - lo))).all())
+
+
+def _data_box(d: FitData) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) (2,) the bounding box of the boundary samples and interior points."""
+    lo, hi = d.bnd_uv.min(0), d.bnd_uv.max(0)
+    if len(d.int_uv):
+        lo, hi = np.minimum(lo, d.int_uv.min(0)), np.maximum(hi, d.int_uv.max(0))
+    return lo, hi
 
 
 def _on_box(uv: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: float) -> np.ndarray:
@@ -1324,8 +1330,7 @@ def _crease_penalty(S: Surface, st: _Setup, h0: float) -> sp.csr_matrix | None:
     d = st.data
     pts, which, wts = [], [], []
     size = float(np.max(st.ext))
-    lo = np.minimum(d.bnd_uv.min(0), d.int_uv.min(0)) if len(d.int_uv) else d.bnd_uv.min(0)
-    hi = np.maximum(d.bnd_uv.max(0), d.int_uv.max(0)) if len(d.int_uv) else d.bnd_uv.max(0)
+    lo, hi = _data_box(d)
     spacing = np.sqrt(st.area / max(len(d.int_uv), 1))
     free = d.bnd_uv[::4]         # where a crease may go free: the breaks, and the boundary beside them
     free = np.vstack((st.brk, free[_nearest_distance(free, st.brk) < CREASE_REACH * h0]))
