@@ -59,7 +59,13 @@ package's report:
 * corner: the largest angle between the two faces around a hole corner (where it is not
   small, no G1 fill exists near that corner); input angle: the intact model's largest
   angle across the hole edges; vol err: against the intact solid; dev: largest distance
-  from the fill to the removed faces, relative to the hole's size.
+  from the fill to the removed faces, relative to the hole's size;
+* h_std, ripple: the fill's fairness (``_measure.fairness_figures`` at FAIR_SAMPLES x
+  FAIR_SAMPLES points of each fill face's parameter box, those inside it): the spread of
+  its mean curvature, and the root mean square of the mean curvature less its local mean
+  (its oscillation at scales below an eighth of the fill: bumps at the knot spacing);
+  both 1/length, for any filler's surface.  Where the project and OCCT both give a
+  closed valid result the summary counts the holes on which the project's are no larger.
 
     python benchmarks/bench_real.py                       # every hole; writes RESULTS_real.md and README
     python benchmarks/bench_real.py ../shared/data/real-models --only ball_fillet_piece --timeout 60
@@ -84,6 +90,8 @@ import real_corpus as rc  # noqa: E402
 TUNED = ms.OCCT_TUNED
 GAP_BAR, ANGLE_BAR = 1e-6, 0.01
 WRONG_ANGLE, WRONG_GAP = 0.5, 1e-4
+#: Points per side of the parameter grid the fairness figures are taken at.
+FAIR_SAMPLES = 50
 METHODS = ("project", "occt", "project_g2", "project_auto")
 MARK = "@@bench_real "
 RESULTS = Path(__file__).with_name("RESULTS_real.md")
@@ -207,6 +215,11 @@ def result_figures(c, shape, fills, points: int) -> dict:
         out["vol_err"] = abs(abs(g.Mass()) - c.volume) / c.volume
     if c.removed:
         out["dev_rel"] = ms.deviation(fills, c.removed) / c.size
+    try:
+        fair = ms.fairness_figures(fills, c.shell, c.holes, samples=FAIR_SAMPLES)
+        out.update(h_std=fair["h_std"], ripple=fair["ripple"])
+    except Exception as e:  # a surface whose curvature cannot be taken: said, not guessed
+        out["fair_note"] = f"fairness not measured: {type(e).__name__}: {e}"[:200]
     return out
 
 
@@ -327,10 +340,34 @@ def time_ratio(rows_by, holes) -> tuple[float, int]:
     return (statistics.median(ratios) if ratios else float("nan")), len(ratios)
 
 
+def fairness_compare(rows_by, holes) -> str:
+    """The summary's line on fairness: over the holes where the project and OCCT both give
+    a closed valid result with fairness figures, on how many the project's ripple and
+    h_std are no larger than OCCT's, and the medians of the ratios."""
+    pairs = []
+    for h in holes:
+        p, o = rows_by.get((h.name, "project")), rows_by.get((h.name, "occt"))
+        if (p and o and p.get("status") == "done" and o.get("status") == "done" and p["ok"] and o["ok"]
+                and all(isinstance(r.get(k), float) and math.isfinite(r[k])
+                        for r in (p, o) for k in ("h_std", "ripple"))):
+            pairs.append((p, o))
+    if not pairs:
+        return "fairness: no hole where both the project and OCCT give a closed valid result with figures"
+
+    def ratio(k):
+        return statistics.median(p[k] / o[k] if o[k] > 0 else (1.0 if p[k] == 0 else math.inf) for p, o in pairs)
+    rip = sum(p["ripple"] <= o["ripple"] for p, o in pairs)
+    hs = sum(p["h_std"] <= o["h_std"] for p, o in pairs)
+    return (f"fairness over the {len(pairs)} holes where both are closed and valid: the project's ripple no larger "
+            f"than OCCT's on {rip}, its h_std on {hs}; median ratios project/OCCT: ripple {ratio('ripple'):.3g}, "
+            f"h_std {ratio('h_std'):.3g}")
+
+
 def full_table(rows_by, holes) -> str:
     hdr = ["hole", "kind", "model", "loops/edges", "size", "corner [deg]", "corner gap", "edge offset",
            "input angle [deg]", "edge tol", "method", "verdict", "time [s]", "gap", "gap/size", "hole-edge gap",
-           "fill-edge gap", "angle [deg]", "beyond data: gap / angle [deg]", "vol err", "dev/size", "note"]
+           "fill-edge gap", "angle [deg]", "beyond data: gap / angle [deg]", "vol err", "dev/size", "h_std",
+           "ripple", "note"]
     lines = []
     for h in holes:
         p = rows_by.get((h.name, "project"), {})
@@ -347,6 +384,8 @@ def full_table(rows_by, holes) -> str:
                     notes.append(f"{r['solids']} solids, {r['free_edges']} free edges")
                 if r["valid_on"] != "result":
                     notes.append("validity judged on the fill faces (the intact model is not valid)")
+                if r.get("fair_note"):
+                    notes.append(r["fair_note"])
             elif r.get("note"):
                 notes.append(r["note"][:160])
             if m == "project" and inp.get("read_note"):
@@ -362,7 +401,8 @@ def full_table(rows_by, holes) -> str:
                           _g(r.get("own_gap")), _g(r.get("angle_deg"), "{:.2g}"),
                           (f"{max(0.0, r['beyond_gap']):.1e} / {max(0.0, r['beyond_deg']):.2g}"
                            if done and "beyond_gap" in r else ""), _g(r.get("vol_err")),
-                          _g(r.get("dev_rel")), "; ".join(notes).replace("|", "/")])
+                          _g(r.get("dev_rel")), _g(r.get("h_std"), "{:.2g}"), _g(r.get("ripple"), "{:.2g}"),
+                          "; ".join(notes).replace("|", "/")])
     return ms.markdown_table(hdr, lines)
 
 
@@ -408,6 +448,8 @@ def write_outputs(rows_by, holes, started, args, elapsed) -> str:
     ratio, nr = time_ratio(rows_by, holes)
     lines.append(f"median time ratio project/OCCT over the {nr} holes where OCCT's result is closed and valid "
                  f"and the project filled: {ratio:.3g}")
+    if {"project", "occt"} <= present:
+        lines.append(fairness_compare(rows_by, holes))
     summ = "\n".join(f"- {x}" for x in lines)
     kinds = {}
     for h in holes:
