@@ -297,7 +297,8 @@ def nearest_fill(ffs, p):
 def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
     """Gap and normal angle along every hole edge, measured against the fill faces.
 
-    At n points per edge (uniform in the edge's parameter, ends excluded): the
+    At n points per edge (uniform in the edge's parameter, ends excluded) and END_POINTS
+    more near each end (:func:`edge_fractions`): the
     gap is the distance from the edge point to the nearest fill surface point
     (GeomAPI_ProjectPointOnSurf on the fill's surface, searched within the
     face's UV box; the nearest point is then classified against the trimmed
@@ -332,8 +333,8 @@ def boundary_figures(fill_faces, shell, holes, n=50) -> dict:
                 c3 = BRepAdaptor_Curve(edge)
                 c2 = BRepAdaptor_Curve2d(edge, adj)
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
-                for k in range(n):
-                    t = t0 + (t1 - t0) * (k + 0.5) / n
+                for frac in edge_fractions(n, ends=False):
+                    t = t0 + (t1 - t0) * frac
                     p = c3.Value(t)
                     i, d, u, v, inside = nearest_fill(ffs, p)
                     gaps.append(d)
@@ -358,9 +359,29 @@ def _degenerated(edge) -> bool:
     return bool(static(BRep_Tool, "Degenerated")(edge))
 
 
+#: Besides the uniform points along an edge, this many more near each of its ends, spaced
+#: geometrically from 1e-4 of the edge's parameter range to the first uniform point: where
+#: two edges' data meet a fill bends most between its own samples, and a miss there can
+#: be narrower than the uniform spacing (the mouse's top: 2.4e-6 at 0.09% of an edge's
+#: length from its end, 7e-7 at 200 uniform points).
+END_POINTS = 8
+
+
+def edge_fractions(n: int, ends: bool) -> list[float]:
+    """Fractions of an edge's parameter range to measure at: n uniform ones (with the
+    ends when ``ends``, else at the middles of n equal parts) and END_POINTS near each
+    end, increasing."""
+    import numpy as np
+    uni = [k / (n - 1) for k in range(n)] if ends else [(k + 0.5) / n for k in range(n)]
+    first = uni[1] if ends else uni[0]
+    near = np.geomspace(1e-4, first, END_POINTS + 1)[:-1] if END_POINTS and first > 1e-4 else np.zeros(0)
+    return sorted(set(uni) | {float(x) for x in near} | {float(1.0 - x) for x in near})
+
+
 def edge_figures(fill_faces, shell, holes, n=50, body=None, permits=None) -> list[dict]:
     """Per hole edge: gap and normal angle against the fill faces, as
-    :func:`boundary_figures` measures them (n points per edge, ends excluded; each fill
+    :func:`boundary_figures` measures them (n points per edge, ends excluded, and
+    END_POINTS more near each end, :func:`edge_fractions`; each fill
     face's orientation chosen once by the median normal dot product over its points),
     with the edge's own tolerance and, given the intact ``body``, the intact model's own
     angle across the edge (between the removed face and the kept one, at the same points).
@@ -399,14 +420,15 @@ def edge_figures(fill_faces, shell, holes, n=50, body=None, permits=None) -> lis
                 t0, t1 = c3.FirstParameter(), c3.LastParameter()
                 row = dict(hole=hi, loop=li, edge=ei, gap=0.0, angle_deg=float("nan"),
                            tolerance=static(BRep_Tool, "Tolerance")(edge), input_angle_deg=float("nan"),
-                           outside=0, points=n)
+                           outside=0, points=0)
                 r = len(rows)
                 rows.append(row)
                 if permits is not None:
                     row.update(within_data=True, beyond_deg=0.0, beyond_gap=0.0)
-                for k in range(n):
-                    t = t0 + (t1 - t0) * (k + 0.5) / n
+                for frac in edge_fractions(n, ends=False):
+                    t = t0 + (t1 - t0) * frac
                     p = c3.Value(t)
+                    row["points"] += 1
                     i, d, u, v, inside = nearest_fill(ffs, p)
                     row["gap"] = max(row["gap"], d)
                     if permits is not None:
@@ -634,7 +656,8 @@ def wire_edges(wire) -> list:
 
 def own_edge_gap(fill_faces, m=21, points: list | None = None) -> float:
     """Largest distance, over every edge of every fill face at m parameters (ends
-    included), between the edge's 3D curve and the fill's surface at the edge's pcurve
+    included, and END_POINTS more near each end: :func:`edge_fractions`), between the
+    edge's 3D curve and the fill's surface at the edge's pcurve
     on that face: what sewing, meshing and BRepCheck rely on.  Degenerated edges are
     skipped.  Given a list ``points``, (point (3,), distance) pairs are appended to it."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
@@ -648,8 +671,8 @@ def own_edge_gap(fill_faces, m=21, points: list | None = None) -> float:
                 continue
             c3, c2 = BRepAdaptor_Curve(e), BRepAdaptor_Curve2d(e, face)
             t0, t1 = c3.FirstParameter(), c3.LastParameter()
-            for k in range(m):
-                t = t0 + (t1 - t0) * k / (m - 1)
+            for frac in edge_fractions(m, ends=True):
+                t = t0 + (t1 - t0) * frac
                 uv = c2.Value(t)
                 p = c3.Value(t)
                 d = p.Distance(surf.Value(uv.X(), uv.Y()))
