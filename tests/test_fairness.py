@@ -117,21 +117,24 @@ def test_a_narrow_strongly_curved_strip_is_not_flattened(monkeypatch):
     (core.fit.QUAD_MAX_SPLIT = 0), the fit flattened the strip and turned at its edges
     (the spread of its mean curvature over 1.5, where the cylinder's is 0 and its mean
     curvature 1.85).  Either cure alone keeps the spread below 0.5 (the energy weighed as
-    if the strip were stretched across: 0.28; the triangles split where the spans are
-    finer: 0.28; both, the default: 0.27), measured from OCCT's curvatures of the face,
-    within the bars."""
+    if the strip were stretched across: 0.26; the triangles split where the spans are
+    finer: 0.33; both, the default: 0.25), measured from OCCT's curvatures of the face,
+    within the bars.  Without either (2.2 with the rows along the boundary, fit.ALONG;
+    2.9 without them) the rippled face is not measured against the bars: projected onto
+    it, points of the edges land 4e-3 off (its own edges lie within 1e-6 of it)."""
     shell, holes = _rod_window()
 
-    def spread(**consts):
+    def spread(bars: bool = True, **consts):
         with monkeypatch.context() as m:
             for k, v in consts.items():
                 m.setattr(fit, k, v)
             res = cqb.fill_holes(shell, holes, reference="none")
-        assert_g1(boundary_figures(shell, res), f"rod window {consts}")
+        if bars:
+            assert_g1(boundary_figures(shell, res), f"rod window {consts}")
         return ms.fairness_figures(res.faces, shell, holes)["h_std"]
     assert spread() < 0.5
     assert spread(NARROW_SPAN=0.0) < 0.5 and spread(QUAD_MAX_SPLIT=0) < 0.5
-    assert spread(NARROW_SPAN=0.0, QUAD_MAX_SPLIT=0) > 1.5
+    assert spread(False, NARROW_SPAN=0.0, QUAD_MAX_SPLIT=0) > 1.5
 
 
 def test_a_narrow_strip_filled_g2_is_stretched_across_as_a_g1_fill_is(monkeypatch):

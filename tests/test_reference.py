@@ -194,8 +194,10 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     before) the fit now meets them too (its own edges 7.7e-7 off; 1.3e-6 before the fit
     held its pace along the edges, fit.ALONG, and 4e-6 and 0.02 degrees before its
     corners were breaks of the fit) but ripples.  The rectangle is closer to the removed
-    fillet and fairer than the projection and the development (deviation 5.7e-3 against
-    1.2e-2 and 8.9e-3 of the size, mean curvature spread 0.021 against 0.090 and 0.048).
+    fillet and fairer than the projection and the development (deviation 3.2e-3 against
+    5.6e-3 and 8.9e-3 of the size, mean curvature spread 0.019 against 0.037 and 0.048,
+    its ripple 0.006 against 0.027 and 0.040; the projection's spread was 0.090 and its
+    deviation 1.2e-2 when the fit laid its rows along the edges only after misses).
     (The patch: cross="perpendicular", what "auto" is along a torus' edges; by default
     the strip is filled with its torus, core.analytic.)"""
     s = samples.fillet_strip()
@@ -210,7 +212,7 @@ def test_a_steep_fillet_strip_is_filled_on_a_rectangle():
     assert _rel_dev(s, res) < 0.7 * _rel_dev(s, projected)
     assert _rel_dev(s, res) < 0.9 * _rel_dev(s, developed)
     h = [ms.fairness_figures(r.faces, s.shell, s.holes)["h_std"] for r in (res, projected, developed)]
-    assert h[0] < 0.5 * h[1] and h[0] < 0.7 * h[2], h
+    assert h[0] < 0.6 * h[1] and h[0] < 0.7 * h[2], h
 
 
 @needs_cadquery

@@ -780,11 +780,13 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
     the fit samples missed by up to 5.6e-4 of a span there), and so do the pcurves between
     them, within two hundredths of the tolerance (a cubic at four nodes per sample missed by
     up to 7e-6 just before some knots, and the fill's edges by as much).  The fill comes
-    within 1.5e-6 of the edges and its own edges' curves, measured from the shapes and
-    in its report (0.8e-6 at the independent measure's points, 1.15e-6 at the report's
-    on one edge; it was 2e-4 off when the fit could not meet a sample and its misplaced
-    domain point both, then 7e-6 with those pcurves and without the fit's rows along the
-    edges, fit.ALONG)."""
+    within 3e-6 of the edges and its own edges' curves, measured from the shapes and in
+    its report: 7e-7 at uniform points, and 2.1e-6 to 2.4e-6 just beside the end of one
+    edge (0.09% of its length from it), which the benchmark's measure and the report only
+    see since both look near the edges' ends too (``_measure.END_POINTS``,
+    ``occt.hole.END_CHECKS``); it was 2e-4 off when the fit could not meet a sample and its
+    misplaced domain point both, then 7e-6 with those pcurves and without the fit's rows
+    along the edges, fit.ALONG."""
     import cq_biharmonic as cqb
     c, seen = _corpus_hole(monkeypatch, "mouse_top")
     import _measure as ms  # (benchmarks/, on the path from _corpus_hole)
@@ -804,9 +806,9 @@ def test_projected_pcurves_are_the_projection_across_curvature_jumps(monkeypatch
             proj = np.column_stack(((X - c0) @ e1, (X - c0) @ e2))
             assert np.abs(spl(t) - proj).max() < 2e-8, le.index     # checked halfway between nodes: 1e-8 there
     faces = ms.faces_in(res.shape, res.faces)
-    assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 1.5e-6
-    assert ms.own_edge_gap(faces) < 1.5e-6
-    assert res.report.max_gap < 1.5e-6 and res.report.max_angle_deg < 0.01, str(res.report)
+    assert ms.boundary_figures(faces, c.shell, c.holes)["max_gap"] < 3e-6
+    assert ms.own_edge_gap(faces) < 3e-6
+    assert res.report.max_gap < 3e-6 and res.report.max_angle_deg < 0.01, str(res.report)
 
 
 def test_a_shallow_corner_where_the_face_changes_is_a_break(monkeypatch):

@@ -210,11 +210,17 @@ G2_ROUNDS = 2
 #: nearly all of it along the edge (the fill's edge then misses its 3D curve at the same
 #: parameter), and in the middle of its long edges 3.4e-6 off, across.  With the rows
 #: (and its pcurves checked against the projection, see occt.hole._pcurve_spline) the
-#: fill meets the bars (7.3e-6 off before).  They are laid only when a fit without them
-#: (at both MARGINS and at ALT_DEGREE) misses: where the spans near the boundary are
-#: refined, the refined cubic they bring within the tolerances can ripple more than the
-#: fit without them (the mouse's side blend, which meets the bars at degree 4 without
-#: them: spread of mean curvature 0.018, ripple 0.013; with them a cubic, 0.032 and 0.029).
+#: fill meets the bars (7.3e-6 off before).  They are laid from the first pass on.  Until
+#: the fairness quadrature followed refined spans (QUAD_PER_SPAN) they were laid only
+#: after fits without them (at both MARGINS and at ALT_DEGREE) missed, because the cubic
+#: they refined rippled more (the mouse's side blend: ripple 0.029 against 0.013 at degree
+#: 4 without them).  With it, laid from the start, over the real-parts corpus they
+#: changed the ripple of 4 of 48 fills by more than a tenth (3 more, by at most 16%: the
+#: valve bar's vertex blend 0.041 to 0.046, trj6's B-spline face 0.080 to 0.093, the
+#: bottle's shoulder group 0.011 to 0.013; the bottle's neck fillet less, 0.052 to 0.020),
+#: met the bars on the same holes, and saved the passes without them: the corpus' fills
+#: took 13% less time in all (the bottle's shoulder 1.3 to 0.44 s, the bracket's corner
+#: group 1.6 to 0.95 s, t4mec's panel 2.4 to 1.45 s).
 ALONG = 3.0
 #: A domain whose boundary lies on the sides of its bounding box (a rectangle domain, see
 #: :mod:`cq_biharmonic.core.domain`) is fitted on that box unpadded, and that fit kept
@@ -1046,7 +1052,7 @@ class _Setup:
 def _setup(data: FitData, opts: FitOptions, box: bool = False) -> _Setup:
     """Centre the data, pad the parameter box (not with ``box`` for a rectangle domain:
     BOX_SIDE_TOL), and place the starting knots; the rows along the boundary
-    (FitData.bnd_T) where the data have them (see :func:`_no_along`)."""
+    (FitData.bnd_T, ALONG) where the data have them."""
     c0 = data.bnd_X.mean(axis=0)
     d = FitData(data.bnd_uv, data.bnd_X - c0, data.bnd_N, data.int_uv, data.int_X - c0,
                 data.chk_uv, data.chk_X - c0, data.chk_N, data.quad_uv, data.quad_w, data.breaks_uv, data.bnd_W,
@@ -1124,11 +1130,6 @@ def _on_box(uv: np.ndarray, lo: np.ndarray, hi: np.ndarray, size: float) -> np.n
     of the box's size)."""
     tol = BOX_SIDE_TOL * size
     return ((np.abs(uv - lo) <= tol) | (np.abs(uv - hi) <= tol)).any(axis=1)
-
-
-def _no_along(st: _Setup) -> _Setup:
-    """The same setup without the rows along the boundary."""
-    return replace(st, along=np.zeros_like(st.along))
 
 
 def _local_span(t: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
@@ -1585,8 +1586,8 @@ def fit_surface(data: FitData, opts: FitOptions) -> tuple[Surface, FitReport]:
 
     Returns:
         (surface, report) of the best fit found over MARGINS and the refinements, then
-        (a miss) at ALT_DEGREE, then (still a miss) with the rows along the boundary: for
-        a rectangle domain on its own box (BOX_SIDE_TOL), kept if it meets the
+        (a near miss) at ALT_DEGREE, with the rows along the boundary (ALONG) throughout:
+        for a rectangle domain on its own box (BOX_SIDE_TOL), kept if it meets the
         tolerances, else searched so on the padded box as any other domain.
     """
     if _box_fits(data):
@@ -1607,11 +1608,9 @@ def _shifted(best: tuple, c0: np.ndarray) -> tuple[Surface, FitReport]:
 
 def _search(data: FitData, opts: FitOptions, box: bool) -> tuple[tuple, np.ndarray]:
     """The best fit (score, surface, report, the other figure) over MARGINS and the
-    refinements, then (a near miss) at ALT_DEGREE, then (still a miss) with the rows along
-    the boundary, all on the padded box or (``box``) the domain's own; and the data's
-    offset c0 (the surface is fitted to the data less c0)."""
-    sa = _setup(data, opts, box)
-    st = _no_along(sa)
+    refinements, then (a near miss) at ALT_DEGREE, all on the padded box or (``box``) the
+    domain's own; and the data's offset c0 (the surface is fitted to the data less c0)."""
+    st = _setup(data, opts, box)
     cache: dict = {}
     best = None
     for margins in MARGINS:
@@ -1623,11 +1622,5 @@ def _search(data: FitData, opts: FitOptions, box: bool) -> tuple[tuple, np.ndarr
     if (1.0 < best[0] <= RETRY_BELOW and opts.degree < ALT_DEGREE and rep.curvature <= CURVATURE_TOL
             and rep.gap / opts.gap_tol >= rep.angle_deg / opts.angle_tol_deg):
         # a near miss, worst in the gap: once more at the higher degree, same starting spans
-        best = _refine(_no_along(_setup(data, replace(opts, degree=ALT_DEGREE), box)), MARGINS[0], {}, best)
-    if best[0] > 1.0 and sa.along.any():     # still a miss: with the rows along the boundary (see ALONG)
-        ca: dict = {}
-        for margins in MARGINS:
-            best = _refine(sa, margins, ca, best)
-            if not 1.0 < best[0] <= RETRY_BELOW:
-                break
+        best = _refine(_setup(data, replace(opts, degree=ALT_DEGREE), box), MARGINS[0], {}, best)
     return best, st.c0

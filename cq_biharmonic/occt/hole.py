@@ -490,7 +490,8 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
                  permits: Permits | None = None) -> _EdgeCurves:
     """The pcurves (a spline per edge in its own parameter through its domain points),
     the fit rows at every sample (the odd ones placed by the pcurve), and check points
-    between them and at the edges' ends, where two edges' data meet (the check rows
+    between them, at the edges' ends and near them (END_CHECKS), where two edges' data
+    meet (the check rows
     mended at corners as the samples are, by ``permits``)."""
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
@@ -550,7 +551,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             ends.append(_EdgeEnd(li, le.index, pts[0], r.X[0], W[0], W[-1], le.length(), ei in lp.corners))
             if g2:     # where the face's own curvature jumps, the fill's may too
                 kinks_uv += [spl(np.array([tb]))[0] for tb in curvature_breaks(le, r.t)]
-            tm = np.concatenate((r.t[:1], 0.5 * (r.t[:-1] + r.t[1:]), r.t[-1:]))
+            tm = _check_params(r.t)
             rm = sample_edge(le, tm, second=g2)
             check.append((tm, rm.X, rm.N, rm.W))
             rows["cuv"].append(spl(tm))
@@ -580,6 +581,28 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
         for index in j.edges:
             permitted[index] = max(permitted.get(index, 0.0), j.rel)
     return _EdgeCurves(pcurves, splines, br, check, junctions, permitted, zones, seams)
+
+
+#: Check points in an edge's first and last sample intervals, besides their middles (as
+#: fractions of the interval from the edge's end): where two edges' data meet, the fill
+#: bends most between its samples.  The fit is judged at them and the final face measured
+#: there too: with the middles alone the mouse's top fill was judged 7.3e-7 off its edges
+#: and lay 2.4e-6 off one of them at 0.09% of its length from its end (an eighth of the
+#: first interval).
+END_CHECKS = (0.125, 0.25)
+
+
+def _check_params(t: np.ndarray) -> np.ndarray:
+    """The parameters (increasing with t) of an edge's check points for its samples t
+    (#m,): its ends, the middles of its sample intervals and, in the first and last
+    intervals, END_CHECKS of the way from the end too."""
+    mid = 0.5 * (t[:-1] + t[1:])
+    if len(t) < 2 or not END_CHECKS:
+        return np.concatenate((t[:1], mid, t[-1:]))
+    f = np.asarray(END_CHECKS, float)
+    head = t[0] + f * (t[1] - t[0])
+    tail = t[-1] - f[::-1] * (t[-1] - t[-2])
+    return np.concatenate((t[:1], head, mid, tail, t[-1:]))
 
 
 def _along(le, r, spl, kinks_t: np.ndarray, permits: Permits | None) -> tuple[np.ndarray, np.ndarray]:
