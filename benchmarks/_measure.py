@@ -218,27 +218,54 @@ class _RobustFillFace(_FillFace):
                 break
         rim_uv, rim_xyz = self.rim()
         if len(rim_xyz):
-            d2 = np.sum((rim_xyz - (p.X(), p.Y(), p.Z())) ** 2, axis=1)
-            k = int(np.argmin(d2))
-            d = math.sqrt(float(d2[k]))
-            if not best[3] or d < best[0]:
-                best = (d, float(rim_uv[k, 0]), float(rim_uv[k, 1]), True)
+            d2 = np.sum((rim_xyz - (p.X(), p.Y(), p.Z())) ** 2, axis=1).reshape(-1, self.RIM)
+            for e, k in enumerate(np.argmin(d2, axis=1)):     # about each edge's nearest sample
+                d, u, v = self.along_rim(p, e * self.RIM + int(k))
+                if not best[3] or d < best[0]:
+                    best = (d, u, v, True)
         return best
 
+    #: Points per edge of the rim (the surface along the face's pcurves), and the rounds
+    #: of a finer search about the nearest one (each over its two neighbouring intervals).
+    RIM, RIM_ROUNDS = 400, 3
+
+    def along_rim(self, p, k: int) -> tuple[float, float, float]:
+        """(distance, u, v) of the point of one edge's rim nearest to p, searched about rim
+        sample k (of that edge) in RIM_ROUNDS rounds of 21 points over the two intervals
+        beside the best so far: near a corner the nearest rim sample can be the other
+        edge's, and the surface can turn within one interval of the rim (a point of the
+        bottle's shoulder fillet 4e-2 from every rim sample lay 7e-3 from the rim)."""
+        import numpy as np
+        c2, t0, t1 = self._rim_edges[k // self.RIM]
+        j = k % self.RIM
+        step = (t1 - t0) / (self.RIM - 1)
+        t = t0 + step * j
+        best = None
+        for _ in range(self.RIM_ROUNDS):
+            for x in np.linspace(max(t0, t - step), min(t1, t + step), 21):
+                q = c2.Value(float(x))
+                d = p.Distance(self.surface.Value(q.X(), q.Y()))
+                if best is None or d < best[0]:
+                    best = (d, q.X(), q.Y(), float(x))
+            t, step = best[3], step / 10.0
+        assert best is not None
+        return best[0], best[1], best[2]
+
     def rim(self):
-        """(uv, xyz) of the surface along the face's pcurves, 400 points per edge."""
+        """(uv, xyz) of the surface along the face's pcurves, RIM points per edge."""
         if getattr(self, "_rim", None) is None:
             import numpy as np
             from OCP.BRepAdaptor import BRepAdaptor_Curve2d
             from OCP.TopAbs import TopAbs_EDGE
-            uvs, xyz = [], []
+            uvs, xyz, self._rim_edges = [], [], []
             for e in sub_shapes(self.face, TopAbs_EDGE):
                 if _degenerated(e):
                     continue
                 c2 = BRepAdaptor_Curve2d(e, self.face)
                 t0, t1 = c2.FirstParameter(), c2.LastParameter()
-                for k in range(400):
-                    q = c2.Value(t0 + (t1 - t0) * k / 399)
+                self._rim_edges.append((c2, t0, t1))
+                for k in range(self.RIM):
+                    q = c2.Value(t0 + (t1 - t0) * k / (self.RIM - 1))
                     x = self.surface.Value(q.X(), q.Y())
                     uvs.append((q.X(), q.Y()))
                     xyz.append((x.X(), x.Y(), x.Z()))
