@@ -491,8 +491,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     """The pcurves (a spline per edge in its own parameter through its domain points),
     the fit rows at every sample (the odd ones placed by the pcurve), and check points
     between them, at the edges' ends and near them (END_CHECKS), where two edges' data
-    meet (the check rows
-    mended at corners as the samples are, by ``permits``)."""
+    meet (the check rows mended at corners as the samples are, by ``permits``)."""
     pcurves, splines, check = {}, [], []
     kinks_uv: list[np.ndarray] = []
     ends: list[_EdgeEnd] = []
@@ -587,8 +586,8 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
 #: fractions of the interval from the edge's end): where two edges' data meet, the fill
 #: bends most between its samples.  The fit is judged at them and the final face measured
 #: there too: with the middles alone the mouse's top fill was judged 7.3e-7 off its edges
-#: and lay 2.4e-6 off one of them at 0.09% of its length from its end (an eighth of the
-#: first interval).
+#: and lay 2.4e-6 off one of them at 0.09% of its length from its end (the check at an
+#: eighth of the first interval finds 2.3e-6).
 END_CHECKS = (0.125, 0.25)
 
 
