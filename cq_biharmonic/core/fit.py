@@ -8,7 +8,7 @@ squares solution of
 * positions on the boundary:  S(p_j) = X_j          (residuals / (margin x gap tolerance))
 * tangent planes (G1 sides):  N_j . S_u(p_j) = 0,  N_j . S_v(p_j) = 0
                                                (residuals / (margin x angle tolerance))
-* along the boundary (a fit that misses without them): D_tau S(p_j) = T_j, the
+* along the boundary (where the pcurves are a projection's): D_tau S(p_j) = T_j, the
                               curve's derivative along the pcurve, along the curve and
                               across it in the tangent plane (see ALONG)
 * the interior:               S(q_k) = U_k, the biharmonic solution at mesh vertices,
