@@ -72,6 +72,30 @@ def test_cylinder_recovered():
     assert np.abs(a.point(a.uv(X)) - X).max() < 1e-10
 
 
+def test_a_loop_sampled_densely_on_one_side_keeps_the_seam_off_it():
+    """A loop on a cylinder round 275 degrees of it (u from -2.4 to 2.4), sampled 15 times
+    as densely along one side: the samples' mean direction leans to that side, so a
+    chart centred on it would put its seam on the loop; the seam goes in the widest gap
+    between the samples' directions instead, and the loop lies in the regular chart."""
+    axis, o, r = np.array([0.0, 0.0, 1.0]), np.array([1.0, -2.0, 0.5]), 3.0
+    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+
+    def side(u0, u1, v0, v1, n):
+        t = np.linspace(0, 1, n, endpoint=False)
+        return u0 + (u1 - u0) * t, v0 + (v1 - v0) * t
+    parts = [side(-2.4, 2.4, 0, 0, 40), side(2.4, 2.4, 0, 2, 600),
+             side(2.4, -2.4, 2, 2, 40), side(-2.4, -2.4, 2, 0, 40)]
+    u = np.concatenate([p[0] for p in parts])
+    v = np.concatenate([p[1] for p in parts])
+    ring = np.cos(u)[:, None] * e1 + np.sin(u)[:, None] * e2
+    X = o + r * ring + v[:, None] * axis
+    mean = ring.mean(0)
+    assert abs(np.arctan2(mean[1], mean[0])) > 1.0        # leans well off the loop's middle (u = 0)
+    a = fit_analytic(X, ring, np.full_like(X, np.nan), 1e-9, 1e-4, 10.0)
+    assert a is not None and a.kind == "cylinder"
+    assert np.abs(a.uv(X)[:, 0]).max() < np.pi - 0.15 and np.abs(a.point(a.uv(X)) - X).max() < 1e-9
+
+
 def test_plane_and_what_fits_none():
     s = np.linspace(0, 2 * np.pi, 100, endpoint=False)
     X = np.column_stack((3 * np.cos(s), np.sin(s) + 0.2 * np.sin(3 * s), np.full_like(s, 5.0)))

@@ -161,6 +161,23 @@ def _across(x: np.ndarray, dirs: np.ndarray) -> np.ndarray:
     return _unit(w[0] * p + w[1] * q)
 
 
+def _clear_of_seam(mid: np.ndarray, e: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """``mid`` (3,), the direction u = 0 is to point to about ``axis`` (3,, unit), or,
+    where the samples' directions e (#m,3) from the axis would then come within
+    CHART_MARGIN of the seam u = +-pi, the direction opposite the middle of the widest
+    gap between them (the mean direction leans toward where the samples are dense: the
+    ball's torus blend, sampled more densely along its arcs, put the seam on its loop)."""
+    x, y, _ = _frame(axis, mid, True)
+    ang = np.arctan2(e @ y, e @ x)
+    if np.abs(ang).max() <= np.pi - CHART_MARGIN:
+        return mid
+    a = np.sort(ang)
+    gaps = np.diff(np.concatenate((a, a[:1] + 2 * np.pi)))
+    i = int(np.argmax(gaps))
+    seam = a[i] + 0.5 * gaps[i]
+    return -(np.cos(seam) * x + np.sin(seam) * y)
+
+
 def _frame(z: np.ndarray, x: np.ndarray, direct: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     x = _unit(x - (x @ z) * z)
     y = np.cross(z, x)
@@ -221,7 +238,7 @@ def _round(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray, axis: n
     else:
         z = axis
         kind = "cylinder"
-    x, y, z = _frame(z, mid, r > 0)
+    x, y, z = _frame(z, mid if axis is None else _clear_of_seam(mid, radial, axis), r > 0)
     origin = c
     if axis is not None:                      # the axis point nearest the samples' middle
         origin = c + float(np.mean(X @ axis)) * axis
@@ -272,7 +289,7 @@ def _torus(X: np.ndarray, N: np.ndarray, has: np.ndarray, T: np.ndarray) -> Anal
     mid = e.mean(0) + (inward - np.outer(inward @ a, a)).mean(0)
     if np.linalg.norm(mid - (mid @ a) * a) < 1e-9:
         mid = e[0]                               # a band round the axis: any side will do
-    x, y, zz = _frame(a, mid, r > 0)
+    x, y, zz = _frame(a, _clear_of_seam(mid, e, a), r > 0)
     v = np.arctan2(dz, dr)
     v0 = float(np.angle(np.exp(1j * v).mean()))
     return Analytic("torus", p0 + z0 * a, x, y, zz, abs(r), r > 0, np.abs(dist - abs(r)), ang, float(R), v0)
