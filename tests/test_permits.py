@@ -209,6 +209,58 @@ def test_the_corner_normal_is_forced_only_where_the_loop_turns():
     assert permits._corner_normal(ta, tb, na, nb) is None
 
 
+@needs_models
+def test_where_an_edge_leaves_its_face_s_plane_at_a_turning_corner_the_normal_is_forced():
+    """The hammer's B-spline face: at its corners the faces' normals agree, but the edges
+    (0.13 off their faces) leave the faces' tangent planes there, so the plane of the two
+    edges' tangents, which a tangent-continuous fill has at the corner, is 0.16 to 0.2
+    degrees off both faces.  The package forces that normal and allows that angle beside
+    the corner; the benchmark's independent measure (OCCT's tangents and normals at the
+    vertices) finds the same angles."""
+    c = rc.cut(rc.by_name("hammer_bspline"))
+    p = _measured(c.shell, c.holes[0])
+    forced = [k for k in p.corners if k.normal is not None]
+    assert len(forced) == 4 and all(k.angle_deg < 0.01 < min(k.sides) for k in forced), p.corners
+    data = ms.DataPermits(c.shell, c.holes, 1e-6, 0.01)
+    theirs = sorted(max(k[5]) for k in data.corners)
+    ours = sorted(max(k.sides) for k in forced)
+    np.testing.assert_allclose(ours, theirs, rtol=0.05)
+
+
+@needs_models
+def test_no_corner_normal_is_forced_where_a_face_s_normal_degenerates():
+    """The valve body's vertex blend meets one of its neighbours where that face's normal
+    degenerates (NaN at the vertex): no normal is forced there (a NaN normal once made it
+    180 degrees off that face, and continuity "auto" left the edge G0, the fill 37
+    degrees off the face)."""
+    c = rc.cut(rc.by_name("valve_body_corner"))
+    p = _measured(c.shell, c.holes[0])
+    assert all(k.normal is None for k in p.corners), p.corners
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = cqb.fill_holes(c.shell, c.holes)
+    assert all(e.continuity == "G1" for e in res.report.edges), str(res.report)
+
+
+def test_untilted_normals_lie_across_the_edge_away_from_its_ends():
+    """An edge leaving its face's tangent plane by 0.05 degrees: the normals it is fitted
+    to are turned by that angle into the planes perpendicular to it beyond the reach
+    from its ends, not at all at them, and stay unit vectors."""
+    m = 101
+    s = np.linspace(0.0, 10.0, m)
+    X = np.column_stack((s, np.zeros(m), np.zeros(m)))
+    D = np.tile([1.0, 0.0, 0.0], (m, 1))
+    tilt = math.radians(0.05)
+    N = np.tile([math.sin(tilt), 0.0, math.cos(tilt)], (m, 1))       # off the plane x = const
+    M = fill_module._untilted(N, D, X, 2.0)
+    np.testing.assert_allclose(np.linalg.norm(M, axis=1), 1.0, atol=1e-14)
+    mid = (s >= 2.0) & (s <= 8.0)
+    np.testing.assert_allclose(M[mid], np.tile([0.0, 0.0, 1.0], (mid.sum(), 1)), atol=1e-14)
+    np.testing.assert_allclose(M[[0, -1]], N[[0, -1]], atol=1e-15)
+    turned = np.degrees(np.arccos(np.clip((M * N).sum(1), -1, 1)))
+    assert np.all(np.diff(turned[:21]) >= -1e-12) and abs(turned[50] - 0.05) < 1e-9
+
+
 def _face_pleat_deg(face, n: int = 60) -> float:
     """The largest angle (degrees) between the normals of neighbouring points of a grid of
     n x n over the face's parameter box, both points inside the trimmed face (OCCT's own

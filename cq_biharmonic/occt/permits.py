@@ -76,8 +76,9 @@ class Corner:
         reach: the radius about ``point`` within which the allowance is the corner's
             (``CORNER_REACH`` times the shorter edge).
         normal: (3,) the one normal a tangent-continuous fill can have at the corner
-            where the loop turns there (see :func:`_corner_normal`); None where the faces
-            agree (within the angle tolerance), a side is G0, or the loop runs on.
+            where the loop turns there (see :func:`_corner_normal`); None where it and
+            both faces' normals agree (within the angle tolerance), a side is G0, or the
+            loop runs on.
         sides: the angles (degrees) between ``normal`` and the face before, and the
             face after: how far the fill must turn from each at the corner itself (where
             the loop runs on, the faces' angle on both sides: the fill lies between).
@@ -163,7 +164,9 @@ class Permits:
             if g.any() or a.any():
                 x = c.point
                 text = (f"the corner of edges {c.edges[0]} and {c.edges[1]} at ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}): "
-                        f"ends {c.gap:.2g} apart, faces at {c.angle_deg:.3g} deg")
+                        f"ends {c.gap:.2g} apart, faces at {c.angle_deg:.3g} deg"
+                        + (f", a tangent-continuous fill's normal {max(c.sides):.3g} deg from theirs"
+                           if c.normal is not None and max(c.sides) > c.angle_deg + angle_tolerance else ""))
                 for i in np.flatnonzero(g | a):
                     why[i] = text
         return gap, ang, why
@@ -316,13 +319,19 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
             c = Corner(0.5 * (ra.X[-1] + rb.X[0]), gap if gap > GAP_FLOOR else 0.0,
                        ang if ang > ANGLE_FLOOR_DEG else 0.0, (a.index, b.index),
                        CORNER_REACH * min(lengths[k - 1], lengths[k]), ends=(ra.X[-1].copy(), rb.X[0].copy()))
-            if c.angle_deg > angle_tolerance:
-                nc = _corner_normal(ra.D[-1], rb.D[0], ra.N[-1], rb.N[0])
+            # where the loop turns the fill's normal is forced (both tangents lie in its
+            # tangent plane): off both faces' where they meet at an angle, and where they
+            # agree but an edge leaves its face's tangent plane there (its tilt)
+            both = (tangent(a) and tangent(b) and bool(np.isfinite(ra.N[-1]).all())
+                    and bool(np.isfinite(rb.N[0]).all()))     # not where a face's normal degenerates
+            nc = _corner_normal(ra.D[-1], rb.D[0], ra.N[-1], rb.N[0]) if both else None
+            sides = (0.0, 0.0) if nc is None else (_angle_deg(nc, ra.N[-1]), _angle_deg(nc, rb.N[0]))
+            if c.angle_deg > angle_tolerance or max(sides) > angle_tolerance:
                 if nc is None:      # the loop runs on: the fill may lie between the faces
                     c.sides = (c.angle_deg, c.angle_deg)
                 else:
                     c.normal = nc
-                    c.sides = (_angle_deg(nc, ra.N[-1]), _angle_deg(nc, rb.N[0]))
+                    c.sides = sides
                 c.faces = (ra.N[-1] / np.linalg.norm(ra.N[-1]), rb.N[0] / np.linalg.norm(rb.N[0]))
             out.corners.append(c)
     return out
