@@ -27,7 +27,9 @@ What is measured, from the edges' own samples (:class:`~cq_biharmonic.occt.ribbo
   faces' normals there.  Where the loop turns at such a corner, both edges' tangents
   lie in a tangent-continuous fill's tangent plane, so its normal there is forced
   (:func:`_corner_normal`), and on each side the fill must turn from that face by the
-  angle between the two; where the loop runs on, it may lie between the faces.
+  angle between the two; where the loop runs on, it may lie between the faces.  The
+  normal is forced also where the faces' normals agree but an edge leaves its face's
+  tangent plane at the corner (the plane of the two tangents is then off both faces).
 
 Within ``CORNER_REACH`` times the shorter of the corner's two edges (on those two
 edges only) the allowance is the corner's gap and its side's angle plus the angle
