@@ -46,7 +46,7 @@ from .face import (
     valid_shape,
 )
 from .loops import Loop
-from .permits import CORNER_REACH, Permits
+from .permits import Permits
 from .permits import measure as measure_permits
 from .ribbons import (
     EdgeRibbon,
@@ -500,10 +500,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     def mended(le, X: np.ndarray, N: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
             return X, N
-        N = permits.normals(le.index, X, N)
-        if _untilts(permits.tilt(le.index), opts):
-            N = _untilted(N, D, X, CORNER_REACH * le.length())
-        return permits.points(le.index, X), N
+        return permits.points(le.index, X), permits.normals(le.index, X, N, D)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         F = None if dom.fine is None else dom.fine[li]
@@ -871,41 +868,6 @@ def _g2_notes(loops: list[Loop], opts: Options, junctions: list[Junction]) -> li
     return out
 
 
-def _untilted(N: np.ndarray, D: np.ndarray, X: np.ndarray, reach: float) -> np.ndarray:
-    """The normals N (m, 3) at an edge's points X (m, 3, its ends first and last) turned
-    the least way towards the planes perpendicular to the edge's tangents D (m, 3): the
-    normal a surface containing the edge can have nearest the face's.  Fully beyond
-    ``reach`` from the edge's ends, not at all at them (a smoothstep in the distance):
-    at a corner the fill's normal is the corner's business (where the loop turns there,
-    :meth:`~cq_biharmonic.occt.permits.Permits.normals`; where it runs on with the edge
-    leaving its face's plane, no surface has both faces' planes and both tangents, and
-    held to the untilted normals up to the end, the fit turned from the next edge's face
-    instead, where nothing permits it).  Rows where D vanishes or N is NaN as they are."""
-    t = D / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
-    M = N - (N * t).sum(1, keepdims=True) * t
-    d = np.minimum(np.linalg.norm(X - X[0], axis=1), np.linalg.norm(X - X[-1], axis=1))
-    x = np.clip(d / max(reach, 1e-300), 0.0, 1.0)
-    w = (x * x * (3.0 - 2.0 * x))[:, None]
-    M = N + w * (M - N)
-    n = np.linalg.norm(M, axis=1, keepdims=True)
-    return np.where(n > 1e-12, M / np.maximum(n, 1e-300), N)
-
-
-#: An edge that leaves its face's tangent plane by more than this share of the angle
-#: tolerance (its tilt, :mod:`cq_biharmonic.occt.permits`), and by at most TILT_MAX times
-#: it, has the normals it is fitted to turned into the planes perpendicular to it
-#: (:func:`_untilted`).  Beyond, the edge is far off its face (the valve body's B-spline
-#: group: tilts of 0.45 and 0.76 degrees, edges 2.7e-3 off their faces): untilted, the
-#: fit turned 0.73 degrees from the face of the next edge, which does not leave its face.
-TILT_SHARE = 0.1
-TILT_MAX = 10.0
-
-
-def _untilts(tilt: float, opts: Options) -> bool:
-    """Whether an edge of this tilt (degrees) is fitted to untilted normals (TILT_SHARE)."""
-    return TILT_SHARE * opts.angle_tolerance < tilt <= TILT_MAX * opts.angle_tolerance
-
-
 def _mend_corners(loops: list[Loop], smp: _Samples, permits: Permits, opts: Options) -> None:
     """Near corners whose edges' ends are apart or whose faces meet at an angle, the
     edges' samples take what a tangent-continuous fill can meet: both ends moved to
@@ -914,22 +876,15 @@ def _mend_corners(loops: list[Loop], smp: _Samples, permits: Permits, opts: Opti
     (:meth:`~cq_biharmonic.occt.permits.Permits.points`, ``normals``).  So the solve and
     the fit see data a surface can meet, instead of rows that fight there; the final
     face is measured against the edges and faces as they are.  Along an edge that
-    leaves its face's tangent plane (by TILT_SHARE to TILT_MAX times the angle tolerance)
-    the normals are turned into the planes perpendicular to the edge, the least way
-    (:func:`_untilted`; not near its ends): a surface through the edge can have those,
-    and no normal nearer the face's; held to the face's own, the fit spread the
-    difference along the edge (the valve's bar corner: 0.026 degrees where the edge's
-    tilt there permits 0.023)."""
-    tilted = {i for i in permits.tilts if _untilts(permits.tilt(i), opts)}
-    if not permits.mends() and not tilted:
+    leaves its face's tangent plane the normals are turned across it
+    (``Permits.untilt``)."""
+    if not permits.mends():
         return
     for lp, rl in zip(loops, smp.ribs):
         for le, r in zip(lp.edges, rl):
             X = permits.points(le.index, r.X)
-            if _tangent(le, opts) and r.has_face and (permits.mends() or le.index in tilted):
-                N = permits.normals(le.index, r.X, r.N)
-                if le.index in tilted:
-                    N = _untilted(N, r.D, r.X, CORNER_REACH * le.length())
+            if _tangent(le, opts) and r.has_face:
+                N = permits.normals(le.index, r.X, r.N, r.D)
                 skew = r.R - r.T                                      # along the edge: kept
                 tang = r.D / np.maximum(np.linalg.norm(r.D, axis=1, keepdims=True), 1e-300)
                 T = np.cross(N, tang)
