@@ -242,30 +242,6 @@ def test_no_corner_normal_is_forced_where_a_face_s_normal_degenerates():
     assert all(e.continuity == "G1" for e in res.report.edges), str(res.report)
 
 
-def test_untilted_normals_lie_across_the_edge_away_from_its_ends():
-    """An edge leaving its face's tangent plane by 0.05 degrees: the normals it is fitted
-    to are turned by that angle into the planes perpendicular to it beyond its corners'
-    reach, not at all at its ends, and stay unit vectors."""
-    m = 101
-    s = np.linspace(0.0, 10.0, m)
-    X = np.column_stack((s, np.zeros(m), np.zeros(m)))
-    D = np.tile([1.0, 0.0, 0.0], (m, 1))
-    tilt = math.radians(0.05)
-    N = np.tile([math.sin(tilt), 0.0, math.cos(tilt)], (m, 1))       # off the plane x = const
-    ends = [permits.Corner(X[j], 0.0, 0.0, e, 2.0, ends=(X[j], X[j])) for j, e in ((0, (3, 7)), (-1, (7, 5)))]
-    p = permits.Permits(corners=ends, untilt={7})
-    M = p.normals(7, X, N, D)
-    np.testing.assert_allclose(np.linalg.norm(M, axis=1), 1.0, atol=1e-14)
-    mid = (s >= 2.0) & (s <= 8.0)
-    np.testing.assert_allclose(M[mid], np.tile([0.0, 0.0, 1.0], (mid.sum(), 1)), atol=1e-14)
-    np.testing.assert_allclose(M[[0, -1]], N[[0, -1]], atol=1e-15)
-    turned = np.degrees(np.arccos(np.clip((M * N).sum(1), -1, 1)))
-    assert np.all(np.diff(turned[:21]) >= -1e-12) and abs(turned[50] - 0.05) < 1e-9
-    # an edge not to be untilted, or without its tangents, keeps the face's normals
-    np.testing.assert_array_equal(p.normals(5, X, N, D), N)
-    np.testing.assert_array_equal(p.normals(7, X, N), N)
-
-
 def _face_pleat_deg(face, n: int = 60) -> float:
     """The largest angle (degrees) between the normals of neighbouring points of a grid of
     n x n over the face's parameter box, both points inside the trimmed face (OCCT's own

@@ -497,10 +497,10 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
     ends: list[_EdgeEnd] = []
     rows: dict[str, list] = {k: [] for k in ("uv", "X", "N", "cuv", "cX", "cN", "W", "tau", "T")}
 
-    def mended(le, X: np.ndarray, N: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def mended(le, X: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if permits is None:
             return X, N
-        return permits.points(le.index, X), permits.normals(le.index, X, N, D)
+        return permits.points(le.index, X), permits.normals(le.index, X, N)
     for li, (lp, rl) in enumerate(zip(loops, smp.ribs)):
         P = dom.loops[li]
         F = None if dom.fine is None else dom.fine[li]
@@ -554,7 +554,7 @@ def _edge_curves(loops: list[Loop], smp: _Samples, dom: Domain, opts: Options,
             rm = sample_edge(le, tm, second=g2)
             check.append((tm, rm.X, rm.N, rm.W))
             rows["cuv"].append(spl(tm))
-            cX, cN = mended(le, rm.X, rm.N, rm.D)    # as the samples were (the face is measured on rm)
+            cX, cN = mended(le, rm.X, rm.N)          # as the samples were (the face is measured on rm)
             rows["cX"].append(cX)
             rows["cN"].append(cN if g1 else np.full_like(rm.N, np.nan))
             off += m
@@ -875,16 +875,14 @@ def _mend_corners(loops: list[Loop], smp: _Samples, permits: Permits, opts: Opti
     directions with them, fully at the corner and not at all at its reach
     (:meth:`~cq_biharmonic.occt.permits.Permits.points`, ``normals``).  So the solve and
     the fit see data a surface can meet, instead of rows that fight there; the final
-    face is measured against the edges and faces as they are.  Along an edge that
-    leaves its face's tangent plane the normals are turned across it
-    (``Permits.untilt``)."""
+    face is measured against the edges and faces as they are."""
     if not permits.mends():
         return
     for lp, rl in zip(loops, smp.ribs):
         for le, r in zip(lp.edges, rl):
             X = permits.points(le.index, r.X)
             if _tangent(le, opts) and r.has_face:
-                N = permits.normals(le.index, r.X, r.N, r.D)
+                N = permits.normals(le.index, r.X, r.N)
                 skew = r.R - r.T                                      # along the edge: kept
                 tang = r.D / np.maximum(np.linalg.norm(r.D, axis=1, keepdims=True), 1e-300)
                 T = np.cross(N, tang)

@@ -63,17 +63,6 @@ CORNER_REACH = 0.2
 #: below this (degrees) are exact geometry, not data: they add nothing to the allowance,
 #: and a tolerance asked below them is taken as asked.
 GAP_FLOOR, ANGLE_FLOOR_DEG = 1e-7, 1e-9
-#: An edge that leaves its face's tangent plane by more than TILT_SHARE times the angle
-#: tolerance (its tilt), and by at most TILT_MAX times it, is fitted to normals turned
-#: into the planes across it (``Permits.untilt``, :meth:`Permits.normals`): a surface
-#: through the edge can have those, none nearer the face's; held to the face's own, the
-#: fit spread the difference along the edge (the valve bar's corner: 0.026 degrees where
-#: the tilt there permits 0.023).  Beyond, the edge is far off its face (the valve body's
-#: B-spline group: tilts of 0.45 and 0.76 degrees, edges 2.7e-3 off their faces):
-#: untilted, the fit turned 0.73 degrees from the face of the next edge, which does not
-#: leave its face.
-TILT_SHARE = 0.1
-TILT_MAX = 10.0
 
 
 @dataclass
@@ -125,14 +114,11 @@ class Permits:
         corners: every corner of every loop.
         tolerance: corner gaps up to this are left to the fit (it meets both ends
             within it); beyond, the ends are mended (:meth:`points`).
-        untilt: the edges whose normals are turned across them (:meth:`normals`,
-            TILT_SHARE).
     """
     offsets: dict[int, float] = field(default_factory=dict)
     corners: list[Corner] = field(default_factory=list)
     tolerance: float = 0.0
     tilts: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    untilt: set[int] = field(default_factory=set)
 
     def tilt(self, index: int) -> float:
         """The largest tilt (degrees) of edge ``index`` off its face's tangent plane."""
@@ -187,28 +173,15 @@ class Permits:
                     why[i] = text
         return gap, ang, why
 
-    def normals(self, index: int, X: np.ndarray, N: np.ndarray, D: np.ndarray | None = None) -> np.ndarray:
+    def normals(self, index: int, X: np.ndarray, N: np.ndarray) -> np.ndarray:
         """The normals (m, 3) the fill is fitted to at points X (m, 3) of edge ``index``,
         whose face's normals are N (m, 3): within a corner's reach, where the faces meet
         at an angle, N turned by the rotation that takes the face's normal at the corner
         to the corner's normal, fully at the corner and not at all at the reach (its
         angle scaled by one minus a smoothstep in the distance), so the fit's rows agree
-        with what a tangent-continuous surface can do there; N elsewhere.  Along an edge
-        of ``untilt``, with its tangents D (m, 3), the normals are then turned the least
-        way into the planes perpendicular to D, the normal a surface through the edge
-        can have nearest the face's: fully beyond its corners' reach, not at all at its
-        ends (a smoothstep), where the corners decide (where the loop runs on there with
-        the edge leaving its face's plane, no surface has both faces' planes and both
-        tangents; untilted up to the end, the fit turned from the next edge's face
-        instead, where nothing permits it).  Rows where D vanishes or N is NaN stay."""
+        with what a tangent-continuous surface can do there; N elsewhere."""
         N = np.array(N, float, copy=True)
         X = np.asarray(X, float).reshape(-1, 3)
-        w = np.ones(len(X))                    # the share of the untilting (1 away from corners)
-        for c in self.corners:
-            if index in c.edges:
-                own = c.point if c.ends is None else c.ends[0] if index == c.edges[0] else c.ends[1]
-                x = np.clip(np.linalg.norm(X - own, axis=1) / c.reach, 0.0, 1.0)
-                w = np.minimum(w, x * x * (3.0 - 2.0 * x))
         for c in self.corners:
             if index not in c.edges or c.normal is None or c.faces is None:
                 continue
@@ -226,12 +199,7 @@ class Permits:
             cos, sin = np.cos(phi)[:, None], np.sin(phi)[:, None]
             # Rodrigues: V cos + (k x V) sin + k (k . V)(1 - cos)
             N[near] = V * cos + np.cross(k, V) * sin + k * (V @ k)[:, None] * (1.0 - cos)
-        if D is None or index not in self.untilt:
-            return N
-        t = np.asarray(D, float) / np.maximum(np.linalg.norm(D, axis=1, keepdims=True), 1e-300)
-        M = N + w[:, None] * (-(N * t).sum(1, keepdims=True) * t)
-        n = np.linalg.norm(M, axis=1, keepdims=True)
-        return np.where(n > 1e-12, M / np.maximum(n, 1e-300), N)
+        return N
 
     def points(self, index: int, X: np.ndarray) -> np.ndarray:
         """The points (m, 3) the fill is fitted to at points X (m, 3) of edge ``index``:
@@ -262,9 +230,8 @@ class Permits:
         return out
 
     def mends(self) -> bool:
-        """Whether any data are mended: a corner's (its ends apart, or its normal forced),
-        or an edge's normals (``untilt``)."""
-        return bool(self.untilt) or any(c.gap > self.tolerance or c.normal is not None for c in self.corners)
+        """Whether any corner's data are mended (its ends apart, or its normal forced)."""
+        return any(c.gap > self.tolerance or c.normal is not None for c in self.corners)
 
     def limited(self, tolerance: float, angle_tolerance: float) -> bool:
         """Whether the data permit less than the tolerances anywhere."""
@@ -343,8 +310,6 @@ def measure(loops: list[Loop], ribs: list[list[EdgeRibbon]], tangent, tolerance:
                 tilt = _tilt_deg(r)
                 if tilt.max() > ANGLE_FLOOR_DEG:
                     out.tilts[le.index] = (np.asarray(r.X, float).copy(), tilt)
-                if TILT_SHARE * angle_tolerance < tilt.max() <= TILT_MAX * angle_tolerance:
-                    out.untilt.add(le.index)
         n = len(lp.edges)
         if n < 2:
             continue
